@@ -393,3 +393,67 @@ fn qp_degenerate_vertex() {
         a.x
     );
 }
+
+/// Block-structured QPs like a condensed MIQP relaxation: a dense coupled block, variables with
+/// only a diagonal cost (factored alone, sparse rows of `M`), sparse rows; feasible and
+/// infeasible ones.
+#[test]
+fn qp_sparse_block_structure_vs_clarabel() {
+    let mut rng = SmallRng::seed_from_u64(4);
+    let mut ours = ActiveSetSolver::default();
+    let mut statuses = [0usize; 2];
+    for case in 0..200 {
+        let n = rng.random_range(2..=25);
+        let m = rng.random_range(0..=3 * n);
+        let mut qp = random_qp(&mut rng, n, m);
+        // decouple a random subset: zero its off-diagonal H entries, keep a positive diagonal
+        let dec: Vec<bool> = (0..n).map(|_| rng.random_bool(0.6)).collect();
+        for i in 0..n {
+            for j in 0..n {
+                if i != j && (dec[i] || dec[j]) {
+                    qp.H[(i, j)] = 0.0;
+                }
+            }
+            if dec[i] {
+                qp.H[(i, i)] = 0.05 + rng.random::<f64>();
+            }
+        }
+        // sparsify A, then re-centre the rows on the box centre xc so that it stays feasible
+        for r in 0..m {
+            for j in 0..n {
+                if rng.random_bool(0.7) {
+                    qp.A[(r, j)] = 0.0;
+                }
+            }
+        }
+        let xc = DVector::from_fn(n, |i, _| {
+            if qp.lb[i].is_finite() {
+                0.5 * (qp.lb[i] + qp.ub[i])
+            } else {
+                0.0
+            }
+        });
+        let ac = &qp.A * &xc;
+        for r in 0..m {
+            let (l, u) = (qp.bl[r], qp.bu[r]);
+            if l == u {
+                qp.bl[r] = ac[r];
+                qp.bu[r] = ac[r];
+            } else {
+                if l.is_finite() {
+                    qp.bl[r] = ac[r] - rng.random::<f64>();
+                }
+                if u.is_finite() {
+                    qp.bu[r] = ac[r] + rng.random::<f64>();
+                }
+            }
+        }
+        if case % 4 == 3 {
+            make_infeasible(&mut rng, &mut qp);
+        }
+        let st = compare(&qp, &mut ours, &format!("sparse case {case} n {n} m {m}"));
+        statuses[usize::from(st == QpStatus::Optimal)] += 1;
+    }
+    // both outcomes must occur, or the test checks less than it claims
+    assert!(statuses[0] > 10 && statuses[1] > 100, "{statuses:?}");
+}

@@ -132,17 +132,33 @@ pub struct ActiveSetSolver {
     n: usize,
     m: usize,
     have_data: bool,
-    /// Cached copies of H (n x n, column-major as nalgebra) and A (m x n, column-major).
+    /// Cached copy of H (n x n, column-major as nalgebra).
     h: Vec<f64>,
-    a: Vec<f64>,
+    /// A in compressed sparse rows (row pointers, column indices, values; no zeros).
+    ap: Vec<usize>,
+    ai: Vec<usize>,
+    ax: Vec<f64>,
     /// Proximal weight (0 when H is positive definite).
     prox: f64,
     /// H has a clearly negative eigenvalue (not a convex QP).
     nonconvex: bool,
-    /// R^{-1}, upper triangular, row-major n x n.
-    rinv: Vec<f64>,
-    /// Scaled rows M (n+m) x n, row-major, unit norm.
-    mrow: Vec<f64>,
+    /// R^{-1} (upper triangular) in sparse rows: a variable whose H row and column are zero
+    /// off the diagonal has the single entry `1/sqrt(H_ii)`.
+    rp: Vec<usize>,
+    ri: Vec<usize>,
+    rx: Vec<f64>,
+    /// Scaled rows M = [I; A] R^{-1} ((n+m) rows, unit norm) in sparse rows.
+    mp: Vec<usize>,
+    mi: Vec<usize>,
+    mx: Vec<f64>,
+    /// Dense scratch of length n (kept all-zero between uses).
+    w: Vec<f64>,
+    /// M also as dense rows ((n+m) x n, row-major) when it is dense enough that contiguous dot
+    /// products beat the sparse ones (empty otherwise).
+    mdense: Vec<f64>,
+    /// The dense `A` of the last `load` (column-major; empty after `load_sparse`), to detect an
+    /// unchanged problem by one comparison.
+    a_dense: Vec<f64>,
     /// Norm of each unscaled row (0 for a zero row of A).
     norm: Vec<f64>,
     f: Vec<f64>,
@@ -206,11 +222,20 @@ impl ActiveSetSolver {
             m: 0,
             have_data: false,
             h: Vec::new(),
-            a: Vec::new(),
+            ap: Vec::new(),
+            ai: Vec::new(),
+            ax: Vec::new(),
             prox: 0.0,
             nonconvex: false,
-            rinv: Vec::new(),
-            mrow: Vec::new(),
+            rp: Vec::new(),
+            ri: Vec::new(),
+            rx: Vec::new(),
+            mp: Vec::new(),
+            mi: Vec::new(),
+            mx: Vec::new(),
+            w: Vec::new(),
+            mdense: Vec::new(),
+            a_dense: Vec::new(),
             norm: Vec::new(),
             f: Vec::new(),
             fk: Vec::new(),
@@ -375,19 +400,90 @@ impl ActiveSetSolver {
     /// Refactors only when `H` or `A` changed or the size changed; then the working set is
     /// cleared. `H` is n x n column-major, `A` m x n column-major. Returns false on non-finite data.
     pub fn load(&mut self, n: usize, m: usize, H: &[f64], f: &[f64], A: &[f64]) -> bool {
-        if H.len() != n * n || f.len() != n || A.len() != m * n {
+        if A.len() != m * n {
             return false;
         }
-        if !H.iter().chain(f).chain(A).all(|v| v.is_finite()) {
+        if self.have_data
+            && self.n == n
+            && self.m == m
+            && f.len() == n
+            && self.h == H
+            && self.a_dense == A
+        {
+            if !f.iter().all(|v| v.is_finite()) {
+                return false;
+            }
+            self.f.copy_from_slice(f);
+            return true;
+        }
+        let mut ap = Vec::with_capacity(m + 1);
+        let mut ai = Vec::new();
+        let mut ax = Vec::new();
+        ap.push(0);
+        for r in 0..m {
+            for j in 0..n {
+                let v = A[j * m + r];
+                if v != 0.0 {
+                    ai.push(j);
+                    ax.push(v);
+                }
+            }
+            ap.push(ai.len());
+        }
+        let ok = self.load_sparse(n, H, f, &ap, &ai, &ax);
+        if ok {
+            self.a_dense.clear();
+            self.a_dense.extend_from_slice(A);
+        }
+        ok
+    }
+
+    /// Load `H` (n x n column-major), `f` and `A` in compressed sparse rows (`ap` of length
+    /// m + 1, column indices `ai`, values `ax`; explicit zeros allowed, repeated indices not).
+    /// Refactors only when `H` or `A` changed; then the working set is cleared. Returns false on
+    /// non-finite or inconsistent data. Cost of a refactor: a dense Cholesky of the coupled part
+    /// of `H` only (variables with off-diagonal entries), then O(nnz) per row of `A` times the
+    /// length of the `R^{-1}` rows it touches.
+    pub fn load_sparse(
+        &mut self,
+        n: usize,
+        H: &[f64],
+        f: &[f64],
+        ap: &[usize],
+        ai: &[usize],
+        ax: &[f64],
+    ) -> bool {
+        if H.len() != n * n || f.len() != n || ap.is_empty() || ai.len() != ax.len() {
             return false;
         }
-        let same = self.have_data && self.n == n && self.m == m && self.h == H && self.a == A;
+        let m = ap.len() - 1;
+        if ap[0] != 0 || ap[m] != ai.len() || ap.windows(2).any(|w| w[0] > w[1]) {
+            return false;
+        }
+        if ai.iter().any(|&j| j >= n) {
+            return false;
+        }
+        if !H.iter().chain(f).chain(ax).all(|v| v.is_finite()) {
+            return false;
+        }
+        let same = self.have_data
+            && self.n == n
+            && self.m == m
+            && self.h == H
+            && self.ap == ap
+            && self.ai == ai
+            && self.ax == ax;
         if !same {
             self.resize(n, m);
             self.h.clear();
             self.h.extend_from_slice(H);
-            self.a.clear();
-            self.a.extend_from_slice(A);
+            self.ap.clear();
+            self.ap.extend_from_slice(ap);
+            self.ai.clear();
+            self.ai.extend_from_slice(ai);
+            self.ax.clear();
+            self.ax.extend_from_slice(ax);
+            self.a_dense.clear();
             self.factor();
             self.have_data = true;
         }
@@ -408,8 +504,7 @@ impl ActiveSetSolver {
         self.n = n;
         self.m = m;
         let nr = n + m;
-        self.rinv = vec![0.0; n * n];
-        self.mrow = vec![0.0; nr * n];
+        self.w = vec![0.0; n];
         self.norm = vec![0.0; nr];
         self.f = vec![0.0; n];
         self.fk = vec![0.0; n];
@@ -437,16 +532,44 @@ impl ActiveSetSolver {
         self.mv_valid = false;
     }
 
-    /// Cholesky of H (or H + eps I), R^{-1}, and the scaled rows M.
+    /// Cholesky of H (or H + eps I), R^{-1}, and the scaled rows M. Variables whose row of `H`
+    /// is zero off the diagonal are factored alone (`R_ii = sqrt(H_ii)`); the rest (the coupled
+    /// block) by a dense Cholesky in index order. This is exact: such a variable's row and column
+    /// of `R` are zero off the diagonal, so `R^{-1}` and `M` keep the sparsity of `A`.
     fn factor(&mut self) {
         let n = self.n;
-        let maxdiag = (0..n).map(|i| self.h[i * n + i].abs()).fold(0.0, f64::max);
+        let m = self.m;
+        let h = &self.h;
+        let maxdiag = (0..n).map(|i| h[i * n + i].abs()).fold(0.0, f64::max);
+        let mut coupled = vec![false; n];
+        for j in 0..n {
+            for i in 0..n {
+                if i != j && h[j * n + i] != 0.0 {
+                    coupled[i] = true;
+                    coupled[j] = true;
+                }
+            }
+        }
+        let cidx: Vec<usize> = (0..n).filter(|&i| coupled[i]).collect();
+        let c = cidx.len();
+        let mut hc = vec![0.0; c * c];
+        for (q, &j) in cidx.iter().enumerate() {
+            for (p, &i) in cidx.iter().enumerate() {
+                hc[q * c + p] = h[j * n + i];
+            }
+        }
+        let tiny = 1e-12 * maxdiag.max(1e-300);
+        let diag_ok = |eps: f64| {
+            (0..n)
+                .filter(|&i| !coupled[i])
+                .all(|i| h[i * n + i] + eps > tiny.max(eps * 1e-3))
+        };
         let mut eps = 0.0;
         let eps0 = self.settings.prox_eps * maxdiag.max(1.0);
-        let mut r = vec![0.0; n * n];
+        let mut r = vec![0.0; c * c];
         let mut ok = false;
         for attempt in 0..12 {
-            if chol_upper(&self.h, n, eps, maxdiag, &mut r) {
+            if diag_ok(eps) && chol_upper(&hc, c, eps, maxdiag, &mut r) {
                 ok = true;
                 break;
             }
@@ -454,58 +577,134 @@ impl ActiveSetSolver {
         }
         // needing much more than eps0 means a clearly negative eigenvalue
         self.nonconvex = !ok || eps > 1e3 * eps0;
-        if !ok {
-            r.iter_mut().for_each(|v| *v = 0.0);
-            for i in 0..n {
-                r[i * n + i] = 1.0;
-            }
-        }
         self.prox = eps;
         self.mv_valid = false;
-        // R^{-1} (upper triangular), row-major.
-        let rinv = &mut self.rinv;
-        rinv.iter_mut().for_each(|v| *v = 0.0);
-        for j in 0..n {
-            let rjj = r[j * n + j];
-            rinv[j * n + j] = 1.0 / rjj;
-            for i in (0..j).rev() {
-                let mut s = 0.0;
-                for k in i..j {
-                    s += rinv[i * n + k] * r[k * n + j];
+        // R^{-1} of the coupled block (upper triangular, row-major c x c).
+        let mut rinv_c = vec![0.0; c * c];
+        if ok {
+            for j in 0..c {
+                let rjj = r[j * c + j];
+                rinv_c[j * c + j] = 1.0 / rjj;
+                for i in (0..j).rev() {
+                    let mut s = 0.0;
+                    for k in i..j {
+                        s += rinv_c[i * c + k] * r[k * c + j];
+                    }
+                    rinv_c[i * c + j] = -s / rjj;
                 }
-                rinv[i * n + j] = -s / rjj;
+            }
+        } else {
+            for j in 0..c {
+                rinv_c[j * c + j] = 1.0;
             }
         }
-        // Bound rows: row i of R^{-1}.
+        // R^{-1} in sparse rows.
+        let mut pos = vec![usize::MAX; n];
+        for (p, &i) in cidx.iter().enumerate() {
+            pos[i] = p;
+        }
+        self.rp.clear();
+        self.ri.clear();
+        self.rx.clear();
+        self.rp.push(0);
         for i in 0..n {
-            let row = &mut self.mrow[i * n..(i + 1) * n];
-            row.copy_from_slice(&self.rinv[i * n..(i + 1) * n]);
-        }
-        // General rows: a_r' R^{-1}.
-        for r in 0..self.m {
-            let base = (n + r) * n;
-            for j in 0..n {
-                let mut s = 0.0;
-                for i in 0..=j {
-                    s += self.a[i * self.m + r] * self.rinv[i * n + j];
+            if coupled[i] {
+                let p = pos[i];
+                for q in p..c {
+                    let v = rinv_c[p * c + q];
+                    if v != 0.0 {
+                        self.ri.push(cidx[q]);
+                        self.rx.push(v);
+                    }
                 }
-                self.mrow[base + j] = s;
+            } else {
+                let d = h[i * n + i] + eps;
+                self.ri.push(i);
+                self.rx
+                    .push(if ok && d > 0.0 { 1.0 / d.sqrt() } else { 1.0 });
             }
+            self.rp.push(self.ri.len());
         }
-        for r in 0..n + self.m {
-            let row = &mut self.mrow[r * n..(r + 1) * n];
-            let nr = dot(row, row).sqrt();
-            // a general row whose coefficients are all zero is a zero row
-            let zero = nr == 0.0 || (r >= n && (0..n).all(|i| self.a[i * self.m + r - n] == 0.0));
-            if zero {
+        // M rows: bound rows are rows of R^{-1}; general rows a_r' R^{-1}, accumulated densely
+        // over the touched columns only.
+        self.mp.clear();
+        self.mi.clear();
+        self.mx.clear();
+        self.mp.push(0);
+        for i in 0..n {
+            let (s0, s1) = (self.rp[i], self.rp[i + 1]);
+            self.mi.extend_from_slice(&self.ri[s0..s1]);
+            self.mx.extend_from_slice(&self.rx[s0..s1]);
+            self.mp.push(self.mi.len());
+        }
+        let mut touched: Vec<usize> = Vec::new();
+        let mut mark = vec![false; n];
+        for row in 0..m {
+            touched.clear();
+            for e in self.ap[row]..self.ap[row + 1] {
+                let (i, a) = (self.ai[e], self.ax[e]);
+                if a == 0.0 {
+                    continue;
+                }
+                for t in self.rp[i]..self.rp[i + 1] {
+                    let j = self.ri[t];
+                    if !mark[j] {
+                        mark[j] = true;
+                        touched.push(j);
+                    }
+                    self.w[j] += a * self.rx[t];
+                }
+            }
+            touched.sort_unstable();
+            for &j in &touched {
+                let v = self.w[j];
+                self.w[j] = 0.0;
+                mark[j] = false;
+                if v != 0.0 {
+                    self.mi.push(j);
+                    self.mx.push(v);
+                }
+            }
+            self.mp.push(self.mi.len());
+        }
+        for r in 0..n + m {
+            let (s0, s1) = (self.mp[r], self.mp[r + 1]);
+            let vals = &mut self.mx[s0..s1];
+            let nr = dot(vals, vals).sqrt();
+            if nr == 0.0 || !nr.is_finite() {
                 self.norm[r] = 0.0;
-                row.iter_mut().for_each(|v| *v = 0.0);
+                vals.iter_mut().for_each(|v| *v = 0.0);
             } else {
                 self.norm[r] = nr;
-                row.iter_mut().for_each(|v| *v /= nr);
+                vals.iter_mut().for_each(|v| *v /= nr);
+            }
+        }
+        // density >= 1/4: keep dense rows too (small dense QPs such as the linear MPC)
+        self.mdense.clear();
+        if 4 * self.mx.len() >= (n + m) * n {
+            self.mdense.resize((n + m) * n, 0.0);
+            for r in 0..n + m {
+                for t in self.mp[r]..self.mp[r + 1] {
+                    self.mdense[r * n + self.mi[t]] = self.mx[t];
+                }
             }
         }
         self.clear_working_set();
+    }
+
+    /// Sparse dot product of M row `r` with the dense vector `y`.
+    #[inline]
+    fn mdot(&self, r: usize, y: &[f64]) -> f64 {
+        if !self.mdense.is_empty() {
+            let n = self.n;
+            return dot(&self.mdense[r * n..(r + 1) * n], y);
+        }
+        let (s0, s1) = (self.mp[r], self.mp[r + 1]);
+        let mut s = 0.0;
+        for t in s0..s1 {
+            s += self.mx[t] * y[self.mi[t]];
+        }
+        s
     }
 
     /// v = R^{-T} fk and the scaled bounds d.
@@ -515,15 +714,18 @@ impl ActiveSetSolver {
             self.fk.copy_from_slice(&self.f);
         }
         if !self.mv_valid || self.fk_cached != self.fk {
-            for j in 0..n {
-                let mut s = 0.0;
-                for i in 0..=j {
-                    s += self.rinv[i * n + j] * self.fk[i];
+            // v = R^{-T} fk, by the rows of R^{-1}
+            self.v.iter_mut().for_each(|v| *v = 0.0);
+            for i in 0..n {
+                let fi = self.fk[i];
+                if fi != 0.0 {
+                    for t in self.rp[i]..self.rp[i + 1] {
+                        self.v[self.ri[t]] += self.rx[t] * fi;
+                    }
                 }
-                self.v[j] = s;
             }
             for r in 0..n + self.m {
-                self.mv[r] = dot(&self.mrow[r * n..(r + 1) * n], &self.v);
+                self.mv[r] = self.mdot(r, &self.v);
             }
             self.fk_cached.copy_from_slice(&self.fk);
             self.mv_valid = true;
@@ -541,25 +743,24 @@ impl ActiveSetSolver {
         }
     }
 
-    #[inline]
-    fn mr(&self, r: usize) -> &[f64] {
-        &self.mrow[r * self.n..(r + 1) * self.n]
-    }
-
     /// Compute the new L row (into t1, length k) and pivot for appending `row`.
     fn ldl_candidate(&mut self, row: usize) -> f64 {
         let k = self.ws.len();
-        let n = self.n;
-        let ln = n + 1;
+        let ln = self.n + 1;
+        let (s0, s1) = (self.mp[row], self.mp[row + 1]);
+        for t in s0..s1 {
+            self.w[self.mi[t]] = self.mx[t];
+        }
         for i in 0..k {
             let wi = self.ws[i];
-            self.t1[i] = dot(
-                &self.mrow[wi * n..(wi + 1) * n],
-                &self.mrow[row * n..(row + 1) * n],
-            );
+            self.t1[i] = self.mdot(wi, &self.w);
+        }
+        let mut dk = 0.0;
+        for t in s0..s1 {
+            self.w[self.mi[t]] = 0.0;
+            dk += self.mx[t] * self.mx[t];
         }
         // forward solve L y = l (in place), then y ./ D
-        let mut dk = dot(self.mr(row), self.mr(row));
         for i in 0..k {
             let mut s = self.t1[i];
             for j in 0..i {
@@ -782,8 +983,8 @@ impl ActiveSetSolver {
             for i in 0..k {
                 let li = self.lam[i];
                 let r = self.ws[i];
-                for j in 0..n {
-                    self.u[j] -= li * self.mrow[r * n + j];
+                for t in self.mp[r]..self.mp[r + 1] {
+                    self.u[self.mi[t]] -= li * self.mx[t];
                 }
             }
             if !self.u.iter().all(|v| v.is_finite()) {
@@ -804,7 +1005,7 @@ impl ActiveSetSolver {
                 if dl == f64::NEG_INFINITY && dh == f64::INFINITY {
                     continue;
                 }
-                let mu = dot(&self.mrow[r * n..(r + 1) * n], &self.u);
+                let mu = self.mdot(r, &self.u);
                 if mu - dh > best {
                     best = mu - dh;
                     br = r;
@@ -910,8 +1111,9 @@ impl ActiveSetSolver {
         let n = self.n;
         for i in 0..n {
             let mut s = 0.0;
-            for j in i..n {
-                s += self.rinv[i * n + j] * (self.u[j] - self.v[j]);
+            for t in self.rp[i]..self.rp[i + 1] {
+                let j = self.ri[t];
+                s += self.rx[t] * (self.u[j] - self.v[j]);
             }
             self.x[i] = s;
         }
@@ -1012,7 +1214,9 @@ impl ActiveSetSolver {
             let ad = if r < n {
                 d[r]
             } else {
-                (0..n).map(|j| self.a[j * m + r - n] * d[j]).sum()
+                (self.ap[r - n]..self.ap[r - n + 1])
+                    .map(|t| self.ax[t] * d[self.ai[t]])
+                    .sum()
             };
             if (self.hi[r] < f64::INFINITY && ad > tol)
                 || (self.lo[r] > f64::NEG_INFINITY && ad < -tol)
