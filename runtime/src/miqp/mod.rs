@@ -11,6 +11,7 @@
 
 pub mod bnb;
 pub mod lp_format;
+pub mod presolve;
 
 pub use bnb::{
     solve, solve_with_hint, Branching, MiqpResult, MiqpSettings, MiqpSolver, MiqpStatus,

@@ -1,0 +1,1173 @@
+//! Presolve for `Miqp`: shrink a problem before branch-and-bound, and map solutions back.
+//!
+//! Reductions, iterated over a work list of changed rows for at most `max_rounds` sweeps:
+//!
+//! 1. **Fixed variables:** binaries' bounds are intersected with [0, 1] and rounded to the
+//!    integers they allow; a variable with `lb == ub` (within `tol`) is fixed.
+//! 2. **Bound propagation** (activity bounds over the rows): binaries whose other value would
+//!    violate a row are fixed; continuous bounds are tightened (by more than `min_tightening` of
+//!    their range, loosened by a safety margin so that rounding never cuts off a feasible point);
+//!    a row whose activity range misses `[lo, hi]` by more than `tol` proves infeasibility.
+//! 3. **Substitution** of fixed variables: row bounds shift, `q` absorbs the `P` cross terms,
+//!    `c` the constants; repeated indices are merged and zero coefficients dropped.
+//! 4. **Redundant rows:** a row side that the activity range over the reduced problem's
+//!    *explicit* variable bounds always satisfies (within `tol`) is dropped; a row with no side
+//!    left is removed. A row with no variable left is checked (violated: `Infeasible`).
+//! 5. **Singleton rows** become variable bounds (a binary is then fixed, or infeasible).
+//! 6. **Dual fixing** (`dual_fixing`): a variable with no off-diagonal `P` entry to a free
+//!    variable that no row keeps from moving down (up), whose separable cost does not increase
+//!    in that direction, is fixed at its lower (upper) bound. Some optimum survives.
+//! 7. **Isolated variables** (in no remaining row, no off-diagonal `P` entry to a free
+//!    variable) are removed at their separable optimum: a continuous variable at the minimizer
+//!    of `1/2 P_jj x^2 + q_j x` over `[lb, ub]` (kept if that is unbounded, so that the solver
+//!    reports it), a binary at the better of 0 and 1.
+//! 8. **Duplicate rows** (`duplicate_rows`): rows with the same support and proportional
+//!    coefficients are merged into one row with the intersected bounds.
+//!
+//! Invariants (tested in `tests/miqp_presolve.rs`): for every point `xr` of the reduced
+//! problem, `p.objective(&pre.postsolve(&xr)) == pre.problem.objective(&xr)` up to rounding;
+//! when `xr` satisfies the reduced rows and bounds, `postsolve(xr)` satisfies the original ones
+//! up to `tol` (relative to the row's scale); and the reduced problem has the same optimal
+//! value as the original (dual fixing and isolated-variable removal may drop some of several
+//! optimal points, never all). Kept variables stay in their original relative order.
+#![allow(clippy::needless_range_loop)]
+use super::{Miqp, MiqpError, Row, Variable};
+use std::collections::BTreeMap;
+
+const INF: f64 = f64::INFINITY;
+
+/// Presolve settings.
+#[derive(Debug, Clone)]
+pub struct PresolveSettings {
+    /// Maximum number of sweeps over the changed rows (each sweep may trigger another).
+    pub max_rounds: usize,
+    /// Feasibility tolerance, relative to `1 + |row bound|` (and the size of the row's terms):
+    /// a row violated by more is infeasible, one satisfied within it over the bounds is
+    /// redundant.
+    pub tol: f64,
+    /// Relative safety margin added to tightened continuous bounds (on top of a rounding
+    /// allowance from the row's terms).
+    pub bound_margin: f64,
+    /// A continuous bound is tightened only when it moves by more than this fraction of the
+    /// variable's range (of `1 + |bound|` for a half-infinite range).
+    pub min_tightening: f64,
+    /// Write the tightened continuous bounds into the reduced problem (they are implied by the
+    /// rows, so this is sound, and it lets more rows be recognized as redundant). When false,
+    /// tightened bounds are used only to fix binaries and to detect infeasibility.
+    pub write_implied_bounds: bool,
+    /// Fix variables whose cost and rows make one bound optimal (dual fixing).
+    pub dual_fixing: bool,
+    /// Remove variables in no row and without off-diagonal cost terms at their optimum.
+    pub remove_isolated: bool,
+    /// Merge rows with proportional coefficients.
+    pub duplicate_rows: bool,
+}
+
+impl Default for PresolveSettings {
+    fn default() -> Self {
+        PresolveSettings {
+            max_rounds: 10,
+            tol: 1e-9,
+            bound_margin: 1e-9,
+            min_tightening: 1e-3,
+            write_implied_bounds: true,
+            dual_fixing: true,
+            remove_isolated: true,
+            duplicate_rows: true,
+        }
+    }
+}
+
+impl PresolveSettings {
+    /// Check that the tolerances are finite and nonnegative (`tol` below 0.1).
+    pub fn validate(&self) -> Result<(), String> {
+        for (name, v) in [
+            ("tol", self.tol),
+            ("bound_margin", self.bound_margin),
+            ("min_tightening", self.min_tightening),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("{name} must be finite and >= 0, got {v}"));
+            }
+        }
+        if self.tol >= 0.1 {
+            return Err(format!("tol must be below 0.1, got {}", self.tol));
+        }
+        Ok(())
+    }
+}
+
+/// What presolve found and did.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct PresolveStats {
+    /// Binaries fixed (by bounds, propagation, singleton rows, dual fixing or isolation).
+    pub fixed_binaries: usize,
+    /// Continuous variables fixed (by bounds, singleton rows, dual fixing or isolation).
+    pub fixed_continuous: usize,
+    /// Of the fixings, those by dual fixing.
+    pub dual_fixed: usize,
+    /// Of the fixings, those of isolated variables.
+    pub removed_isolated: usize,
+    /// Rows removed (empty, redundant, singleton, duplicate).
+    pub removed_rows: usize,
+    /// Of the removed rows, those turned into variable bounds.
+    pub singleton_rows: usize,
+    /// Of the removed rows, duplicates merged into another row.
+    pub duplicate_rows: usize,
+    /// Redundant sides of two-sided rows dropped (the row stays, one-sided).
+    pub dropped_sides: usize,
+    /// Continuous bound tightenings (by propagation or singleton rows).
+    pub tightened_bounds: usize,
+    /// Sweeps over the changed rows.
+    pub rounds: usize,
+}
+
+/// The outcome of presolve.
+#[derive(Debug, Clone)]
+#[allow(clippy::large_enum_variant)] // made once per presolve; matched by value
+pub enum PresolveOutcome {
+    /// The problem has no feasible point.
+    Infeasible {
+        /// Which row or variable proved it.
+        reason: String,
+    },
+    /// The reduced problem and the maps back.
+    Reduced(Presolved),
+}
+
+/// A reduced problem and what is needed to map its points back to the original problem.
+#[derive(Debug, Clone)]
+pub struct Presolved {
+    /// The reduced problem; kept variables are in their original relative order.
+    pub problem: Miqp,
+    /// Reduced variable `k` is original variable `kept[k]` (increasing).
+    pub kept: Vec<usize>,
+    /// Per original variable: `Some(v)` if it was removed with the value `v`.
+    pub value: Vec<Option<f64>>,
+    /// Reduced row `k` comes from original row `row_kept[k]` (increasing).
+    pub row_kept: Vec<usize>,
+    /// What was done.
+    pub stats: PresolveStats,
+    /// Per original variable: binary.
+    orig_binary: Vec<bool>,
+}
+
+impl Presolved {
+    /// The original point for the reduced point `x_reduced` (removed variables at their
+    /// values). Entries missing from a too short `x_reduced` are `NaN`.
+    pub fn postsolve(&self, x_reduced: &[f64]) -> Vec<f64> {
+        let mut k = 0;
+        self.value
+            .iter()
+            .map(|v| match v {
+                Some(v) => *v,
+                None => {
+                    let x = x_reduced.get(k).copied().unwrap_or(f64::NAN);
+                    k += 1;
+                    x
+                }
+            })
+            .collect()
+    }
+
+    /// The reduced point of the original point `x_orig` (the kept entries). Entries missing from
+    /// a too short `x_orig` are `NaN`.
+    pub fn reduce(&self, x_orig: &[f64]) -> Vec<f64> {
+        self.kept
+            .iter()
+            .map(|&j| x_orig.get(j).copied().unwrap_or(f64::NAN))
+            .collect()
+    }
+
+    /// Map a binary assignment of the original problem (one value per original binary, in
+    /// variable order, as `MiqpSolver::solve` takes it) to one of the reduced problem. `None`
+    /// when `hint` has the wrong length or disagrees with a binary fixed by presolve.
+    pub fn reduce_hint(&self, hint: &[f64]) -> Option<Vec<f64>> {
+        let mut out = Vec::new();
+        let mut h = hint.iter();
+        for (j, v) in self.value.iter().enumerate() {
+            if !self.orig_binary[j] {
+                continue;
+            }
+            let x = *h.next()?;
+            match v {
+                Some(fv) if (x - fv).abs() > 0.5 => return None,
+                Some(_) => {}
+                None => out.push(x),
+            }
+        }
+        if h.next().is_some() {
+            return None;
+        }
+        Some(out)
+    }
+}
+
+/// Presolve `p`. Invalid problems (see `Miqp::validate`) and settings are errors; a problem
+/// proved infeasible is an outcome.
+pub fn presolve(p: &Miqp, s: &PresolveSettings) -> Result<PresolveOutcome, MiqpError> {
+    s.validate().map_err(MiqpError::Settings)?;
+    p.validate()?;
+    let mut w = Work::new(p, s);
+    match w.run() {
+        Err(reason) => Ok(PresolveOutcome::Infeasible { reason }),
+        Ok(()) => Ok(PresolveOutcome::Reduced(w.build())),
+    }
+}
+
+/// Presolve state: rows and columns in compressed form, two sets of bounds.
+struct Work<'a> {
+    p: &'a Miqp,
+    s: &'a PresolveSettings,
+    n: usize,
+    binary: Vec<bool>,
+    /// Explicit bounds (written into the reduced problem).
+    lb: Vec<f64>,
+    ub: Vec<f64>,
+    /// Propagation bounds (inside the explicit ones).
+    plb: Vec<f64>,
+    pub_: Vec<f64>,
+    fixed: Vec<Option<f64>>,
+    /// Rows: merged coefficients `rstart[r]..rstart[r+1]` of `ridx`, `rval`.
+    rstart: Vec<usize>,
+    ridx: Vec<usize>,
+    rval: Vec<f64>,
+    rlo: Vec<f64>,
+    rhi: Vec<f64>,
+    alive: Vec<bool>,
+    /// Columns: rows of variable `j` are `crow[cstart[j]..cstart[j+1]]`.
+    cstart: Vec<usize>,
+    crow: Vec<usize>,
+    /// Diagonal of `P` and the off-diagonal neighbours `(k, P_jk)` of each variable.
+    diag: Vec<f64>,
+    qstart: Vec<usize>,
+    qnbr: Vec<(usize, f64)>,
+    queue: Vec<usize>,
+    inq: Vec<bool>,
+    stats: PresolveStats,
+}
+
+/// Minimum and maximum activity of a row: finite parts, infinite counts, size of the terms.
+#[derive(Clone, Copy, Default)]
+struct Act {
+    min: f64,
+    min_inf: usize,
+    max: f64,
+    max_inf: usize,
+    mag: f64,
+}
+
+impl Act {
+    fn add(&mut self, a: f64, l: f64, u: f64) {
+        let (lo_c, hi_c) = if a > 0.0 {
+            (a * l, a * u)
+        } else {
+            (a * u, a * l)
+        };
+        if lo_c == -INF {
+            self.min_inf += 1;
+        } else {
+            self.min += lo_c;
+            self.mag += lo_c.abs();
+        }
+        if hi_c == INF {
+            self.max_inf += 1;
+        } else {
+            self.max += hi_c;
+            self.mag += hi_c.abs();
+        }
+    }
+}
+
+fn term(a: f64, l: f64, u: f64) -> (f64, f64) {
+    if a > 0.0 {
+        (a * l, a * u)
+    } else {
+        (a * u, a * l)
+    }
+}
+
+impl<'a> Work<'a> {
+    fn new(p: &'a Miqp, s: &'a PresolveSettings) -> Self {
+        let n = p.n();
+        let m = p.m();
+        let binary: Vec<bool> = p.vars.iter().map(|v| v.binary).collect();
+        let (lb, ub) = p.var_bounds();
+        // rows, merged
+        let nnz: usize = p.rows.iter().map(|r| r.coeffs.len()).sum();
+        let mut rstart = Vec::with_capacity(m + 1);
+        let mut ridx = Vec::with_capacity(nnz);
+        let mut rval = Vec::with_capacity(nnz);
+        let mut tmp: Vec<(usize, f64)> = Vec::new();
+        rstart.push(0);
+        for row in &p.rows {
+            let sorted = row.coeffs.windows(2).all(|w| w[0].0 < w[1].0);
+            let c: &[(usize, f64)] = if sorted {
+                &row.coeffs
+            } else {
+                tmp.clear();
+                tmp.extend_from_slice(&row.coeffs);
+                tmp.sort_by_key(|e| e.0);
+                let mut out = 0;
+                for i in 0..tmp.len() {
+                    if out > 0 && tmp[out - 1].0 == tmp[i].0 {
+                        tmp[out - 1].1 += tmp[i].1;
+                    } else {
+                        tmp[out] = tmp[i];
+                        out += 1;
+                    }
+                }
+                tmp.truncate(out);
+                &tmp
+            };
+            for &(j, v) in c {
+                if v != 0.0 {
+                    ridx.push(j);
+                    rval.push(v);
+                }
+            }
+            rstart.push(ridx.len());
+        }
+        // columns
+        let mut cstart = vec![0usize; n + 1];
+        for &j in &ridx {
+            cstart[j + 1] += 1;
+        }
+        for j in 0..n {
+            cstart[j + 1] += cstart[j];
+        }
+        let mut fill = cstart.clone();
+        let mut crow = vec![0usize; ridx.len()];
+        for r in 0..m {
+            for k in rstart[r]..rstart[r + 1] {
+                let j = ridx[k];
+                crow[fill[j]] = r;
+                fill[j] += 1;
+            }
+        }
+        // quadratic adjacency
+        let mut diag = vec![0.0; n];
+        let mut qcount = vec![0usize; n + 1];
+        for (&(i, j), &v) in &p.quad {
+            if v == 0.0 {
+                continue;
+            }
+            if i == j {
+                diag[i] += v;
+            } else {
+                qcount[i + 1] += 1;
+                qcount[j + 1] += 1;
+            }
+        }
+        for j in 0..n {
+            qcount[j + 1] += qcount[j];
+        }
+        let qstart = qcount.clone();
+        let mut qfill = qcount;
+        let mut qnbr = vec![(0usize, 0.0); qstart[n]];
+        for (&(i, j), &v) in &p.quad {
+            if v != 0.0 && i != j {
+                qnbr[qfill[i]] = (j, v);
+                qfill[i] += 1;
+                qnbr[qfill[j]] = (i, v);
+                qfill[j] += 1;
+            }
+        }
+        Work {
+            p,
+            s,
+            n,
+            binary,
+            plb: lb.clone(),
+            pub_: ub.clone(),
+            lb,
+            ub,
+            fixed: vec![None; n],
+            rstart,
+            ridx,
+            rval,
+            rlo: p.rows.iter().map(|r| r.lo).collect(),
+            rhi: p.rows.iter().map(|r| r.hi).collect(),
+            alive: vec![true; m],
+            cstart,
+            crow,
+            diag,
+            qstart,
+            qnbr,
+            queue: (0..m).collect(),
+            inq: vec![true; m],
+            stats: PresolveStats::default(),
+        }
+    }
+
+    fn var_name(&self, j: usize) -> String {
+        format!("variable {} ({j})", self.p.vars[j].name)
+    }
+
+    fn row_name(&self, r: usize) -> String {
+        format!("row {} ({r})", self.p.rows[r].name)
+    }
+
+    fn touch(&mut self, j: usize) {
+        for k in self.cstart[j]..self.cstart[j + 1] {
+            let r = self.crow[k];
+            if self.alive[r] && !self.inq[r] {
+                self.inq[r] = true;
+                self.queue.push(r);
+            }
+        }
+    }
+
+    fn fix(&mut self, j: usize, v: f64) {
+        if self.fixed[j].is_some() {
+            return;
+        }
+        self.fixed[j] = Some(v);
+        self.lb[j] = v;
+        self.ub[j] = v;
+        self.plb[j] = v;
+        self.pub_[j] = v;
+        if self.binary[j] {
+            self.stats.fixed_binaries += 1;
+        } else {
+            self.stats.fixed_continuous += 1;
+        }
+        self.touch(j);
+    }
+
+    /// Intersect the explicit (and propagation) bounds of `j` with `[nl, nu]` (exact: from the
+    /// variable's own bounds or a singleton row); `slack` is the tolerance in `x_j` units.
+    fn set_bounds(&mut self, j: usize, nl: f64, nu: f64, slack: f64) -> Result<(), String> {
+        if self.fixed[j].is_some() {
+            let v = self.lb[j];
+            if v < nl - slack || v > nu + slack {
+                return Err(format!(
+                    "{} fixed at {v} outside [{nl}, {nu}]",
+                    self.var_name(j)
+                ));
+            }
+            return Ok(());
+        }
+        if self.binary[j] {
+            let can0 = nl <= slack && nu >= -slack && self.lb[j] <= 0.0;
+            let can1 = nl <= 1.0 + slack && nu >= 1.0 - slack && self.ub[j] >= 1.0;
+            match (can0, can1) {
+                (true, true) => {}
+                (true, false) => self.fix(j, 0.0),
+                (false, true) => self.fix(j, 1.0),
+                (false, false) => {
+                    return Err(format!(
+                        "binary {} cannot be 0 or 1 (bounds [{nl}, {nu}])",
+                        self.var_name(j)
+                    ))
+                }
+            }
+            return Ok(());
+        }
+        let (ol, ou) = (self.lb[j], self.ub[j]);
+        let l = ol.max(nl);
+        let u = ou.min(nu);
+        let scale = 1.0 + finite_max(l, u);
+        if l > u {
+            if l - u > slack.max(self.s.tol * scale) {
+                return Err(format!(
+                    "{} has crossing bounds [{l}, {u}]",
+                    self.var_name(j)
+                ));
+            }
+            self.fix(j, 0.5 * (l + u));
+            return Ok(());
+        }
+        if u - l <= self.s.tol * scale {
+            self.fix(j, if l == u { l } else { 0.5 * (l + u) });
+            return Ok(());
+        }
+        if l != ol || u != ou {
+            self.lb[j] = l;
+            self.ub[j] = u;
+            self.stats.tightened_bounds += 1;
+            self.plb[j] = self.plb[j].max(l);
+            self.pub_[j] = self.pub_[j].min(u);
+            if self.plb[j] > self.pub_[j] {
+                // the propagation bounds carry margins: crossing by more than them is real
+                let (a, b) = (self.plb[j], self.pub_[j]);
+                if a - b > slack.max(self.s.tol * scale) {
+                    return Err(format!(
+                        "{} has implied bounds [{a}, {b}]",
+                        self.var_name(j)
+                    ));
+                }
+                self.plb[j] = l;
+                self.pub_[j] = u;
+            }
+            self.touch(j);
+        }
+        Ok(())
+    }
+
+    /// Initial fixings from the variable bounds.
+    fn init_bounds(&mut self) -> Result<(), String> {
+        for j in 0..self.n {
+            let (l, u) = (self.lb[j], self.ub[j]);
+            if self.binary[j] {
+                let tol = self.s.tol;
+                let l = if l > tol { 1.0 } else { 0.0 };
+                let u = if u < 1.0 - tol { 0.0 } else { 1.0 };
+                if l > u {
+                    return Err(format!(
+                        "binary {} has bounds [{}, {}]",
+                        self.var_name(j),
+                        self.p.vars[j].lb,
+                        self.p.vars[j].ub
+                    ));
+                }
+                self.lb[j] = l;
+                self.ub[j] = u;
+                self.plb[j] = l;
+                self.pub_[j] = u;
+                if l == u {
+                    self.fix(j, l);
+                }
+            } else {
+                let scale = 1.0 + finite_max(l, u);
+                if l > u + self.s.tol * scale {
+                    return Err(format!("{} has bounds [{l}, {u}]", self.var_name(j)));
+                }
+                if u - l <= self.s.tol * scale {
+                    self.fix(j, if l == u { l } else { 0.5 * (l + u) });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn run(&mut self) -> Result<(), String> {
+        self.init_bounds()?;
+        let mut dual_passes = 0;
+        let mut duplicates_done = !self.s.duplicate_rows;
+        loop {
+            if self.queue.is_empty() {
+                // at a fixpoint of propagation: merge duplicates (once), then dual fixing
+                if !duplicates_done {
+                    duplicates_done = true;
+                    self.merge_duplicates()?;
+                }
+                if self.queue.is_empty() && self.s.dual_fixing && dual_passes < self.s.max_rounds {
+                    dual_passes += 1;
+                    self.dual_fix();
+                }
+                if self.queue.is_empty() {
+                    break;
+                }
+            }
+            if self.stats.rounds >= self.s.max_rounds {
+                break;
+            }
+            self.stats.rounds += 1;
+            let mut batch = std::mem::take(&mut self.queue);
+            batch.sort_unstable();
+            for &r in &batch {
+                self.inq[r] = false;
+            }
+            for &r in &batch {
+                if self.alive[r] {
+                    self.process_row(r, true)?;
+                }
+            }
+            batch.clear();
+            if self.queue.is_empty() {
+                // reuse the allocation
+                std::mem::swap(&mut self.queue, &mut batch);
+            }
+        }
+        // final check of every row with the final fixings (no new bounds)
+        for r in 0..self.alive.len() {
+            if self.alive[r] {
+                self.process_row(r, false)?;
+            }
+        }
+        if self.s.remove_isolated {
+            self.remove_isolated();
+        }
+        Ok(())
+    }
+
+    /// Check a row against the current bounds; drop redundant sides; with `reduce`, also turn
+    /// a singleton into a bound and propagate bounds.
+    fn process_row(&mut self, r: usize, reduce: bool) -> Result<(), String> {
+        let (st, en) = (self.rstart[r], self.rstart[r + 1]);
+        let mut cst = 0.0;
+        let mut nfree = 0usize;
+        let mut last = (0usize, 0.0);
+        let mut pa = Act::default();
+        let mut ea = Act::default();
+        for k in st..en {
+            let (j, a) = (self.ridx[k], self.rval[k]);
+            if let Some(v) = self.fixed[j] {
+                cst += a * v;
+                continue;
+            }
+            nfree += 1;
+            last = (j, a);
+            pa.add(a, self.plb[j], self.pub_[j]);
+            ea.add(a, self.lb[j], self.ub[j]);
+        }
+        let lo = self.rlo[r] - cst;
+        let hi = self.rhi[r] - cst;
+        let bscale = |b: f64| if b.is_finite() { b.abs() } else { 0.0 };
+        let scale = 1.0 + bscale(self.rlo[r]).max(bscale(self.rhi[r])).max(cst.abs());
+        let tol = self.s.tol * scale;
+        if self.rlo[r] > self.rhi[r] + tol {
+            return Err(format!(
+                "{}: bounds [{}, {}] cross",
+                self.row_name(r),
+                self.rlo[r],
+                self.rhi[r]
+            ));
+        }
+        if nfree == 0 {
+            if lo > tol || hi < -tol {
+                return Err(format!(
+                    "{}: constant activity {cst} outside [{}, {}]",
+                    self.row_name(r),
+                    self.rlo[r],
+                    self.rhi[r]
+                ));
+            }
+            self.kill(r);
+            return Ok(());
+        }
+        // infeasibility over the propagation bounds
+        let ptol = tol + self.s.tol * pa.mag;
+        if pa.min_inf == 0 && pa.min > hi + ptol {
+            return Err(format!(
+                "{}: minimum activity {} above {}",
+                self.row_name(r),
+                pa.min + cst,
+                self.rhi[r]
+            ));
+        }
+        if pa.max_inf == 0 && pa.max < lo - ptol {
+            return Err(format!(
+                "{}: maximum activity {} below {}",
+                self.row_name(r),
+                pa.max + cst,
+                self.rlo[r]
+            ));
+        }
+        // redundant sides over the explicit bounds
+        let drop_lo = lo > -INF && ea.min_inf == 0 && ea.min >= lo - tol;
+        let drop_hi = hi < INF && ea.max_inf == 0 && ea.max <= hi + tol;
+        let lo_open = lo == -INF || drop_lo;
+        let hi_open = hi == INF || drop_hi;
+        if lo_open && hi_open {
+            self.kill(r);
+            return Ok(());
+        }
+        if drop_lo || drop_hi {
+            self.stats.dropped_sides += 1;
+            if drop_lo {
+                self.rlo[r] = -INF;
+            }
+            if drop_hi {
+                self.rhi[r] = INF;
+            }
+        }
+        if !reduce {
+            return Ok(());
+        }
+        let lo = self.rlo[r] - cst;
+        let hi = self.rhi[r] - cst;
+        if nfree == 1 {
+            let (j, a) = last;
+            let (nl, nu) = if a > 0.0 {
+                (lo / a, hi / a)
+            } else {
+                (hi / a, lo / a)
+            };
+            let nl = if nl.is_nan() { -INF } else { nl };
+            let nu = if nu.is_nan() { INF } else { nu };
+            self.kill(r);
+            self.stats.singleton_rows += 1;
+            return self.set_bounds(j, nl, nu, tol / a.abs());
+        }
+        self.propagate_row(r, st, en, lo, hi, &pa, tol)
+    }
+
+    fn kill(&mut self, r: usize) {
+        if self.alive[r] {
+            self.alive[r] = false;
+            self.stats.removed_rows += 1;
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn propagate_row(
+        &mut self,
+        r: usize,
+        st: usize,
+        en: usize,
+        lo: f64,
+        hi: f64,
+        pa: &Act,
+        tol: f64,
+    ) -> Result<(), String> {
+        let use_hi = hi < INF && pa.min_inf <= 1;
+        let use_lo = lo > -INF && pa.max_inf <= 1;
+        if !use_hi && !use_lo {
+            return Ok(());
+        }
+        // quick exit: no term's range exceeds the slack of either side
+        let slack_hi = if use_hi && pa.min_inf == 0 {
+            hi - pa.min
+        } else if use_hi {
+            -INF
+        } else {
+            INF
+        };
+        let slack_lo = if use_lo && pa.max_inf == 0 {
+            pa.max - lo
+        } else if use_lo {
+            -INF
+        } else {
+            INF
+        };
+        let slack = slack_hi.min(slack_lo);
+        let rtol = tol + self.s.tol * pa.mag;
+        for k in st..en {
+            let (j, a) = (self.ridx[k], self.rval[k]);
+            if self.fixed[j].is_some() {
+                continue;
+            }
+            let (l, u) = (self.plb[j], self.pub_[j]);
+            let (lo_c, hi_c) = term(a, l, u);
+            if hi_c - lo_c <= slack {
+                continue;
+            }
+            let mut amax = INF; // a x_j <= amax
+            let mut amin = -INF; // a x_j >= amin
+            if use_hi {
+                let others = if lo_c == -INF {
+                    (pa.min_inf == 1).then_some(pa.min)
+                } else {
+                    (pa.min_inf == 0).then_some(pa.min - lo_c)
+                };
+                if let Some(o) = others {
+                    amax = hi - o;
+                }
+            }
+            if use_lo {
+                let others = if hi_c == INF {
+                    (pa.max_inf == 1).then_some(pa.max)
+                } else {
+                    (pa.max_inf == 0).then_some(pa.max - hi_c)
+                };
+                if let Some(o) = others {
+                    amin = lo - o;
+                }
+            }
+            let (nl, nu) = if a > 0.0 {
+                (amin / a, amax / a)
+            } else {
+                (amax / a, amin / a)
+            };
+            let xtol = rtol / a.abs();
+            if self.binary[j] {
+                let must0 = nu < 1.0 - xtol.max(self.s.tol);
+                let must1 = nl > xtol.max(self.s.tol);
+                if must0 && must1 {
+                    return Err(format!(
+                        "{}: binary {} can be neither 0 nor 1",
+                        self.row_name(r),
+                        self.var_name(j)
+                    ));
+                }
+                if must0 || must1 {
+                    self.fix(j, if must0 { 0.0 } else { 1.0 });
+                }
+                continue;
+            }
+            let margin = |b: f64| xtol + self.s.bound_margin * (1.0 + b.abs());
+            let range = u - l;
+            let thr = |b: f64| {
+                if range.is_finite() {
+                    self.s.min_tightening * range
+                } else {
+                    self.s.min_tightening * (1.0 + b.abs())
+                }
+            };
+            let mut changed = false;
+            let mut newl = l;
+            let mut newu = u;
+            if nl.is_finite() {
+                let c = nl - margin(nl);
+                if c > l + thr(l) || (l == -INF && c > -INF) {
+                    newl = c;
+                    changed = true;
+                }
+            }
+            if nu.is_finite() {
+                let c = nu + margin(nu);
+                if c < u - thr(u) || (u == INF && c < INF) {
+                    newu = c;
+                    changed = true;
+                }
+            }
+            if !changed {
+                continue;
+            }
+            if newl > newu {
+                return Err(format!(
+                    "{}: {} has implied bounds [{nl}, {nu}]",
+                    self.row_name(r),
+                    self.var_name(j)
+                ));
+            }
+            self.plb[j] = newl;
+            self.pub_[j] = newu;
+            self.stats.tightened_bounds += 1;
+            if self.s.write_implied_bounds {
+                self.lb[j] = self.lb[j].max(newl);
+                self.ub[j] = self.ub[j].min(newu);
+            }
+            self.touch(j);
+        }
+        Ok(())
+    }
+
+    /// Objective gradient part of a free variable from the fixed ones: `q_j + sum P_jk v_k`;
+    /// `None` when `j` has an off-diagonal `P` entry to a free variable.
+    fn separable_q(&self, j: usize) -> Option<f64> {
+        let mut q = self.p.q[j];
+        for &(k, v) in &self.qnbr[self.qstart[j]..self.qstart[j + 1]] {
+            match self.fixed[k] {
+                Some(x) => q += v * x,
+                None => return None,
+            }
+        }
+        Some(q)
+    }
+
+    /// Dual fixing over the live rows; returns the number of fixings.
+    fn dual_fix(&mut self) -> usize {
+        let mut count = 0;
+        for j in 0..self.n {
+            if self.fixed[j].is_some() {
+                continue;
+            }
+            let Some(q) = self.separable_q(j) else {
+                continue;
+            };
+            let (mut down, mut up) = (false, false);
+            for k in self.cstart[j]..self.cstart[j + 1] {
+                let r = self.crow[k];
+                if !self.alive[r] {
+                    continue;
+                }
+                let a = self.coef(r, j);
+                let (has_lo, has_hi) = (self.rlo[r] > -INF, self.rhi[r] < INF);
+                if (a > 0.0 && has_hi) || (a < 0.0 && has_lo) {
+                    up = true;
+                }
+                if (a > 0.0 && has_lo) || (a < 0.0 && has_hi) {
+                    down = true;
+                }
+                if up && down {
+                    break;
+                }
+            }
+            if up && down {
+                continue;
+            }
+            let d = self.diag[j];
+            if d < 0.0 {
+                continue;
+            }
+            let (l, u) = (self.lb[j], self.ub[j]);
+            let v = if self.binary[j] {
+                let f1 = 0.5 * d + q;
+                if !down && f1 >= 0.0 {
+                    Some(0.0)
+                } else if !up && f1 <= 0.0 {
+                    Some(1.0)
+                } else {
+                    None
+                }
+            } else if !down && l > -INF && d * l + q >= 0.0 {
+                Some(l)
+            } else if !up && u < INF && d * u + q <= 0.0 {
+                Some(u)
+            } else {
+                None
+            };
+            if let Some(v) = v {
+                self.fix(j, v);
+                self.stats.dual_fixed += 1;
+                count += 1;
+            }
+        }
+        count
+    }
+
+    /// The merged coefficient of `j` in row `r` (rows are sorted by index).
+    fn coef(&self, r: usize, j: usize) -> f64 {
+        let (st, en) = (self.rstart[r], self.rstart[r + 1]);
+        match self.ridx[st..en].binary_search(&j) {
+            Ok(k) => self.rval[st + k],
+            Err(_) => 0.0,
+        }
+    }
+
+    /// Remove free variables in no live row and without off-diagonal `P` entries to free
+    /// variables, at their separable optimum.
+    fn remove_isolated(&mut self) {
+        for j in 0..self.n {
+            if self.fixed[j].is_some() {
+                continue;
+            }
+            let in_row = self.crow[self.cstart[j]..self.cstart[j + 1]]
+                .iter()
+                .any(|&r| self.alive[r]);
+            if in_row {
+                continue;
+            }
+            let Some(q) = self.separable_q(j) else {
+                continue;
+            };
+            let d = self.diag[j];
+            let (l, u) = (self.lb[j], self.ub[j]);
+            let v = if self.binary[j] {
+                Some(if 0.5 * d + q < 0.0 { 1.0 } else { 0.0 })
+            } else if d > 0.0 {
+                Some((-q / d).clamp(l, u))
+            } else if d == 0.0 {
+                if q > 0.0 {
+                    l.is_finite().then_some(l)
+                } else if q < 0.0 {
+                    u.is_finite().then_some(u)
+                } else {
+                    Some(0.0f64.clamp(l, u))
+                }
+            } else {
+                None
+            };
+            if let Some(v) = v {
+                self.fix(j, v);
+                self.stats.removed_isolated += 1;
+            }
+        }
+        // fixing isolated variables touches no live row
+        self.queue.clear();
+    }
+
+    /// The free part of row `r`: its first free coefficient and a hash of the support and
+    /// the coefficients divided by the first one.
+    fn row_pattern(&self, r: usize) -> (f64, u64) {
+        let mut first = 0.0;
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for k in self.rstart[r]..self.rstart[r + 1] {
+            let (j, a) = (self.ridx[k], self.rval[k]);
+            if self.fixed[j].is_some() {
+                continue;
+            }
+            if first == 0.0 {
+                first = a;
+            }
+            for w in [j as u64, (a / first).to_bits()] {
+                h = (h ^ w).wrapping_mul(0x0000_0100_0000_01b3);
+                h ^= h >> 29;
+            }
+        }
+        (first, h)
+    }
+
+    /// Rows `r` and `r0` have the same free support and coefficients proportional with the
+    /// factors `f` and `f0` (their first free coefficients).
+    fn same_pattern(&self, r0: usize, f0: f64, r: usize, f: f64) -> bool {
+        let free = |r: usize| {
+            (self.rstart[r]..self.rstart[r + 1]).filter(|&k| self.fixed[self.ridx[k]].is_none())
+        };
+        let mut a = free(r0);
+        let mut b = free(r);
+        loop {
+            match (a.next(), b.next()) {
+                (None, None) => return true,
+                (Some(x), Some(y)) => {
+                    if self.ridx[x] != self.ridx[y]
+                        || (self.rval[x] / f0).to_bits() != (self.rval[y] / f).to_bits()
+                    {
+                        return false;
+                    }
+                }
+                _ => return false,
+            }
+        }
+    }
+
+    /// Merge live rows with the same free support and proportional coefficients into the
+    /// first of them (with the intersected bounds).
+    fn merge_duplicates(&mut self) -> Result<(), String> {
+        let m = self.alive.len();
+        let mut pats: Vec<(u64, usize, f64)> = Vec::with_capacity(m);
+        for r in 0..m {
+            if self.alive[r] {
+                let (f, h) = self.row_pattern(r);
+                if f != 0.0 {
+                    pats.push((h, r, f));
+                }
+            }
+        }
+        pats.sort_unstable_by(|x, y| x.0.cmp(&y.0).then(x.1.cmp(&y.1)));
+        let mut g = 0;
+        while g < pats.len() {
+            let mut e = g + 1;
+            while e < pats.len() && pats[e].0 == pats[g].0 {
+                e += 1;
+            }
+            for i in g + 1..e {
+                let (_, r, f) = pats[i];
+                for i0 in g..i {
+                    let (_, r0, f0) = pats[i0];
+                    if self.alive[r0] && self.same_pattern(r0, f0, r, f) {
+                        self.merge_rows(r0, f0, r, f)?;
+                        break;
+                    }
+                }
+            }
+            g = e;
+        }
+        Ok(())
+    }
+
+    /// Merge row `r` (free part `f / f0` times that of `r0`) into `r0`.
+    fn merge_rows(&mut self, r0: usize, f0: f64, r: usize, f: f64) -> Result<(), String> {
+        let cst0 = self.row_constant(r0);
+        let cst = self.row_constant(r);
+        let t = f / f0;
+        let (lo, hi) = (self.rlo[r] - cst, self.rhi[r] - cst);
+        // the free activity y0 of r0 satisfies lo <= t y0 <= hi
+        let (l0, h0) = if t > 0.0 {
+            (lo / t, hi / t)
+        } else {
+            (hi / t, lo / t)
+        };
+        let nl = (self.rlo[r0] - cst0).max(l0);
+        let nh = (self.rhi[r0] - cst0).min(h0);
+        let scale = 1.0 + finite_max(nl, nh);
+        if nl > nh + self.s.tol * scale {
+            return Err(format!(
+                "{} and {} are contradicting multiples",
+                self.row_name(r0),
+                self.row_name(r)
+            ));
+        }
+        let (nl, nh) = if nl > nh {
+            let mid = 0.5 * (nl + nh);
+            (mid, mid)
+        } else {
+            (nl, nh)
+        };
+        self.rlo[r0] = nl + cst0;
+        self.rhi[r0] = nh + cst0;
+        self.kill(r);
+        if !self.inq[r0] {
+            self.inq[r0] = true;
+            self.queue.push(r0);
+        }
+        self.stats.duplicate_rows += 1;
+        Ok(())
+    }
+
+    fn row_constant(&self, r: usize) -> f64 {
+        let mut cst = 0.0;
+        for k in self.rstart[r]..self.rstart[r + 1] {
+            if let Some(v) = self.fixed[self.ridx[k]] {
+                cst += self.rval[k] * v;
+            }
+        }
+        cst
+    }
+
+    fn build(self) -> Presolved {
+        let p = self.p;
+        let n = self.n;
+        let mut kept = Vec::new();
+        let mut new_index = vec![usize::MAX; n];
+        for j in 0..n {
+            if self.fixed[j].is_none() {
+                new_index[j] = kept.len();
+                kept.push(j);
+            }
+        }
+        let mut out = Miqp::new(p.name.clone());
+        out.vars = kept
+            .iter()
+            .map(|&j| Variable {
+                name: p.vars[j].name.clone(),
+                lb: self.lb[j],
+                ub: self.ub[j],
+                binary: self.binary[j],
+            })
+            .collect();
+        out.q = kept.iter().map(|&j| p.q[j]).collect();
+        let mut c = p.c;
+        for j in 0..n {
+            if let Some(v) = self.fixed[j] {
+                c += p.q[j] * v;
+            }
+        }
+        let mut quad = Vec::with_capacity(p.quad.len());
+        for (&(i, j), &v) in &p.quad {
+            if v == 0.0 {
+                continue;
+            }
+            match (self.fixed[i], self.fixed[j]) {
+                (Some(a), Some(b)) => {
+                    c += if i == j { 0.5 * v * a * a } else { v * a * b };
+                }
+                (Some(a), None) => out.q[new_index[j]] += v * a,
+                (None, Some(b)) => out.q[new_index[i]] += v * b,
+                // new indices are increasing: the keys stay sorted and distinct
+                (None, None) => quad.push(((new_index[i], new_index[j]), v)),
+            }
+        }
+        out.quad = quad.into_iter().collect::<BTreeMap<_, _>>();
+        out.c = c;
+        let mut row_kept = Vec::new();
+        for r in 0..self.alive.len() {
+            if !self.alive[r] {
+                continue;
+            }
+            let mut cst = 0.0;
+            let mut coeffs = Vec::with_capacity(self.rstart[r + 1] - self.rstart[r]);
+            for k in self.rstart[r]..self.rstart[r + 1] {
+                let (j, a) = (self.ridx[k], self.rval[k]);
+                match self.fixed[j] {
+                    Some(v) => cst += a * v,
+                    None => coeffs.push((new_index[j], a)),
+                }
+            }
+            out.rows.push(Row {
+                name: p.rows[r].name.clone(),
+                coeffs,
+                lo: self.rlo[r] - cst,
+                hi: self.rhi[r] - cst,
+            });
+            row_kept.push(r);
+        }
+        Presolved {
+            problem: out,
+            kept,
+            value: self.fixed,
+            row_kept,
+            stats: self.stats,
+            orig_binary: self.binary,
+        }
+    }
+}
+
+/// The larger magnitude of the finite ones of `a`, `b` (0 if none).
+fn finite_max(a: f64, b: f64) -> f64 {
+    let f = |v: f64| if v.is_finite() { v.abs() } else { 0.0 };
+    f(a).max(f(b))
+}

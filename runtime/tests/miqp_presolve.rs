@@ -1,0 +1,879 @@
+//! MIQP presolve: unit cases for each reduction, random small MIQPs against brute force
+//! (original vs reduced + postsolve: same status, same optimum, postsolved points feasible,
+//! objective identity), and the UAV hybrid MPC problem (a real reduction).
+#![allow(non_snake_case, clippy::needless_range_loop)]
+
+use nalgebra::DMatrix;
+use rand::rngs::SmallRng;
+use rand::{Rng, SeedableRng};
+use runtime::miqp::presolve::{presolve, PresolveOutcome, PresolveSettings, Presolved};
+use runtime::miqp::Miqp;
+use runtime::qp::{ActiveSetSolver, ClarabelQp, DenseQp, QpSolver, QpStatus};
+
+const INF: f64 = f64::INFINITY;
+
+fn randn(rng: &mut SmallRng) -> f64 {
+    let u1: f64 = rng.random::<f64>().max(1e-300);
+    let u2: f64 = rng.random::<f64>();
+    (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+}
+
+fn reduced(p: &Miqp, s: &PresolveSettings) -> Presolved {
+    match presolve(p, s).expect("valid problem") {
+        PresolveOutcome::Reduced(r) => r,
+        PresolveOutcome::Infeasible { reason } => panic!("unexpected infeasible: {reason}"),
+    }
+}
+
+/// Objective identity and postsolve/reduce round trip at a point.
+fn check_identity(p: &Miqp, pre: &Presolved, xr: &[f64], label: &str) {
+    let x = pre.postsolve(xr);
+    assert_eq!(x.len(), p.n());
+    let a = p.objective(&x);
+    let b = pre.problem.objective(xr);
+    assert!(
+        (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1.0),
+        "{label}: objective {a} original vs {b} reduced"
+    );
+    assert_eq!(pre.reduce(&x), xr.to_vec(), "{label}: reduce(postsolve)");
+}
+
+/// Largest violation of the rows and bounds (not integrality), relative to `1 + |bound|`.
+fn rel_violation(p: &Miqp, x: &[f64]) -> f64 {
+    let mut worst: f64 = 0.0;
+    let (lb, ub) = p.var_bounds();
+    for j in 0..p.n() {
+        worst = worst
+            .max((lb[j] - x[j]) / (1.0 + lb[j].abs()))
+            .max((x[j] - ub[j]) / (1.0 + ub[j].abs()));
+    }
+    for row in &p.rows {
+        let ax: f64 = row.coeffs.iter().map(|&(j, v)| v * x[j]).sum();
+        worst = worst
+            .max((row.lo - ax) / (1.0 + row.lo.abs()))
+            .max((ax - row.hi) / (1.0 + row.hi.abs()));
+    }
+    worst
+}
+
+// ---------------------------------------------------------------------------------------------
+// unit cases
+
+#[test]
+fn propagation_fixes_a_binary() {
+    // x in [0, 2], x + 10 d <= 5: d = 1 would need x <= -5. The cost pulls d toward 1.
+    let mut p = Miqp::new("prop");
+    let x = p.add_var("x", 0.0, 2.0);
+    let d = p.add_binary("d");
+    let e = p.add_binary("e");
+    p.add_row("bigm", vec![(x, 1.0), (d, 10.0)], -INF, 5.0);
+    // e is coupled to x by a row that stays: x - 3 e >= -2.5
+    p.add_row("link", vec![(x, 1.0), (e, -3.0)], -2.5, INF);
+    p.q[d] = -5.0;
+    p.q[e] = -1.0;
+    p.add_quadratic(x, x, 1.0);
+    p.q[x] = -1.0;
+    let s = PresolveSettings {
+        dual_fixing: false,
+        remove_isolated: false,
+        ..Default::default()
+    };
+    let pre = reduced(&p, &s);
+    assert_eq!(pre.value[d], Some(0.0), "{:?}", pre.stats);
+    assert_eq!(pre.value[x], None);
+    assert_eq!(pre.value[e], None);
+    assert_eq!(pre.stats.fixed_binaries, 1);
+    assert_eq!(pre.kept, vec![x, e]);
+    assert_eq!(pre.problem.binaries(), vec![1]);
+    // the big-M row is now x <= 5: redundant over x in [0, 2]
+    assert_eq!(pre.row_kept, vec![1]);
+    check_identity(&p, &pre, &[1.5, 1.0], "prop");
+    check_identity(&p, &pre, &[0.3, 0.0], "prop");
+    // hint mapping: [d, e] -> [e]; disagreeing with the fixing -> None
+    assert_eq!(pre.reduce_hint(&[0.0, 1.0]), Some(vec![1.0]));
+    assert_eq!(pre.reduce_hint(&[1.0, 1.0]), None);
+    assert_eq!(pre.reduce_hint(&[0.0]), None);
+}
+
+#[test]
+fn redundant_big_m_row_is_removed() {
+    // x in [-1, 1]: x - 10 d <= 3 holds for every d; x - 10 d <= 0.5 does not.
+    let mut p = Miqp::new("redundant");
+    let x = p.add_var("x", -1.0, 1.0);
+    let d = p.add_binary("d");
+    p.add_row("loose", vec![(x, 1.0), (d, -10.0)], -INF, 3.0);
+    p.add_row("tight", vec![(x, 1.0), (d, -10.0)], -INF, 0.5);
+    // a two-sided row whose lower side is redundant: -100 <= x + d <= 1.5
+    p.add_row("two", vec![(x, 1.0), (d, 1.0)], -100.0, 1.5);
+    p.add_quadratic(x, x, 1.0);
+    p.add_quadratic(x, d, 0.5);
+    p.q[x] = -2.0;
+    p.q[d] = 0.3;
+    let pre = reduced(&p, &PresolveSettings::default());
+    assert_eq!(pre.row_kept, vec![1, 2], "{:?}", pre.stats);
+    assert_eq!(pre.problem.rows[1].lo, -INF);
+    assert_eq!(pre.problem.rows[1].hi, 1.5);
+    assert_eq!(pre.stats.dropped_sides, 1);
+    assert_eq!(pre.problem.n(), 2);
+    check_identity(&p, &pre, &[0.5, 1.0], "redundant");
+}
+
+#[test]
+fn isolated_variables_removed_at_their_optimum() {
+    let mut p = Miqp::new("isolated");
+    let a = p.add_binary("a"); // q = -1: best at 1
+    let b = p.add_binary("b"); // 1/2 4 b^2 - 1 b: f(1) = 1 > 0: best at 0
+    let y = p.add_var("y", -1.0, 3.0); // 1/2 2 y^2 - 8 y: argmin 4, clipped to 3
+    let z = p.add_var("z", -INF, INF); // 1/2 z^2 + 2 z: argmin -2
+    let w = p.add_var("w", 0.0, INF); // linear cost 1, bounded below: at 0
+    let x = p.add_var("x", -5.0, 5.0); // coupled to c by P: kept
+    let c = p.add_binary("c");
+    p.q[a] = -1.0;
+    p.add_quadratic(b, b, 4.0);
+    p.q[b] = -1.0;
+    p.add_quadratic(y, y, 2.0);
+    p.q[y] = -8.0;
+    p.add_quadratic(z, z, 1.0);
+    p.q[z] = 2.0;
+    p.q[w] = 1.0;
+    p.add_quadratic(x, x, 1.0);
+    p.add_quadratic(x, c, 1.0);
+    p.q[c] = -0.5;
+    p.c = 0.25;
+    let s = PresolveSettings {
+        dual_fixing: false,
+        ..Default::default()
+    };
+    let pre = reduced(&p, &s);
+    assert_eq!(pre.value[a], Some(1.0));
+    assert_eq!(pre.value[b], Some(0.0));
+    assert_eq!(pre.value[y], Some(3.0));
+    assert_eq!(pre.value[z], Some(-2.0));
+    assert_eq!(pre.value[w], Some(0.0));
+    assert_eq!(pre.kept, vec![x, c]);
+    assert_eq!(pre.stats.removed_isolated, 5);
+    check_identity(&p, &pre, &[0.7, 1.0], "isolated");
+    // the objective constant absorbed the removed terms: -1 + 0 + (9 - 24) + (2 - 4) + 0
+    assert!((pre.problem.c - (0.25 - 1.0 - 15.0 - 2.0)).abs() < 1e-12);
+}
+
+#[test]
+fn unbounded_direction_is_kept() {
+    let mut p = Miqp::new("unbounded");
+    let x = p.add_var("x", -INF, INF);
+    let y = p.add_var("y", -INF, 4.0);
+    p.q[x] = 1.0; // no quadratic cost, no row: unbounded below
+    p.q[y] = 2.0; // bounded above only, cost pulls down: unbounded
+    let pre = reduced(&p, &PresolveSettings::default());
+    assert_eq!(pre.kept, vec![x, y]);
+    assert_eq!(pre.problem.var_bounds(), (vec![-INF, -INF], vec![INF, 4.0]));
+}
+
+#[test]
+fn infeasibility_is_detected() {
+    // continuous row out of reach
+    let mut p = Miqp::new("inf1");
+    let x = p.add_var("x", 0.0, 1.0);
+    let y = p.add_var("y", 0.0, 1.0);
+    p.add_row("r", vec![(x, 1.0), (y, 1.0)], 3.0, INF);
+    assert!(matches!(
+        presolve(&p, &PresolveSettings::default()).unwrap(),
+        PresolveOutcome::Infeasible { .. }
+    ));
+    // binaries: d1 + d2 >= 1, d1 - d2 = 0 via propagation chain with d2 <= 0 forced
+    let mut p = Miqp::new("inf2");
+    let d1 = p.add_binary("d1");
+    let d2 = p.add_binary("d2");
+    let x = p.add_var("x", 0.0, 1.0);
+    p.add_row("or", vec![(d1, 1.0), (d2, 1.0)], 1.0, INF);
+    p.add_row("eq", vec![(d1, 1.0), (d2, -1.0)], 0.0, 0.0);
+    p.add_row("off", vec![(x, 1.0), (d2, 5.0)], -INF, 2.0);
+    match presolve(&p, &PresolveSettings::default()).unwrap() {
+        PresolveOutcome::Infeasible { reason } => assert!(!reason.is_empty()),
+        PresolveOutcome::Reduced(r) => panic!("not detected: {:?}", r.stats),
+    }
+    // a binary whose bounds exclude 0 and 1
+    let mut p = Miqp::new("inf3");
+    let d = p.add_binary("d");
+    p.vars[d].lb = 0.2;
+    p.vars[d].ub = 0.8;
+    assert!(matches!(
+        presolve(&p, &PresolveSettings::default()).unwrap(),
+        PresolveOutcome::Infeasible { .. }
+    ));
+    // an empty row violated by constants after fixing
+    let mut p = Miqp::new("inf4");
+    let x = p.add_var("x", 2.0, 2.0);
+    p.add_row("r", vec![(x, 1.0), (x, 1.0)], -INF, 3.0);
+    assert!(matches!(
+        presolve(&p, &PresolveSettings::default()).unwrap(),
+        PresolveOutcome::Infeasible { .. }
+    ));
+    // the same row with bound 4 is fine (repeated indices are summed: 2 x = 4)
+    p.rows[0].hi = 4.0;
+    let pre = reduced(&p, &PresolveSettings::default());
+    assert_eq!(pre.problem.n(), 0);
+    assert_eq!(pre.problem.m(), 0);
+    assert_eq!(pre.postsolve(&[]), vec![2.0]);
+}
+
+#[test]
+fn singleton_and_duplicate_rows() {
+    let mut p = Miqp::new("single");
+    let x = p.add_var("x", -10.0, 10.0);
+    let y = p.add_var("y", -10.0, 10.0);
+    let d = p.add_binary("d");
+    p.add_row("s1", vec![(x, 2.0)], -3.0, 4.0); // x in [-1.5, 2]
+    p.add_row("s2", vec![(d, -4.0)], -INF, -1.0); // d >= 1/4: d = 1
+    p.add_row("r", vec![(x, 1.0), (y, 1.0), (d, 1.0)], -INF, 5.0);
+    p.add_row("r2", vec![(x, -2.0), (y, -2.0)], -6.0, INF); // -2 (x + y) >= -6: x + y <= 3
+    p.add_row("r3", vec![(x, 3.0), (y, 3.0), (d, 3.0)], -9.0, INF); // x + y >= -4
+    p.add_quadratic(x, y, 0.5);
+    p.add_quadratic(x, x, 1.0);
+    p.add_quadratic(y, y, 1.0);
+    let pre = reduced(&p, &PresolveSettings::default());
+    assert_eq!(pre.value[d], Some(1.0));
+    assert_eq!(pre.problem.var_bounds().0[0], -1.5);
+    assert_eq!(pre.problem.var_bounds().1[0], 2.0);
+    // r, r2, r3 have the free part x + y (times 1, -2, 3): one row remains, -4 <= x + y <= 3
+    assert_eq!(pre.problem.m(), 1, "{:?}", pre.problem.rows);
+    let row = &pre.problem.rows[0];
+    let f = row.coeffs[0].1;
+    assert_eq!(row.coeffs.len(), 2);
+    let (lo, hi) = if f > 0.0 {
+        (row.lo / f, row.hi / f)
+    } else {
+        (row.hi / f, row.lo / f)
+    };
+    assert!(
+        (lo + 4.0).abs() < 1e-12 && (hi - 3.0).abs() < 1e-12,
+        "{row:?}"
+    );
+    assert_eq!(pre.stats.duplicate_rows, 2);
+    assert_eq!(pre.stats.singleton_rows, 2);
+    check_identity(&p, &pre, &[1.0, 1.0], "single");
+}
+
+#[test]
+fn dual_fixing() {
+    // d appears only in x - 5 d <= 1 (raising d only relaxes it) and costs -1: d = 1.
+    // e appears only in x + 5 e <= 4 (lowering e only relaxes it) and costs +1: e = 0.
+    // f (cost -1) is held down by the row x + f <= 3: not fixed.
+    let mut p = Miqp::new("dual");
+    let x = p.add_var("x", -10.0, 10.0);
+    let d = p.add_binary("d");
+    let e = p.add_binary("e");
+    let f = p.add_binary("f");
+    p.add_row("r", vec![(x, 1.0), (d, -5.0)], -INF, 1.0);
+    p.add_row("r2", vec![(x, 1.0), (e, 5.0)], -INF, 4.0);
+    p.add_row("r3", vec![(x, 1.0), (f, 1.0)], -INF, 3.0);
+    p.add_quadratic(x, x, 1.0);
+    p.q[x] = -3.0;
+    p.q[d] = -1.0;
+    p.q[e] = 1.0;
+    p.q[f] = -1.0;
+    let s = PresolveSettings {
+        remove_isolated: false,
+        ..Default::default()
+    };
+    let pre = reduced(&p, &s);
+    assert_eq!(pre.value[d], Some(1.0));
+    assert_eq!(pre.value[e], Some(0.0));
+    assert_eq!(pre.value[f], None);
+    assert_eq!(pre.stats.dual_fixed, 2);
+    let no = PresolveSettings {
+        dual_fixing: false,
+        remove_isolated: false,
+        ..Default::default()
+    };
+    assert_eq!(reduced(&p, &no).problem.binaries().len(), 3);
+}
+
+#[test]
+fn bad_input_and_settings() {
+    let mut p = Miqp::new("bad");
+    let x = p.add_var("x", 0.0, 1.0);
+    p.add_row("r", vec![(x, 1.0), (7, 1.0)], 0.0, 1.0);
+    assert!(presolve(&p, &PresolveSettings::default()).is_err());
+    p.rows.clear();
+    p.q[0] = f64::NAN;
+    assert!(presolve(&p, &PresolveSettings::default()).is_err());
+    p.q[0] = 0.0;
+    let s = PresolveSettings {
+        tol: f64::NAN,
+        ..Default::default()
+    };
+    assert!(presolve(&p, &s).is_err());
+    // postsolve and reduce never panic on a wrong length
+    let pre = reduced(&p, &PresolveSettings::default());
+    let _ = pre.postsolve(&[]);
+    let _ = pre.reduce(&[]);
+}
+
+// ---------------------------------------------------------------------------------------------
+// random MIQPs against brute force
+
+/// A random MIQP (the generator of tests/miqp_bruteforce.rs: big-M rows, cardinality and logic
+/// rows, dense rows) plus what presolve looks for: fixed variables, fixed binaries, isolated
+/// variables, singleton rows, repeated indices, duplicate rows, two-sided rows, equalities.
+fn random_miqp(rng: &mut SmallRng, nc: usize, nb: usize, tight: bool) -> Miqp {
+    let mut p = Miqp::new("random");
+    let mut cont = Vec::new();
+    for i in 0..nc {
+        let (l, u) = if rng.random_bool(0.2) {
+            (-INF, INF)
+        } else {
+            (-5.0, 5.0)
+        };
+        cont.push(p.add_var(format!("x{i}"), l, u));
+    }
+    let mut bins = Vec::new();
+    for k in 0..nb {
+        bins.push(p.add_binary(format!("d{k}")));
+    }
+    let n = nc + nb;
+    let costed: Vec<bool> = (0..nb).map(|_| rng.random_bool(0.5)).collect();
+    let G = DMatrix::from_fn(n, n, |_, _| randn(rng));
+    let mut Q = &G * G.transpose() * 0.5;
+    for k in 0..nb {
+        if !costed[k] {
+            let j = nc + k;
+            for i in 0..n {
+                Q[(i, j)] = 0.0;
+                Q[(j, i)] = 0.0;
+            }
+        }
+    }
+    for i in 0..nc {
+        Q[(i, i)] += 0.1;
+    }
+    let all: Vec<usize> = (0..n).collect();
+    p.add_quadratic_block(&all, &Q);
+    for j in 0..n {
+        p.q[j] = 2.0 * randn(rng);
+    }
+    p.c = randn(rng);
+    let M = 20.0;
+    if nc > 0 {
+        for k in 0..nb {
+            let i = cont[rng.random_range(0..nc)];
+            let off = 3.0 * randn(rng);
+            if rng.random_bool(0.5) {
+                p.add_row(
+                    format!("bigm_up{k}"),
+                    vec![(i, 1.0), (bins[k], M)],
+                    -INF,
+                    off + M,
+                );
+            } else {
+                p.add_row(
+                    format!("bigm_lo{k}"),
+                    vec![(i, 1.0), (bins[k], -M)],
+                    off - M,
+                    INF,
+                );
+            }
+        }
+    }
+    if nb > 1 && rng.random_bool(0.7) {
+        let lo = rng.random_range(0..=nb / 2) as f64;
+        let hi = lo + rng.random_range(0..=nb / 2) as f64;
+        p.add_row("card", bins.iter().map(|&j| (j, 1.0)).collect(), lo, hi);
+    }
+    for r in 0..nb / 3 {
+        let a = bins[rng.random_range(0..nb)];
+        let b = bins[rng.random_range(0..nb)];
+        if a != b {
+            if rng.random_bool(0.5) {
+                p.add_row(format!("excl{r}"), vec![(a, 1.0), (b, 1.0)], -INF, 1.0);
+            } else {
+                p.add_row(format!("impl{r}"), vec![(a, 1.0), (b, -1.0)], 0.0, INF);
+            }
+        }
+    }
+    if tight && nb >= 2 && rng.random_bool(0.5) {
+        let len = rng.random_range(2..=nb.min(4));
+        let start = rng.random_range(0..=nb - len);
+        for t in 0..len - 1 {
+            let (a, b) = (bins[start + t], bins[start + t + 1]);
+            p.add_row(format!("chain{t}"), vec![(a, 1.0), (b, -1.0)], 0.0, 0.0);
+        }
+        let sum: Vec<(usize, f64)> = (0..len).map(|t| (bins[start + t], 1.0)).collect();
+        p.add_row("chain_sum", sum, 1.0, 1.0);
+    }
+    let x0: Vec<f64> = (0..n)
+        .map(|j| {
+            if j >= nc {
+                rng.random_range(0..2) as f64
+            } else {
+                2.0 * randn(rng)
+            }
+        })
+        .collect();
+    let nr = rng.random_range(0..=3);
+    for r in 0..nr {
+        let mut a: Vec<(usize, f64)> = Vec::new();
+        for j in 0..n {
+            if rng.random_bool(0.6) {
+                a.push((j, randn(rng)));
+            }
+        }
+        if a.is_empty() {
+            continue;
+        }
+        let ax: f64 = a.iter().map(|&(j, v)| v * x0[j]).sum();
+        let w = if tight {
+            -0.5 - rng.random::<f64>() * 3.0
+        } else {
+            rng.random::<f64>() * 2.0
+        };
+        p.add_row(format!("dense{r}"), a, -INF, ax + w);
+    }
+    // --- presolve targets
+    // a continuous variable fixed by its bounds, coupled by P and rows
+    if rng.random_bool(0.5) {
+        let v = randn(rng);
+        let f = p.add_var("fixed", v, v);
+        if nc > 0 {
+            let i = cont[rng.random_range(0..nc)];
+            p.add_quadratic(f, i, 0.2 * rng.random::<f64>());
+            if nb > 0 {
+                let k = bins[rng.random_range(0..nb)];
+                p.add_row("with_fixed", vec![(i, 1.0), (f, 1.0), (k, -M)], -INF, 2.0);
+            }
+        }
+        p.add_quadratic(f, f, 1.0);
+        p.q[f] = randn(rng);
+    }
+    // a binary fixed by its bounds
+    if nb > 2 && rng.random_bool(0.3) {
+        let k = bins[rng.random_range(0..nb)];
+        if rng.random_bool(0.5) {
+            p.vars[k].lb = 1.0;
+        } else {
+            p.vars[k].ub = 0.0;
+        }
+    }
+    // isolated binaries and continuous variables
+    for t in 0..rng.random_range(0..=2) {
+        let b = p.add_binary(format!("iso_b{t}"));
+        p.q[b] = randn(rng);
+        if rng.random_bool(0.5) {
+            p.add_quadratic(b, b, rng.random::<f64>() * 2.0);
+        }
+    }
+    for t in 0..rng.random_range(0..=2) {
+        let (l, u) = match rng.random_range(0..3) {
+            0 => (-INF, INF),
+            1 => (-1.0, 1.0),
+            _ => (0.0, INF),
+        };
+        let y = p.add_var(format!("iso_x{t}"), l, u);
+        p.q[y] = 2.0 * randn(rng);
+        p.add_quadratic(y, y, 0.1 + rng.random::<f64>());
+    }
+    // singleton rows
+    if nc > 0 {
+        for t in 0..rng.random_range(0..=2) {
+            let i = cont[rng.random_range(0..nc)];
+            let a = randn(rng);
+            let b = 3.0 * randn(rng);
+            let (lo, hi) = if rng.random_bool(0.5) {
+                (-INF, b)
+            } else {
+                (b - 4.0, b)
+            };
+            p.add_row(format!("single{t}"), vec![(i, a)], lo, hi);
+        }
+    }
+    // repeated indices: split the first coefficient of a row
+    if p.m() > 0 && rng.random_bool(0.5) {
+        let r = rng.random_range(0..p.m());
+        if let Some(&(j, v)) = p.rows[r].coeffs.first() {
+            p.rows[r].coeffs[0].1 = 0.25 * v;
+            p.rows[r].coeffs.push((j, 0.75 * v));
+        }
+    }
+    // a scaled duplicate of a row
+    if p.m() > 0 && rng.random_bool(0.5) {
+        let r = rng.random_range(0..p.m());
+        let t = if rng.random_bool(0.5) { 2.0 } else { -0.5 };
+        let row = p.rows[r].clone();
+        let coeffs = row.coeffs.iter().map(|&(j, v)| (j, t * v)).collect();
+        let shift = rng.random::<f64>();
+        let (lo, hi) = if t > 0.0 {
+            (t * row.lo + shift, t * row.hi - shift)
+        } else {
+            (t * row.hi, t * row.lo)
+        };
+        p.add_row("dup", coeffs, lo, hi);
+    }
+    // an equality: y = 3 d, y costed
+    if nb > 0 && rng.random_bool(0.4) {
+        let k = bins[rng.random_range(0..nb)];
+        let y = p.add_var("eq_y", -10.0, 10.0);
+        p.add_row("eq", vec![(y, 1.0), (k, -3.0)], 0.0, 0.0);
+        p.add_quadratic(y, y, 0.5);
+        p.q[y] = randn(rng);
+        if nc > 0 {
+            let i = cont[rng.random_range(0..nc)];
+            p.add_row(
+                "eq_two",
+                vec![(i, 1.0), (y, 1.0)],
+                -6.0 - 4.0 * rng.random::<f64>(),
+                6.0,
+            );
+        }
+    }
+    p
+}
+
+/// Enumerate every binary assignment of `p`: the best objective and point (None if all are
+/// infeasible), and every feasible assignment's QP optimum passed to `each`.
+fn brute_force(p: &Miqp, mut each: impl FnMut(&[f64])) -> Option<(f64, Vec<f64>)> {
+    let bins = p.binaries();
+    if p.n() == 0 {
+        let ok = p
+            .rows
+            .iter()
+            .all(|r| r.lo <= 1e-9 * (1.0 + r.lo.abs()) && r.hi >= -1e-9 * (1.0 + r.hi.abs()));
+        if ok {
+            each(&[]);
+        }
+        return ok.then(|| (p.c, Vec::new()));
+    }
+    let mut qp: DenseQp = p.dense_relaxation();
+    for &j in &bins {
+        if qp.H[(j, j)] == 0.0 {
+            qp.H[(j, j)] = 1.0;
+            qp.f[j] -= 0.5;
+        }
+    }
+    let mut ours = ActiveSetSolver::default();
+    let mut best: Option<(f64, Vec<f64>)> = None;
+    let (lb0, ub0) = (qp.lb.clone(), qp.ub.clone());
+    for mask in 0u64..(1u64 << bins.len()) {
+        let mut possible = true;
+        for (k, &j) in bins.iter().enumerate() {
+            let v = ((mask >> k) & 1) as f64;
+            possible &= lb0[j] <= v && v <= ub0[j];
+            qp.lb[j] = v;
+            qp.ub[j] = v;
+        }
+        if !possible {
+            continue;
+        }
+        let sol = ours.solve(&qp);
+        let sol = match sol.status {
+            QpStatus::Optimal | QpStatus::Infeasible => sol,
+            _ => ClarabelQp::new().solve(&qp),
+        };
+        match sol.status {
+            QpStatus::Optimal => {
+                let mut x: Vec<f64> = sol.x.iter().copied().collect();
+                for &j in &bins {
+                    x[j] = x[j].round();
+                }
+                let v = rel_violation(p, &x);
+                assert!(v <= 1e-7, "brute force QP point violates the rows by {v}");
+                each(&x);
+                let obj = p.objective(&x);
+                if best.as_ref().is_none_or(|(b, _)| obj < *b) {
+                    best = Some((obj, x));
+                }
+            }
+            QpStatus::Infeasible => {}
+            s => panic!("brute force QP failed: {s:?} mask {mask}"),
+        }
+    }
+    best
+}
+
+fn settings_variant(case: usize) -> PresolveSettings {
+    match case % 4 {
+        0 => PresolveSettings::default(),
+        1 => PresolveSettings {
+            write_implied_bounds: false,
+            ..Default::default()
+        },
+        2 => PresolveSettings {
+            dual_fixing: false,
+            duplicate_rows: false,
+            ..Default::default()
+        },
+        _ => PresolveSettings {
+            max_rounds: 1,
+            min_tightening: 0.0,
+            ..Default::default()
+        },
+    }
+}
+
+#[test]
+fn random_miqps_vs_brute_force() {
+    let mut rng = SmallRng::seed_from_u64(2026);
+    let (mut feasible, mut infeasible, mut detected) = (0, 0, 0);
+    let (mut bins_before, mut bins_after, mut rows_before, mut rows_after) = (0, 0, 0, 0);
+    let cases = 400;
+    for case in 0..cases {
+        let nb = rng.random_range(1..=9);
+        let nc = rng.random_range(0..=5);
+        let tight = case % 3 == 2;
+        let p = random_miqp(&mut rng, nc, nb, tight);
+        let label = format!("case {case} nb {nb} nc {nc}");
+        let s = settings_variant(case);
+        let reference = brute_force(&p, |_| {});
+        let out = presolve(&p, &s).expect("valid");
+        bins_before += p.binaries().len();
+        rows_before += p.m();
+        let pre = match out {
+            PresolveOutcome::Infeasible { reason } => {
+                assert!(
+                    reference.is_none(),
+                    "{label}: presolve says infeasible ({reason}), brute force {:?}",
+                    reference.as_ref().map(|r| r.0)
+                );
+                infeasible += 1;
+                detected += 1;
+                continue;
+            }
+            PresolveOutcome::Reduced(r) => r,
+        };
+        bins_after += pre.problem.binaries().len();
+        rows_after += pre.problem.m();
+        assert!(pre.kept.windows(2).all(|w| w[0] < w[1]), "{label}");
+        assert!(pre.row_kept.windows(2).all(|w| w[0] < w[1]), "{label}");
+        assert_eq!(pre.kept.len(), pre.problem.n());
+        assert_eq!(pre.row_kept.len(), pre.problem.m());
+        pre.problem.validate().expect("reduced problem valid");
+        // every feasible assignment of the reduced problem maps to a feasible original point
+        // with the same objective
+        let red = brute_force(&pre.problem, |xr| {
+            let x = pre.postsolve(xr);
+            let v = rel_violation(&p, &x);
+            assert!(v <= 1e-7, "{label}: postsolved point violates by {v}");
+            for (j, var) in p.vars.iter().enumerate() {
+                if var.binary {
+                    assert!(x[j] == 0.0 || x[j] == 1.0, "{label}: binary {j} = {}", x[j]);
+                }
+            }
+            check_identity(&p, &pre, xr, &label);
+        });
+        match (&reference, &red) {
+            (None, None) => infeasible += 1,
+            (Some((a, _)), Some((b, _))) => {
+                assert!(
+                    (a - b).abs() <= 1e-6 * a.abs().max(1.0),
+                    "{label}: original optimum {a}, reduced {b} ({:?})",
+                    pre.stats
+                );
+                feasible += 1;
+            }
+            (a, b) => panic!(
+                "{label}: original {:?} reduced {:?} ({:?})",
+                a.as_ref().map(|r| r.0),
+                b.as_ref().map(|r| r.0),
+                pre.stats
+            ),
+        }
+        // objective identity at random points
+        for _ in 0..5 {
+            let xr: Vec<f64> = pre
+                .problem
+                .vars
+                .iter()
+                .map(|v| {
+                    if v.binary {
+                        rng.random_range(0..2) as f64
+                    } else {
+                        3.0 * randn(&mut rng)
+                    }
+                })
+                .collect();
+            check_identity(&p, &pre, &xr, &label);
+        }
+    }
+    println!(
+        "{cases} cases: {feasible} feasible, {infeasible} infeasible ({detected} by presolve); \
+         binaries {bins_before} -> {bins_after}, rows {rows_before} -> {rows_after}"
+    );
+    assert!(
+        feasible >= 150 && infeasible >= 20,
+        "{feasible} {infeasible}"
+    );
+    assert!(
+        detected >= 5,
+        "presolve detected {detected} infeasible problems"
+    );
+    assert!(bins_after < bins_before && rows_after < rows_before);
+}
+
+// ---------------------------------------------------------------------------------------------
+// the UAV hybrid MPC problem (as runtime/examples/hybrid_uav_bench.rs poses it)
+
+mod uav {
+    use compiler::mld::Mld;
+    use runtime::mpc::hybrid::{HybridConfig, HybridMpc, Reference, References, Weight, Weights};
+
+    const A_OBS: [[f64; 3]; 4] = [
+        [0.0, 0.0, -1.0],
+        [0.0, -3.0, 1.0],
+        [-3.0, 0.0, 1.0],
+        [1.0, 1.0, 1.0 / 3.0],
+    ];
+    const B_OBS: [f64; 4] = [0.0, 0.0, 0.0, 2.5];
+    const K: [f64; 6] = [0.5, 5.0 / 11.0, 5.0 / 16.0, 11.0 / 27.0, 0.5, 0.5];
+    const P_OBS: [[f64; 3]; 4] = [
+        [6.0, 4.6, 0.0],
+        [11.5, 12.9, 1.0],
+        [19.0, 17.6, 1.6],
+        [25.2, 26.7, 3.3],
+    ];
+    const G0: [f64; 3] = [5.0 / 6.0, 5.0 / 6.0, 5.0 / 8.0];
+    const TARGET: [f64; 3] = [35.0, 35.0, 6.0];
+    const OFFSETS: [[f64; 3]; 2] = [[6.0, 1.0, 0.0], [1.0, 6.0, 0.0]];
+
+    fn load_mld() -> Mld {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/uav_vehicle.hys");
+        let src = std::fs::read_to_string(path).expect("models/uav_vehicle.hys");
+        let out = dsl::parse(&src, path);
+        let ast = out.ast.expect("uav_vehicle.hys parses");
+        let opts = compiler::Options {
+            source: Some(src.clone()),
+            ..Default::default()
+        };
+        compiler::compile(&ast, &opts)
+            .expect("uav_vehicle.hys compiles")
+            .mld
+    }
+
+    fn idx(m: &Mld, name: &str) -> usize {
+        m.names
+            .x
+            .iter()
+            .position(|n| n == name)
+            .unwrap_or_else(|| panic!("state {name}"))
+    }
+
+    fn c_of(k: f64, p: [f64; 3]) -> [f64; 4] {
+        let mut c = [0.0; 4];
+        for j in 0..4 {
+            c[j] = B_OBS[j] + k * (0..3).map(|a| A_OBS[j][a] * p[a]).sum::<f64>();
+        }
+        c
+    }
+
+    fn state(m: &Mld, p: [f64; 3], pd: [f64; 3]) -> Vec<f64> {
+        let mut x = vec![0.0; m.nx];
+        let mut cs = Vec::new();
+        for (i, &po) in P_OBS.iter().enumerate() {
+            cs.push(c_of(K[i], po));
+        }
+        for off in OFFSETS {
+            let c: Vec<f64> = (0..3).map(|a| p[a] - off[a] - G0[a] / K[4]).collect();
+            cs.push(c_of(K[4], [c[0], c[1], c[2]]));
+        }
+        for a in 0..3 {
+            x[idx(m, &format!("p({})", a + 1))] = p[a];
+            x[idx(m, &format!("pd({})", a + 1))] = pd[a];
+        }
+        for (i, c) in cs.iter().enumerate() {
+            for j in 0..4 {
+                x[idx(m, &format!("C({},{})", i + 1, j + 1))] = c[j];
+                let lhs = K[i] * (0..3).map(|a| A_OBS[j][a] * p[a]).sum::<f64>();
+                x[idx(m, &format!("dprev({},{})", i + 1, j + 1))] =
+                    f64::from(u8::from(lhs <= c[j]));
+            }
+        }
+        x
+    }
+
+    /// The MIQP posed at position `p` (previous desired position `pd`, previous input 0).
+    pub fn posed(p: [f64; 3], pd: [f64; 3]) -> runtime::miqp::Miqp {
+        let m = load_mld();
+        let cfg = HybridConfig {
+            horizon: 10,
+            weights: Weights {
+                qy: Some(Weight::Diag(vec![0.01; 3])),
+                qu: Some(Weight::Diag(vec![0.1; 3])),
+                qz: Some(Weight::Diag(vec![10.0; 4])),
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        let mut mpc = HybridMpc::new(&m, cfg).expect("hybrid MPC");
+        let refs = References {
+            y: Some(Reference::Constant(TARGET.to_vec())),
+            ..Default::default()
+        };
+        let x0 = state(&m, p, pd);
+        let failed = mpc.pose(&x0, &vec![0.0; m.nu], &refs).expect("posed");
+        assert!(failed.is_none(), "x0 violates {failed:?}");
+        mpc.miqp().clone()
+    }
+}
+
+#[test]
+fn uav_hybrid_mpc_reduction() {
+    let p = uav::posed([0.0; 3], [0.0; 3]);
+    let nb = p.binaries().len();
+    let t = std::time::Instant::now();
+    let pre = reduced(&p, &PresolveSettings::default());
+    let dt = t.elapsed().as_secs_f64() * 1e3;
+    let q = &pre.problem;
+    println!(
+        "UAV at (0,0,0): {} vars ({nb} binary), {} rows -> {} vars ({} binary), {} rows in {dt:.2} ms \
+         (this build); {:?}",
+        p.n(),
+        p.m(),
+        q.n(),
+        q.binaries().len(),
+        q.m(),
+        pre.stats
+    );
+    assert_eq!(
+        (p.n(), nb, p.m()),
+        (510, 440, 2000),
+        "the posed problem changed"
+    );
+    assert!(q.binaries().len() < nb, "no binary removed");
+    assert!(q.m() < p.m(), "no row removed");
+    q.validate().expect("reduced problem valid");
+    // the reduced relaxation's optimum maps to an original point at most as infeasible
+    let sol = ClarabelQp::new().solve(&q.dense_relaxation());
+    assert_eq!(sol.status, QpStatus::Optimal);
+    let xr: Vec<f64> = sol.x.iter().copied().collect();
+    let x = pre.postsolve(&xr);
+    let (vr, vo) = (rel_violation(q, &xr), rel_violation(&p, &x));
+    assert!(
+        vo <= vr + 1e-7,
+        "postsolved relaxation violates by {vo} (reduced {vr})"
+    );
+    check_identity(&p, &pre, &xr, "uav relaxation");
+    // the relaxation bound can only rise (the reduced problem is a restriction of the
+    // original relaxation to the integer-implied fixings)
+    let full = ClarabelQp::new().solve(&p.dense_relaxation());
+    assert_eq!(full.status, QpStatus::Optimal);
+    assert!(
+        sol.objective + q.c >= full.objective + p.c - 1e-6 * full.objective.abs().max(1.0),
+        "reduced relaxation {} below the original {}",
+        sol.objective + q.c,
+        full.objective + p.c
+    );
+    // objective identity at random points
+    let mut rng = SmallRng::seed_from_u64(5);
+    for _ in 0..10 {
+        let xr: Vec<f64> = q
+            .vars
+            .iter()
+            .map(|v| {
+                if v.binary {
+                    rng.random_range(0..2) as f64
+                } else {
+                    randn(&mut rng)
+                }
+            })
+            .collect();
+        check_identity(&p, &pre, &xr, "uav random point");
+    }
+}
