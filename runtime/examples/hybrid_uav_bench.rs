@@ -7,7 +7,7 @@
 //! every step. Prints time, nodes and QP iterations per solve: median / p95 / max.
 //!
 //! Run: `cargo run --release -p runtime --example hybrid_uav_bench -- [--steps K] [--dump DIR]
-//! [--time-limit S] [--csv FILE]`
+//! [--time-limit S] [--csv FILE] [--verbose]`
 #![allow(non_snake_case)]
 
 use compiler::mld::Mld;
@@ -114,6 +114,7 @@ fn main() {
     };
     let steps: usize = arg("--steps").map_or(60, |s| s.parse().expect("--steps K"));
     let dump = arg("--dump");
+    let verbose = args.iter().any(|a| a == "--verbose");
     let time_limit: f64 = arg("--time-limit").map_or(f64::INFINITY, |s| s.parse().expect("S"));
     let m = load_mld();
     println!(
@@ -131,6 +132,12 @@ fn main() {
         ..Default::default()
     };
     cfg.solver.time_limit_s = time_limit;
+    if let Some(c) = arg("--breg") {
+        cfg.binary_regularization = Some(c.parse().expect("--breg C"));
+    }
+    if let Some(g) = arg("--rel-gap") {
+        cfg.solver.rel_gap = g.parse().expect("--rel-gap G");
+    }
     let t_build = std::time::Instant::now();
     let mut mpc = HybridMpc::new(&m, cfg).expect("hybrid MPC");
     let p = mpc.miqp();
@@ -176,6 +183,22 @@ fn main() {
             sol.qp_iterations(),
             sol.solve_time_s * 1e3
         ));
+        if verbose {
+            let st = sol.stats.as_ref();
+            println!(
+                "step {k:3} at ({:6.2},{:6.2},{:5.2}): {:10} obj {:10.4} bound {:10.4} nodes {:6} iters {:7} fixed {:5} {:8.2} ms",
+                pos[0],
+                pos[1],
+                pos[2],
+                sol.status.as_str(),
+                sol.objective,
+                st.map_or(f64::NAN, |s| s.best_bound),
+                sol.nodes(),
+                sol.qp_iterations(),
+                st.map_or(0, |s| s.propagated_fixings),
+                sol.solve_time_s * 1e3
+            );
+        }
         if !sol.has_plan() {
             println!("step {k}: no plan ({:?}); stopping", sol.status);
             break;

@@ -54,6 +54,10 @@ pub struct MiqpSettings {
     pub branching: Branching,
     /// Bound propagation on rows with binaries at every node.
     pub propagate: bool,
+    /// Simple rounding of every node's relaxation (an incumbent whenever the fractional
+    /// binaries can be rounded without violating a row); it also steers `EarliestIndex`
+    /// branching to the first binary that cannot be rounded.
+    pub rounding: bool,
     /// Settings of the node QP solver.
     pub qp: ActiveSetSettings,
 }
@@ -69,6 +73,7 @@ impl Default for MiqpSettings {
             binary_regularization: 1.0,
             branching: Branching::EarliestIndex,
             propagate: true,
+            rounding: true,
             qp: ActiveSetSettings::default(),
         }
     }
@@ -182,6 +187,8 @@ struct Node {
     /// Parent's final working set (warm start; empty for hot-started near children).
     ws: Vec<ActiveConstraint>,
     depth: usize,
+    /// In the subtree of the warm-start hint (searched first, then dropped).
+    hint: bool,
 }
 
 /// A propagation row: merged coefficients and bounds.
@@ -306,7 +313,7 @@ impl MiqpSolver {
             bin_of_var[j] = k;
         }
         let mut prop_rows: Vec<PropRow> = Vec::new();
-        if s.propagate {
+        if s.propagate || s.rounding {
             for row in &p.rows {
                 if row.coeffs.is_empty() {
                     continue;
@@ -328,13 +335,8 @@ impl MiqpSolver {
                 });
             }
         }
-        let ctx = Ctx {
-            bins: &bins,
-            bin_of_var: &bin_of_var,
-            lb: &lb,
-            ub: &ub,
-            prop_rows: &prop_rows,
-        };
+        let ctx = Ctx::new(&bins, &bin_of_var, &lb, &ub, &prop_rows);
+        let mut sc = PropScratch::new(prop_rows.len());
 
         let mut incumbent: Option<(f64, Vec<f64>)> = None;
         let mut vlo = vec![0.0; n];
@@ -345,30 +347,6 @@ impl MiqpSolver {
         };
         let mut failures = 0usize;
 
-        // Warm-start incumbent.
-        if let Some(h) = hint {
-            if h.len() == nb && h.iter().all(|v| (v - v.round()).abs() <= s.int_tol) {
-                let mut fix: Vec<i8> = h.iter().map(|v| v.round().clamp(0.0, 1.0) as i8).collect();
-                let consistent = fix.iter().zip(&root_fix).all(|(a, b)| *b < 0 || a == b);
-                if consistent
-                    && (!s.propagate || ctx.propagate(&mut fix, &mut vlo, &mut vhi).is_some())
-                {
-                    self.apply_bounds(&ctx, &fix, &base_lo, &base_hi);
-                    self.qp.clear_working_set();
-                    let st = self.qp.solve_rows(f64::INFINITY);
-                    res.qp_solves += 1;
-                    res.qp_iterations += self.qp.iterations();
-                    if st == LdpStatus::Optimal {
-                        let mut x = self.qp.x().to_vec();
-                        for &j in &bins {
-                            x[j] = x[j].round();
-                        }
-                        incumbent = Some((p.objective(&x), x));
-                    }
-                }
-            }
-        }
-
         let mut open: Vec<Node> = Vec::new();
         let mut next: Option<Node> = None;
         let mut root = Node {
@@ -376,15 +354,62 @@ impl MiqpSolver {
             bound: f64::NEG_INFINITY,
             ws: Vec::new(),
             depth: 0,
+            hint: false,
         };
+        // The root's propagated state: every node starts from it.
+        let mut root_lo = lb.clone();
+        let mut root_hi = ub.clone();
         if s.propagate {
-            match ctx.propagate(&mut root.fix, &mut vlo, &mut vhi) {
+            match ctx.propagate(&mut root.fix, &mut root_lo, &mut root_hi, &mut sc) {
                 Some(k) => res.propagated_fixings += k,
                 None => return Ok(self.finish_with(res, incumbent, f64::INFINITY, t0)),
             }
         }
+        let root_fix = root.fix.clone();
+
+        // Warm-start hint: a (partial) binary assignment, NaN = free. Its subtree is searched
+        // first, depth first, within a node budget; the first incumbent found there (or the
+        // exhausted budget) ends this phase and the remaining hint nodes are dropped, since the
+        // full tree from the root covers them.
+        let mut hint_budget = 0usize;
+        if let Some(h) = hint {
+            let valid = h.len() == nb
+                && h.iter().all(|v| {
+                    v.is_nan() || ((v - v.round()).abs() <= s.int_tol && (-0.5..1.5).contains(v))
+                });
+            if valid {
+                let mut fix = root_fix.clone();
+                let mut consistent = true;
+                for (k, v) in h.iter().enumerate() {
+                    if v.is_nan() {
+                        continue;
+                    }
+                    let b = v.round() as i8;
+                    if fix[k] >= 0 && fix[k] != b {
+                        consistent = false;
+                        break;
+                    }
+                    fix[k] = b;
+                }
+                if consistent {
+                    let free = fix.iter().filter(|&&v| v < 0).count();
+                    hint_budget = 20 + 2 * free;
+                    next = Some(Node {
+                        fix,
+                        bound: f64::NEG_INFINITY,
+                        ws: Vec::new(),
+                        depth: 0,
+                        hint: true,
+                    });
+                }
+            }
+        }
         open.push(root);
         self.qp.clear_working_set();
+        let mut act = vec![0.0; prop_rows.len()];
+        let mut xr: Vec<f64> = Vec::with_capacity(n);
+        let mut last_fix = root_fix.clone();
+        let mut have_last = false;
         let mut pruned_min = f64::INFINITY;
         let mut limit: Option<MiqpStatus> = None;
         let mut xbuf: Vec<f64> = Vec::with_capacity(n);
@@ -400,6 +425,16 @@ impl MiqpSolver {
             if t0.elapsed().as_secs_f64() > s.time_limit_s {
                 limit = Some(MiqpStatus::TimeLimit);
                 break;
+            }
+            if hint_budget > 0 && (incumbent.is_some() || res.nodes >= hint_budget) {
+                // end of the hint phase: its nodes are covered by the root's tree
+                hint_budget = 0;
+                open.retain(|nd| !nd.hint);
+                if next.as_ref().is_some_and(|nd| nd.hint) {
+                    next = None;
+                }
+                self.qp.clear_working_set();
+                continue;
             }
             let (mut node, hot) = match next.take() {
                 Some(nd) => (nd, true),
@@ -425,9 +460,30 @@ impl MiqpSolver {
                 continue;
             }
             if s.propagate {
-                match ctx.propagate(&mut node.fix, &mut vlo, &mut vhi) {
-                    Some(k) => res.propagated_fixings += k,
-                    None => continue,
+                // a hot-started near child continues from its parent's propagated state
+                let r = if hot && have_last {
+                    ctx.propagate_diff(&last_fix, &mut node.fix, &mut vlo, &mut vhi, &mut sc)
+                } else {
+                    ctx.propagate_from(
+                        &root_fix,
+                        &root_lo,
+                        &root_hi,
+                        &mut node.fix,
+                        &mut vlo,
+                        &mut vhi,
+                        &mut sc,
+                    )
+                };
+                match r {
+                    Some(k) => {
+                        res.propagated_fixings += k;
+                        last_fix.copy_from_slice(&node.fix);
+                        have_last = true;
+                    }
+                    None => {
+                        have_last = false;
+                        continue;
+                    }
                 }
             }
             self.apply_bounds(&ctx, &node.fix, &base_lo, &base_hi);
@@ -476,6 +532,20 @@ impl MiqpSolver {
             xbuf.clear();
             xbuf.extend_from_slice(self.qp.x());
             let x = &xbuf;
+            // simple rounding: a candidate incumbent, or the first binary it cannot round
+            let mut hard: Option<usize> = None;
+            let mut rounded: Option<f64> = None;
+            if s.rounding {
+                match ctx.simple_round(x, &node.fix, s.int_tol, &mut act, &mut xr) {
+                    Ok(()) => {
+                        let obj = p.objective(&xr);
+                        if incumbent.as_ref().is_none_or(|(o, _)| obj < *o) {
+                            rounded = Some(obj);
+                        }
+                    }
+                    Err(k) => hard = Some(k),
+                }
+            }
             // branching candidate among free binaries
             let mut branch: Option<usize> = None;
             let mut best_frac = -1.0;
@@ -489,7 +559,7 @@ impl MiqpSolver {
                 if dev > s.int_tol {
                     match s.branching {
                         Branching::EarliestIndex => {
-                            branch = Some(k);
+                            branch = Some(hard.filter(|&h| node.fix[h] < 0).unwrap_or(k));
                             break;
                         }
                         Branching::MostFractional => {
@@ -556,6 +626,7 @@ impl MiqpSolver {
                 bound: relax,
                 ws,
                 depth: node.depth + 1,
+                hint: node.hint,
             });
             let mut near_fix = node.fix;
             near_fix[k] = near;
@@ -564,7 +635,32 @@ impl MiqpSolver {
                 bound: relax,
                 ws: Vec::new(),
                 depth: node.depth + 1,
+                hint: node.hint,
             });
+            if let Some(obj) = rounded {
+                // a new incumbent from rounding; polish its continuous part with every binary
+                // fixed (the near child then starts from the polished working set)
+                let mut best = (obj, xr.clone());
+                let mut fix = vec![0i8; nb];
+                for (k, &j) in bins.iter().enumerate() {
+                    fix[k] = xr[j].round().clamp(0.0, 1.0) as i8;
+                }
+                self.apply_bounds(&ctx, &fix, &base_lo, &base_hi);
+                let st = self.qp.solve_rows(f64::INFINITY);
+                res.qp_solves += 1;
+                res.qp_iterations += self.qp.iterations();
+                if st == LdpStatus::Optimal {
+                    let mut xs = self.qp.x().to_vec();
+                    for &j in &bins {
+                        xs[j] = xs[j].round();
+                    }
+                    let o = p.objective(&xs);
+                    if o < best.0 {
+                        best = (o, xs);
+                    }
+                }
+                incumbent = Some(best);
+            }
         }
 
         let mut bound = pruned_min;
@@ -633,13 +729,60 @@ struct Ctx<'a> {
     lb: &'a [f64],
     ub: &'a [f64],
     prop_rows: &'a [PropRow],
+    /// For each variable, the propagation rows it appears in (row, coefficient).
+    col_rows: Vec<Vec<(usize, f64)>>,
 }
 
-impl Ctx<'_> {
-    /// Bound propagation over the rows: tightens the (local copies of the) continuous bounds
-    /// `vlo`, `vhi` from activity bounds and fixes binaries whose other value would violate a
-    /// row. `None` when a row cannot be satisfied, else the number of new binary fixings.
-    fn propagate(&self, fix: &mut [i8], vlo: &mut [f64], vhi: &mut [f64]) -> Option<usize> {
+/// Scratch of the worklist propagation (allocated once per solve).
+struct PropScratch {
+    queue: std::collections::VecDeque<usize>,
+    queued: Vec<bool>,
+}
+
+impl PropScratch {
+    fn new(rows: usize) -> Self {
+        PropScratch {
+            queue: std::collections::VecDeque::with_capacity(rows),
+            queued: vec![false; rows],
+        }
+    }
+}
+
+impl<'a> Ctx<'a> {
+    fn new(
+        bins: &'a [usize],
+        bin_of_var: &'a [usize],
+        lb: &'a [f64],
+        ub: &'a [f64],
+        prop_rows: &'a [PropRow],
+    ) -> Self {
+        let mut col_rows = vec![Vec::new(); lb.len()];
+        for (r, row) in prop_rows.iter().enumerate() {
+            for &(j, a) in &row.coeffs {
+                col_rows[j].push((r, a));
+            }
+        }
+        Ctx {
+            bins,
+            bin_of_var,
+            lb,
+            ub,
+            prop_rows,
+            col_rows,
+        }
+    }
+
+    /// Bound propagation over the rows from the variable bounds: tightens the (local copies of
+    /// the) continuous bounds `vlo`, `vhi` from activity bounds and fixes binaries whose other
+    /// value would violate a row. `None` when a row cannot be satisfied, else the number of new
+    /// binary fixings.
+    fn propagate(
+        &self,
+        fix: &mut [i8],
+        vlo: &mut [f64],
+        vhi: &mut [f64],
+        sc: &mut PropScratch,
+    ) -> Option<usize> {
         vlo.copy_from_slice(self.lb);
         vhi.copy_from_slice(self.ub);
         for (k, &j) in self.bins.iter().enumerate() {
@@ -651,123 +794,282 @@ impl Ctx<'_> {
                 vhi[j] = 1.0;
             }
         }
-        let before = fix.iter().filter(|&&v| v >= 0).count();
-        for _pass in 0..8 {
-            let mut changed = 0;
-            for row in self.prop_rows {
-                let (mut minf, mut mininf, mut maxf, mut maxinf) = (0.0, 0usize, 0.0, 0usize);
-                for &(j, a) in &row.coeffs {
-                    let (lo_c, hi_c) = if a > 0.0 {
-                        (a * vlo[j], a * vhi[j])
-                    } else {
-                        (a * vhi[j], a * vlo[j])
-                    };
-                    if lo_c == f64::NEG_INFINITY {
-                        mininf += 1;
-                    } else {
-                        minf += lo_c;
-                    }
-                    if hi_c == f64::INFINITY {
-                        maxinf += 1;
-                    } else {
-                        maxf += hi_c;
-                    }
-                }
-                let tol_hi = 1e-9 * (1.0 + row.hi.abs());
-                let tol_lo = 1e-9 * (1.0 + row.lo.abs());
-                if mininf == 0 && minf > row.hi + tol_hi.max(1e-9 * minf.abs()) {
+        for r in 0..self.prop_rows.len() {
+            if !sc.queued[r] {
+                sc.queued[r] = true;
+                sc.queue.push_back(r);
+            }
+        }
+        self.run_queue(fix, vlo, vhi, sc)
+    }
+
+    /// Propagation of a node from an already propagated ancestor state (`base_*`, e.g. the
+    /// root's): the node's bounds are the base bounds with its extra fixings, and only the rows
+    /// of the variables that differ are revisited (the base state is a fixpoint).
+    #[allow(clippy::too_many_arguments)]
+    fn propagate_from(
+        &self,
+        base_fix: &[i8],
+        base_lo: &[f64],
+        base_hi: &[f64],
+        fix: &mut [i8],
+        vlo: &mut [f64],
+        vhi: &mut [f64],
+        sc: &mut PropScratch,
+    ) -> Option<usize> {
+        vlo.copy_from_slice(base_lo);
+        vhi.copy_from_slice(base_hi);
+        self.propagate_diff(base_fix, fix, vlo, vhi, sc)
+    }
+
+    /// As `propagate_from`, with the base state already in `vlo`, `vhi`.
+    fn propagate_diff(
+        &self,
+        base_fix: &[i8],
+        fix: &mut [i8],
+        vlo: &mut [f64],
+        vhi: &mut [f64],
+        sc: &mut PropScratch,
+    ) -> Option<usize> {
+        for (k, &j) in self.bins.iter().enumerate() {
+            if fix[k] >= 0 && fix[k] != base_fix[k] {
+                if base_fix[k] >= 0 {
+                    // contradicts a fixing implied at the base
+                    self.clear_queue(sc);
                     return None;
                 }
-                if maxinf == 0 && maxf < row.lo - tol_lo.max(1e-9 * maxf.abs()) {
-                    return None;
-                }
-                let use_hi = row.hi < f64::INFINITY && mininf <= 1;
-                let use_lo = row.lo > f64::NEG_INFINITY && maxinf <= 1;
-                if !use_hi && !use_lo {
-                    continue;
-                }
-                for &(j, a) in &row.coeffs {
-                    let (lo_c, hi_c) = if a > 0.0 {
-                        (a * vlo[j], a * vhi[j])
-                    } else {
-                        (a * vhi[j], a * vlo[j])
-                    };
-                    // implied bounds on a * x_j from the other terms
-                    let mut amax = f64::INFINITY; // a x_j <= amax
-                    let mut amin = f64::NEG_INFINITY; // a x_j >= amin
-                    if use_hi {
-                        let others = if lo_c == f64::NEG_INFINITY {
-                            (mininf == 1).then_some(minf)
-                        } else {
-                            (mininf == 0).then_some(minf - lo_c)
-                        };
-                        if let Some(o) = others {
-                            amax = row.hi - o;
-                        }
-                    }
-                    if use_lo {
-                        let others = if hi_c == f64::INFINITY {
-                            (maxinf == 1).then_some(maxf)
-                        } else {
-                            (maxinf == 0).then_some(maxf - hi_c)
-                        };
-                        if let Some(o) = others {
-                            amin = row.lo - o;
-                        }
-                    }
-                    let (mut nlo, mut nhi) = if a > 0.0 {
-                        (amin / a, amax / a)
-                    } else {
-                        (amax / a, amin / a)
-                    };
-                    if nlo.is_nan() {
-                        nlo = f64::NEG_INFINITY;
-                    }
-                    if nhi.is_nan() {
-                        nhi = f64::INFINITY;
-                    }
-                    let k = self.bin_of_var[j];
-                    if k != usize::MAX {
-                        if fix[k] >= 0 {
-                            continue;
-                        }
-                        let tol = 1e-9
-                            * (1.0 + a.abs().recip() * (row.hi.abs().min(row.lo.abs()).min(1e12)));
-                        let must0 = nhi < 1.0 - tol.max(1e-9);
-                        let must1 = nlo > tol.max(1e-9);
-                        if must0 && must1 {
-                            return None;
-                        }
-                        if must0 || must1 {
-                            let v = if must0 { 0 } else { 1 };
-                            fix[k] = v;
-                            vlo[j] = v as f64;
-                            vhi[j] = v as f64;
-                            changed += 1;
-                        }
-                    } else {
-                        let (ol, oh) = (vlo[j], vhi[j]);
-                        let margin = |b: f64| 1e-7 * (1.0 + b.abs());
-                        if nlo > ol + margin(ol) && nlo.is_finite() {
-                            vlo[j] = nlo;
-                        }
-                        if nhi < oh - margin(oh) && nhi.is_finite() {
-                            vhi[j] = nhi;
-                        }
-                        if vlo[j] > vhi[j] + 1e-7 * (1.0 + vhi[j].abs()) {
-                            return None;
-                        }
-                        if vlo[j] != ol || vhi[j] != oh {
-                            changed += 1;
-                        }
+                vlo[j] = fix[k] as f64;
+                vhi[j] = fix[k] as f64;
+                for &(r, _) in &self.col_rows[j] {
+                    if !sc.queued[r] {
+                        sc.queued[r] = true;
+                        sc.queue.push_back(r);
                     }
                 }
             }
-            if changed == 0 {
+        }
+        self.run_queue(fix, vlo, vhi, sc)
+    }
+
+    /// Simple rounding of a relaxation `x` (SCIP's "simple rounding" with actual slacks): the
+    /// binaries in index order, each to its nearer value if every row it appears in stays
+    /// satisfied, else to the other value if that keeps them satisfied. `Ok` leaves an
+    /// integer-feasible point in `xr`; `Err(k)` names the first binary that neither value
+    /// keeps feasible (a good branching candidate: the relaxation cannot be rounded past it).
+    fn simple_round(
+        &self,
+        x: &[f64],
+        fix: &[i8],
+        int_tol: f64,
+        act: &mut [f64],
+        xr: &mut Vec<f64>,
+    ) -> Result<(), usize> {
+        xr.clear();
+        xr.extend_from_slice(x);
+        for (r, row) in self.prop_rows.iter().enumerate() {
+            act[r] = row.coeffs.iter().map(|&(j, a)| a * x[j]).sum();
+        }
+        let fits = |act: &[f64], j: usize, dv: f64| {
+            self.col_rows[j].iter().all(|&(r, a)| {
+                let row = &self.prop_rows[r];
+                let v = act[r] + a * dv;
+                let old = act[r];
+                // a row already violated by rounding noise may not get worse
+                let hi_ok = v <= row.hi + 1e-7 * (1.0 + row.hi.abs()) || v <= old;
+                let lo_ok = v >= row.lo - 1e-7 * (1.0 + row.lo.abs()) || v >= old;
+                hi_ok && lo_ok
+            })
+        };
+        for (k, &j) in self.bins.iter().enumerate() {
+            let v0 = xr[j];
+            let near = v0.round().clamp(0.0, 1.0);
+            let target = if fix[k] >= 0 {
+                Some(fix[k] as f64)
+            } else if (v0 - near).abs() <= int_tol || fits(act, j, near - v0) {
+                Some(near)
+            } else if fits(act, j, (1.0 - near) - v0) {
+                Some(1.0 - near)
+            } else {
+                None
+            };
+            let Some(t) = target else {
+                return Err(k);
+            };
+            let dv = t - v0;
+            if dv != 0.0 {
+                for &(r, a) in &self.col_rows[j] {
+                    act[r] += a * dv;
+                }
+            }
+            xr[j] = t;
+        }
+        Ok(())
+    }
+
+    fn clear_queue(&self, sc: &mut PropScratch) {
+        while let Some(r) = sc.queue.pop_front() {
+            sc.queued[r] = false;
+        }
+    }
+
+    fn run_queue(
+        &self,
+        fix: &mut [i8],
+        vlo: &mut [f64],
+        vhi: &mut [f64],
+        sc: &mut PropScratch,
+    ) -> Option<usize> {
+        let before = fix.iter().filter(|&&v| v >= 0).count();
+        // bounded work: continuous bounds can creep by small steps along cycles of rows
+        let mut visits = 0usize;
+        let max_visits = 3 * self.prop_rows.len() + 100;
+        while let Some(r) = sc.queue.pop_front() {
+            sc.queued[r] = false;
+            visits += 1;
+            if visits > max_visits {
+                self.clear_queue(sc);
                 break;
+            }
+            if !self.propagate_row(r, fix, vlo, vhi, sc) {
+                self.clear_queue(sc);
+                return None;
             }
         }
         Some(fix.iter().filter(|&&v| v >= 0).count() - before)
+    }
+
+    /// One row: infeasibility test, implied bounds on each of its variables; queues the rows of
+    /// the variables whose bounds changed. False when the row cannot be satisfied.
+    fn propagate_row(
+        &self,
+        r: usize,
+        fix: &mut [i8],
+        vlo: &mut [f64],
+        vhi: &mut [f64],
+        sc: &mut PropScratch,
+    ) -> bool {
+        let row = &self.prop_rows[r];
+        let (mut minf, mut mininf, mut maxf, mut maxinf) = (0.0, 0usize, 0.0, 0usize);
+        for &(j, a) in &row.coeffs {
+            let (lo_c, hi_c) = if a > 0.0 {
+                (a * vlo[j], a * vhi[j])
+            } else {
+                (a * vhi[j], a * vlo[j])
+            };
+            if lo_c == f64::NEG_INFINITY {
+                mininf += 1;
+            } else {
+                minf += lo_c;
+            }
+            if hi_c == f64::INFINITY {
+                maxinf += 1;
+            } else {
+                maxf += hi_c;
+            }
+        }
+        let tol_hi = 1e-9 * (1.0 + row.hi.abs());
+        let tol_lo = 1e-9 * (1.0 + row.lo.abs());
+        if mininf == 0 && minf > row.hi + tol_hi.max(1e-9 * minf.abs()) {
+            return false;
+        }
+        if maxinf == 0 && maxf < row.lo - tol_lo.max(1e-9 * maxf.abs()) {
+            return false;
+        }
+        let use_hi = row.hi < f64::INFINITY && mininf <= 1;
+        let use_lo = row.lo > f64::NEG_INFINITY && maxinf <= 1;
+        if !use_hi && !use_lo {
+            return true;
+        }
+        for &(j, a) in &row.coeffs {
+            let (lo_c, hi_c) = if a > 0.0 {
+                (a * vlo[j], a * vhi[j])
+            } else {
+                (a * vhi[j], a * vlo[j])
+            };
+            // implied bounds on a * x_j from the other terms
+            let mut amax = f64::INFINITY; // a x_j <= amax
+            let mut amin = f64::NEG_INFINITY; // a x_j >= amin
+            if use_hi {
+                let others = if lo_c == f64::NEG_INFINITY {
+                    (mininf == 1).then_some(minf)
+                } else {
+                    (mininf == 0).then_some(minf - lo_c)
+                };
+                if let Some(o) = others {
+                    amax = row.hi - o;
+                }
+            }
+            if use_lo {
+                let others = if hi_c == f64::INFINITY {
+                    (maxinf == 1).then_some(maxf)
+                } else {
+                    (maxinf == 0).then_some(maxf - hi_c)
+                };
+                if let Some(o) = others {
+                    amin = row.lo - o;
+                }
+            }
+            let (mut nlo, mut nhi) = if a > 0.0 {
+                (amin / a, amax / a)
+            } else {
+                (amax / a, amin / a)
+            };
+            if nlo.is_nan() {
+                nlo = f64::NEG_INFINITY;
+            }
+            if nhi.is_nan() {
+                nhi = f64::INFINITY;
+            }
+            let k = self.bin_of_var[j];
+            let mut requeue = false;
+            if k != usize::MAX {
+                if fix[k] >= 0 {
+                    continue;
+                }
+                let tol =
+                    1e-9 * (1.0 + a.abs().recip() * (row.hi.abs().min(row.lo.abs()).min(1e12)));
+                let must0 = nhi < 1.0 - tol.max(1e-9);
+                let must1 = nlo > tol.max(1e-9);
+                if must0 && must1 {
+                    return false;
+                }
+                if must0 || must1 {
+                    let v = if must0 { 0 } else { 1 };
+                    fix[k] = v;
+                    vlo[j] = v as f64;
+                    vhi[j] = v as f64;
+                    requeue = true;
+                }
+            } else {
+                let (ol, oh) = (vlo[j], vhi[j]);
+                let margin = |b: f64| 1e-7 * (1.0 + b.abs());
+                if nlo > ol + margin(ol) && nlo.is_finite() {
+                    vlo[j] = nlo;
+                }
+                if nhi < oh - margin(oh) && nhi.is_finite() {
+                    vhi[j] = nhi;
+                }
+                if vlo[j] > vhi[j] + 1e-7 * (1.0 + vhi[j].abs()) {
+                    return false;
+                }
+                // revisit the other rows only for a real change (1e-3 of the range)
+                let width = if (oh - ol).is_finite() {
+                    oh - ol
+                } else {
+                    1.0 + vlo[j].abs().max(vhi[j].abs()).min(1e6)
+                };
+                requeue = (vlo[j] - ol) > 5e-2 * width || (oh - vhi[j]) > 5e-2 * width;
+            }
+            if requeue {
+                for &(r2, _) in &self.col_rows[j] {
+                    if r2 != r && !sc.queued[r2] {
+                        sc.queued[r2] = true;
+                        sc.queue.push_back(r2);
+                    }
+                }
+            }
+        }
+        true
     }
 }
 
@@ -797,13 +1099,8 @@ fn tighten_big_m(p: &Miqp) -> Option<Miqp> {
             hi: r.hi,
         })
         .collect();
-    let ctx = Ctx {
-        bins: &bins,
-        bin_of_var: &bin_of_var,
-        lb: &lb,
-        ub: &ub,
-        prop_rows: &prop_rows,
-    };
+    let ctx = Ctx::new(&bins, &bin_of_var, &lb, &ub, &prop_rows);
+    let mut sc = PropScratch::new(prop_rows.len());
     let mut fix = vec![-1i8; bins.len()];
     for (k, &j) in bins.iter().enumerate() {
         if lb[j] > 1e-9 {
@@ -814,7 +1111,7 @@ fn tighten_big_m(p: &Miqp) -> Option<Miqp> {
     }
     let mut vlo = vec![0.0; n];
     let mut vhi = vec![0.0; n];
-    ctx.propagate(&mut fix, &mut vlo, &mut vhi)?;
+    ctx.propagate(&mut fix, &mut vlo, &mut vhi, &mut sc)?;
     let mut out = p.clone();
     let mut changed = false;
     for (r, row) in p.rows.iter().enumerate() {

@@ -1177,18 +1177,19 @@ impl HybridMpc {
         Ok(failed)
     }
 
-    /// The previous solution's binaries shifted one step (the last step repeated).
+    /// The previous solution's binaries shifted one step; the last step's (and any binary
+    /// without a counterpart) are left free (NaN), so the branch-and-bound completes the
+    /// shifted plan by a small search instead of guessing them.
     fn shifted_hint(&self) -> Option<Vec<f64>> {
         let prev = self.last_hint.as_ref()?;
         let mut out = Vec::with_capacity(self.bin_keys.len());
         for &(j, key) in &self.bin_keys {
-            let from = [j + 1, j]
-                .into_iter()
-                .filter(|&s| s < self.n)
-                .find_map(|s| self.bin_table[s][key]);
+            let from = (j + 1 < self.n)
+                .then(|| self.bin_table[j + 1][key])
+                .flatten();
             let v = from
                 .and_then(|v| self.bin_index(v))
-                .map_or(0.0, |k| prev[k]);
+                .map_or(f64::NAN, |k| prev[k]);
             out.push(v);
         }
         Some(out)

@@ -156,6 +156,20 @@ pub struct ActiveSetSolver {
     /// M also as dense rows ((n+m) x n, row-major) when it is dense enough that contiguous dot
     /// products beat the sparse ones (empty otherwise).
     mdense: Vec<f64>,
+    /// Per variable: its row and column of `H` have off-diagonal entries (factored densely).
+    coupled: Vec<bool>,
+    /// Per variable: substituted out of the LDP (a decoupled variable with equal bounds, e.g. a
+    /// fixed binary): its bound row never enters the working set and its column is dropped from
+    /// every other row, whose bounds absorb its fixed contribution. The L D factors were built
+    /// for this mask.
+    masked: Vec<bool>,
+    masked_list: Vec<usize>,
+    /// The fixed LDP coordinate `u_j` of a masked variable.
+    ufix: Vec<f64>,
+    /// `||u_fix||^2`.
+    fix_energy: f64,
+    /// Per row: no free coefficient left (masked bound rows included); skipped by the iteration.
+    effz: Vec<bool>,
     /// The dense `A` of the last `load` (column-major; empty after `load_sparse`), to detect an
     /// unchanged problem by one comparison.
     a_dense: Vec<f64>,
@@ -236,6 +250,12 @@ impl ActiveSetSolver {
             w: Vec::new(),
             mdense: Vec::new(),
             a_dense: Vec::new(),
+            coupled: Vec::new(),
+            masked: Vec::new(),
+            masked_list: Vec::new(),
+            ufix: Vec::new(),
+            fix_energy: 0.0,
+            effz: Vec::new(),
             norm: Vec::new(),
             f: Vec::new(),
             fk: Vec::new(),
@@ -358,6 +378,10 @@ impl ActiveSetSolver {
             self.clear_working_set();
             return;
         }
+        if self.update_mask() {
+            // the factors were built for another set of substituted variables
+            self.clear_working_set();
+        }
         // L D depends only on the rows, in order: keep the common leading rows (cheap), then
         // append the rest.
         let mut p = 0;
@@ -381,7 +405,11 @@ impl ActiveSetSolver {
         self.immut.truncate(p);
         self.lam.truncate(p);
         for c in &set[p..] {
-            if c.row >= self.n + self.m || self.in_ws[c.row] || self.norm[c.row] == 0.0 {
+            if c.row >= self.n + self.m
+                || self.in_ws[c.row]
+                || self.norm[c.row] == 0.0
+                || (c.row < self.n && self.masked[c.row])
+            {
                 continue;
             }
             let bound = if c.upper {
@@ -505,6 +533,11 @@ impl ActiveSetSolver {
         self.m = m;
         let nr = n + m;
         self.w = vec![0.0; n];
+        self.masked = vec![false; n];
+        self.masked_list = Vec::with_capacity(n);
+        self.ufix = vec![0.0; n];
+        self.fix_energy = 0.0;
+        self.effz = vec![false; nr];
         self.norm = vec![0.0; nr];
         self.f = vec![0.0; n];
         self.fk = vec![0.0; n];
@@ -551,6 +584,9 @@ impl ActiveSetSolver {
             }
         }
         let cidx: Vec<usize> = (0..n).filter(|&i| coupled[i]).collect();
+        self.coupled.clone_from(&coupled);
+        self.masked.iter_mut().for_each(|v| *v = false);
+        self.masked_list.clear();
         let c = cidx.len();
         let mut hc = vec![0.0; c * c];
         for (q, &j) in cidx.iter().enumerate() {
@@ -748,17 +784,20 @@ impl ActiveSetSolver {
         let k = self.ws.len();
         let ln = self.n + 1;
         let (s0, s1) = (self.mp[row], self.mp[row + 1]);
+        let mut dk = 0.0;
         for t in s0..s1 {
-            self.w[self.mi[t]] = self.mx[t];
+            let j = self.mi[t];
+            if !self.masked[j] {
+                self.w[j] = self.mx[t];
+                dk += self.mx[t] * self.mx[t];
+            }
         }
         for i in 0..k {
             let wi = self.ws[i];
             self.t1[i] = self.mdot(wi, &self.w);
         }
-        let mut dk = 0.0;
         for t in s0..s1 {
             self.w[self.mi[t]] = 0.0;
-            dk += self.mx[t] * self.mx[t];
         }
         // forward solve L y = l (in place), then y ./ D
         for i in 0..k {
@@ -908,7 +947,7 @@ impl ActiveSetSolver {
             return true;
         }
         for r in 0..self.n + self.m {
-            if !self.in_ws[r] && self.norm[r] > 0.0 && self.lo[r] == self.hi[r] {
+            if !self.in_ws[r] && !self.effz[r] && self.norm[r] > 0.0 && self.lo[r] == self.hi[r] {
                 self.try_install(r, true);
             }
         }
@@ -987,10 +1026,13 @@ impl ActiveSetSolver {
                     self.u[self.mi[t]] -= li * self.mx[t];
                 }
             }
+            for &j in &self.masked_list {
+                self.u[j] = 0.0;
+            }
             if !self.u.iter().all(|v| v.is_finite()) {
                 return LdpStatus::NumericalError;
             }
-            if cutoff.is_finite() && 0.5 * dot(&self.u, &self.u) > cutoff {
+            if cutoff.is_finite() && 0.5 * (dot(&self.u, &self.u) + self.fix_energy) > cutoff {
                 return LdpStatus::Cutoff;
             }
             // most violated inactive row
@@ -998,7 +1040,7 @@ impl ActiveSetSolver {
             let mut br = usize::MAX;
             let mut bup = true;
             for r in 0..nr {
-                if self.in_ws[r] || self.norm[r] == 0.0 {
+                if self.in_ws[r] || self.norm[r] == 0.0 || self.effz[r] {
                     continue;
                 }
                 let (dl, dh) = (self.dlo[r], self.dhi[r]);
@@ -1085,6 +1127,96 @@ impl ActiveSetSolver {
         }
     }
 
+    /// Lazy mask update before a solve: a masked variable whose bounds differ now forces a new
+    /// mask; newly fixed variables join the mask only once there are more than a few of them
+    /// (until then they enter the working set as equality rows, which keeps the factors of a
+    /// hot start). True when the mask changed (the factors must be rebuilt).
+    fn update_mask_lazy(&mut self) -> bool {
+        let mut pending = 0usize;
+        for j in 0..self.n {
+            let fixed = !self.coupled[j] && self.norm[j] > 0.0 && self.lo[j] == self.hi[j];
+            if self.masked[j] && !fixed {
+                return self.update_mask();
+            }
+            if fixed && !self.masked[j] {
+                pending += 1;
+            }
+        }
+        if pending > 16 {
+            return self.update_mask();
+        }
+        false
+    }
+
+    /// Recompute the substitution mask from the current bounds; true when it changed.
+    fn update_mask(&mut self) -> bool {
+        let mut changed = false;
+        self.masked_list.clear();
+        for j in 0..self.n {
+            let mk = !self.coupled[j] && self.norm[j] > 0.0 && self.lo[j] == self.hi[j];
+            if mk != self.masked[j] {
+                changed = true;
+                self.masked[j] = mk;
+            }
+            if mk {
+                self.masked_list.push(j);
+            }
+        }
+        changed
+    }
+
+    /// With `dlo`, `dhi` fresh: the fixed coordinates of the masked variables, the shifted
+    /// bounds of the rows that contain them, and the rows left without a free coefficient
+    /// (a violated one makes the problem infeasible).
+    fn apply_mask(&mut self) -> Result<(), LdpStatus> {
+        let n = self.n;
+        self.fix_energy = 0.0;
+        for &j in &self.masked_list {
+            self.ufix[j] = self.dlo[j];
+            self.fix_energy += self.ufix[j] * self.ufix[j];
+        }
+        let any = !self.masked_list.is_empty();
+        for r in 0..n + self.m {
+            if !any {
+                self.effz[r] = false;
+                continue;
+            }
+            if r < n && self.masked[r] {
+                self.effz[r] = true;
+                continue;
+            }
+            let mut sh = 0.0;
+            let mut free = false;
+            for t in self.mp[r]..self.mp[r + 1] {
+                let j = self.mi[t];
+                if self.masked[j] {
+                    sh += self.mx[t] * self.ufix[j];
+                } else if self.mx[t] != 0.0 {
+                    free = true;
+                }
+            }
+            self.dlo[r] -= sh;
+            self.dhi[r] -= sh;
+            self.effz[r] = !free;
+            if !free && self.norm[r] > 0.0 {
+                let tol = self.settings.primal_tol;
+                if self.dlo[r] > tol * (1.0 + self.dlo[r].abs())
+                    || self.dhi[r] < -tol * (1.0 + self.dhi[r].abs())
+                {
+                    return Err(LdpStatus::Infeasible);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Put the fixed coordinates of the masked variables into `u` (after an optimal LDP).
+    fn unmask_u(&mut self) {
+        for &j in &self.masked_list {
+            self.u[j] = self.ufix[j];
+        }
+    }
+
     /// Recompute L D of the working set from scratch (in its current order), dropping members
     /// that turn out dependent.
     fn refactor(&mut self) {
@@ -1097,6 +1229,9 @@ impl ActiveSetSolver {
             self.in_ws[r] = false;
         }
         for i in 0..ws.len() {
+            if self.effz[ws[i]] || (ws[i] < self.n && self.masked[ws[i]]) {
+                continue;
+            }
             let dk = self.ldl_candidate(ws[i]);
             if dk > self.settings.sing_tol && self.ws.len() < self.n {
                 self.ldl_append(ws[i], up[i], dk, lam[i]);
@@ -1133,8 +1268,15 @@ impl ActiveSetSolver {
         let mut budget = self.settings.max_iter;
         self.adds.iter_mut().for_each(|a| *a = 0);
         self.last_refactor = 0;
+        if self.update_mask_lazy() {
+            // the factors were built for another set of substituted variables
+            self.refactor();
+        }
         if self.prox == 0.0 {
             self.refresh_d();
+            if let Err(st) = self.apply_mask() {
+                return st;
+            }
             self.prepare_ws();
             let cut = if cutoff.is_finite() {
                 cutoff + 0.5 * dot(&self.v, &self.v)
@@ -1143,6 +1285,7 @@ impl ActiveSetSolver {
             };
             let st = self.ldp(cut, &mut budget);
             if st == LdpStatus::Optimal {
+                self.unmask_u();
                 self.recover_x();
             }
             return st;
@@ -1159,6 +1302,10 @@ impl ActiveSetSolver {
                 self.fk[i] = self.f[i] - eps * xk[i];
             }
             self.refresh_d();
+            if let Err(st) = self.apply_mask() {
+                status = st;
+                break;
+            }
             if first {
                 self.prepare_ws();
                 first = false;
@@ -1168,6 +1315,7 @@ impl ActiveSetSolver {
                 status = st;
                 break;
             }
+            self.unmask_u();
             self.recover_x();
             let mut dx: f64 = 0.0;
             let mut xn: f64 = 0.0;
