@@ -283,10 +283,79 @@ fn dual_fixing() {
     assert_eq!(pre.stats.dual_fixed, 2);
     let no = PresolveSettings {
         dual_fixing: false,
+        binary_choice: false,
         remove_isolated: false,
         ..Default::default()
     };
     assert_eq!(reduced(&p, &no).problem.binaries().len(), 3);
+}
+
+#[test]
+fn unused_indicator_removed() {
+    // d <=> [x + y <= 1] (d = 1: x + y <= 1, d = 0: x + y >= 1 + eps), used by nothing else;
+    // e <=> [x <= 0]
+    let build = |eps: f64| {
+        let mut p = Miqp::new("indicator");
+        let x = p.add_var("x", -2.0, 2.0);
+        let y = p.add_var("y", -2.0, 2.0);
+        let d = p.add_binary("d");
+        let e = p.add_binary("e");
+        p.add_row("up", vec![(x, 1.0), (y, 1.0), (d, 5.0)], -INF, 6.0);
+        p.add_row(
+            "lo",
+            vec![(x, 1.0), (y, 1.0), (d, 5.0 + eps)],
+            1.0 + eps,
+            INF,
+        );
+        // e <=> [x <= 0] is an indicator too, but a logic row uses it with d
+        p.add_row("e_up", vec![(x, 1.0), (e, 4.0)], -INF, 4.0);
+        p.add_row("e_lo", vec![(x, 1.0), (e, 2.0)], 0.0, INF);
+        p.add_row("use", vec![(e, 1.0), (d, -1.0)], -INF, 0.0);
+        p.add_quadratic(x, x, 1.0);
+        p.add_quadratic(y, y, 1.0);
+        p.add_quadratic(x, y, 0.3);
+        p.q[x] = -1.0;
+        p.add_quadratic(d, d, 0.2);
+        p.q[d] = -0.1;
+        (p, d, e)
+    };
+    // without "use", d is removable; with it, d is not
+    let (mut p, d, e) = build(0.0);
+    p.rows.pop();
+    let pre = reduced(&p, &PresolveSettings::default());
+    assert_eq!(pre.stats.free_indicators, 2, "{:?}", pre.stats);
+    assert_eq!(pre.problem.binaries().len(), 0);
+    assert_eq!(pre.indicators.len(), 2);
+    for (xv, yv, want) in [(0.2, 0.3, 1.0), (1.5, 0.5, 0.0), (-2.0, 2.0, 1.0)] {
+        let x = pre.postsolve(&[xv, yv]);
+        assert_eq!(x[d], want, "x + y = {}", xv + yv);
+        assert_eq!(x[e], if xv <= 0.0 { 1.0 } else { 0.0 }, "x = {xv}");
+        assert!(rel_violation(&p, &x) <= 1e-12);
+        check_identity(&p, &pre, &[xv, yv], "indicator");
+    }
+    assert_eq!(pre.reduce_hint(&[1.0, 0.0]), Some(vec![]));
+    let (p, _, _) = build(0.0);
+    let pre = reduced(&p, &PresolveSettings::default());
+    assert_eq!(pre.stats.free_indicators, 0, "{:?}", pre.stats);
+    assert_eq!(pre.problem.binaries().len(), 2);
+    // with a gap eps = 1e-6 the indicator stays unless the gap is allowed
+    let (mut p, d, _) = build(1e-6);
+    p.rows.pop();
+    let pre = reduced(&p, &PresolveSettings::default());
+    assert!(pre.value[d].is_none() && pre.stats.free_indicators == 1);
+    let s = PresolveSettings {
+        indicator_gap: 1e-6,
+        ..Default::default()
+    };
+    let pre = reduced(&p, &s);
+    assert_eq!(pre.stats.free_indicators, 2);
+    let x = pre.postsolve(&[0.5, 0.5 + 4e-7]);
+    assert!(rel_violation(&p, &x) <= 5e-7);
+    let s = PresolveSettings {
+        binary_choice: false,
+        ..Default::default()
+    };
+    assert_eq!(reduced(&p, &s).problem.binaries().len(), 2);
 }
 
 #[test]
@@ -508,6 +577,44 @@ fn random_miqp(rng: &mut SmallRng, nc: usize, nb: usize, tight: bool) -> Miqp {
         };
         p.add_row("dup", coeffs, lo, hi);
     }
+    // indicators d <=> [a'x <= 0] on bounded continuous variables, cost neutral (no cost, or
+    // the regularization 0.1 d^2 - 0.1 d), sometimes used by a logic row, sometimes with a gap
+    let bounded: Vec<usize> = cont
+        .iter()
+        .copied()
+        .filter(|&i| p.vars[i].lb.is_finite() && p.vars[i].ub.is_finite())
+        .collect();
+    if !bounded.is_empty() {
+        for t in 0..rng.random_range(0..=2) {
+            let mut a: Vec<(usize, f64)> = Vec::new();
+            for &i in &bounded {
+                if a.is_empty() || rng.random_bool(0.5) {
+                    a.push((i, randn(rng)));
+                }
+            }
+            let M: f64 = a
+                .iter()
+                .map(|&(i, v)| v.abs() * p.vars[i].ub.abs().max(p.vars[i].lb.abs()))
+                .sum::<f64>()
+                + rng.random::<f64>();
+            let d = p.add_binary(format!("ind{t}"));
+            if rng.random_bool(0.5) {
+                p.add_quadratic(d, d, 0.2);
+                p.q[d] = -0.1;
+            }
+            let eps = if rng.random_bool(0.2) { 1e-3 } else { 0.0 };
+            let mut up = a.clone();
+            up.push((d, M));
+            p.add_row(format!("ind_up{t}"), up, -INF, M);
+            let mut lo = a.clone();
+            lo.push((d, M + eps));
+            p.add_row(format!("ind_lo{t}"), lo, eps, INF);
+            if nb > 0 && rng.random_bool(0.3) {
+                let k = bins[rng.random_range(0..nb)];
+                p.add_row(format!("ind_use{t}"), vec![(d, 1.0), (k, 1.0)], -INF, 1.0);
+            }
+        }
+    }
     // an equality: y = 3 d, y costed
     if nb > 0 && rng.random_bool(0.4) {
         let k = bins[rng.random_range(0..nb)];
@@ -527,6 +634,10 @@ fn random_miqp(rng: &mut SmallRng, nc: usize, nb: usize, tight: bool) -> Miqp {
     }
     p
 }
+
+/// Binary assignments where the active-set QP returned a point violating the rows and
+/// Clarabel said infeasible (counted as infeasible; printed by the random test).
+static QP_DISAGREEMENTS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
 
 /// Enumerate every binary assignment of `p`: the best objective and point (None if all are
 /// infeasible), and every feasible assignment's QP optimum passed to `each`.
@@ -575,7 +686,32 @@ fn brute_force(p: &Miqp, mut each: impl FnMut(&[f64])) -> Option<(f64, Vec<f64>)
                     x[j] = x[j].round();
                 }
                 let v = rel_violation(p, &x);
-                assert!(v <= 1e-7, "brute force QP point violates the rows by {v}");
+                if v > 1e-7 {
+                    // the active-set QP claimed an infeasible point optimal: ask clarabel
+                    let c = ClarabelQp::new().solve(&qp);
+                    if c.status == QpStatus::Infeasible {
+                        QP_DISAGREEMENTS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        if let Ok(mut f) = std::fs::OpenOptions::new()
+                            .create(true)
+                            .append(true)
+                            .open(std::env::temp_dir().join("miqp_presolve_qp_disagreement.txt"))
+                        {
+                            use std::io::Write;
+                            let _ = writeln!(f, "violation {v} mask {mask}: {qp:?}");
+                        }
+                        continue;
+                    }
+                    let xc: Vec<f64> = c.x.iter().copied().collect();
+                    panic!(
+                        "brute force QP point violates the rows by {v} (mask {mask}, n {}, m {}); \
+                         clarabel {:?} {} violation {}\n{p:?}",
+                        p.n(),
+                        p.m(),
+                        c.status,
+                        c.objective,
+                        rel_violation(p, &xc)
+                    );
+                }
                 each(&x);
                 let obj = p.objective(&x);
                 if best.as_ref().is_none_or(|(b, _)| obj < *b) {
@@ -599,6 +735,7 @@ fn settings_variant(case: usize) -> PresolveSettings {
         2 => PresolveSettings {
             dual_fixing: false,
             duplicate_rows: false,
+            binary_choice: false,
             ..Default::default()
         },
         _ => PresolveSettings {
@@ -612,7 +749,7 @@ fn settings_variant(case: usize) -> PresolveSettings {
 #[test]
 fn random_miqps_vs_brute_force() {
     let mut rng = SmallRng::seed_from_u64(2026);
-    let (mut feasible, mut infeasible, mut detected) = (0, 0, 0);
+    let (mut feasible, mut infeasible, mut detected, mut indicators) = (0, 0, 0, 0);
     let (mut bins_before, mut bins_after, mut rows_before, mut rows_after) = (0, 0, 0, 0);
     let cases = 400;
     for case in 0..cases {
@@ -640,6 +777,7 @@ fn random_miqps_vs_brute_force() {
             PresolveOutcome::Reduced(r) => r,
         };
         bins_after += pre.problem.binaries().len();
+        indicators += pre.stats.free_indicators;
         rows_after += pre.problem.m();
         assert!(pre.kept.windows(2).all(|w| w[0] < w[1]), "{label}");
         assert!(pre.row_kept.windows(2).all(|w| w[0] < w[1]), "{label}");
@@ -694,9 +832,15 @@ fn random_miqps_vs_brute_force() {
         }
     }
     println!(
-        "{cases} cases: {feasible} feasible, {infeasible} infeasible ({detected} by presolve); \
-         binaries {bins_before} -> {bins_after}, rows {rows_before} -> {rows_after}"
+        "active-set QP optimal at an infeasible point (clarabel: infeasible): {} assignments",
+        QP_DISAGREEMENTS.load(std::sync::atomic::Ordering::Relaxed)
     );
+    println!(
+        "{cases} cases: {feasible} feasible, {infeasible} infeasible ({detected} by presolve); \
+         binaries {bins_before} -> {bins_after} ({indicators} unused indicators), \
+         rows {rows_before} -> {rows_after}"
+    );
+    assert!(indicators >= 20, "{indicators} unused indicators removed");
     assert!(
         feasible >= 150 && infeasible >= 20,
         "{feasible} {infeasible}"
@@ -860,6 +1004,31 @@ fn uav_hybrid_mpc_reduction() {
         sol.objective + q.c,
         full.objective + p.c
     );
+    // with the compiler's strict-inequality margin allowed as a gap, unused indicators go too
+    let s = PresolveSettings {
+        indicator_gap: 1e-6,
+        ..Default::default()
+    };
+    let pre_gap = reduced(&p, &s);
+    let qg = &pre_gap.problem;
+    println!(
+        "with indicator_gap 1e-6: {} vars ({} binary), {} rows; {:?}",
+        qg.n(),
+        qg.binaries().len(),
+        qg.m(),
+        pre_gap.stats
+    );
+    assert!(qg.binaries().len() < q.binaries().len());
+    let sol = ClarabelQp::new().solve(&qg.dense_relaxation());
+    assert_eq!(sol.status, QpStatus::Optimal);
+    let xr: Vec<f64> = sol.x.iter().copied().collect();
+    let x = pre_gap.postsolve(&xr);
+    let (vr, vo) = (rel_violation(qg, &xr), rel_violation(&p, &x));
+    assert!(
+        vo <= vr + 1e-6,
+        "postsolved relaxation violates by {vo} (reduced {vr})"
+    );
+    check_identity(&p, &pre_gap, &xr, "uav relaxation, gap");
     // objective identity at random points
     let mut rng = SmallRng::seed_from_u64(5);
     for _ in 0..10 {

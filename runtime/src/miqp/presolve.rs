@@ -61,6 +61,16 @@ pub struct PresolveSettings {
     pub remove_isolated: bool,
     /// Merge rows with proportional coefficients.
     pub duplicate_rows: bool,
+    /// Binary choice: fix a binary at its cheaper value when that value makes all its rows
+    /// redundant, and remove a cost-neutral binary whose rows (all on the same expression
+    /// `y = a'x` besides the binary) allow one of its values at every `y` in the range of the
+    /// explicit bounds (an indicator nothing else uses; postsolve picks the value from the rows).
+    pub binary_choice: bool,
+    /// Gap allowed between the `y` ranges of an indicator's two values, in row units, on top of
+    /// `tol`. `0` keeps the problem exact; `1e-6` also removes the indicators of strict
+    /// inequalities compiled with a margin `eps = 1e-6` (the reduced problem then admits the
+    /// points in the gap; postsolve violates the original rows there by at most half the gap).
+    pub indicator_gap: f64,
 }
 
 impl Default for PresolveSettings {
@@ -74,6 +84,8 @@ impl Default for PresolveSettings {
             dual_fixing: true,
             remove_isolated: true,
             duplicate_rows: true,
+            binary_choice: true,
+            indicator_gap: 0.0,
         }
     }
 }
@@ -85,6 +97,7 @@ impl PresolveSettings {
             ("tol", self.tol),
             ("bound_margin", self.bound_margin),
             ("min_tightening", self.min_tightening),
+            ("indicator_gap", self.indicator_gap),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(format!("{name} must be finite and >= 0, got {v}"));
@@ -108,6 +121,8 @@ pub struct PresolveStats {
     pub dual_fixed: usize,
     /// Of the fixings, those of isolated variables.
     pub removed_isolated: usize,
+    /// Binaries removed as unused indicators (value chosen by postsolve; not in the fixings).
+    pub free_indicators: usize,
     /// Rows removed (empty, redundant, singleton, duplicate).
     pub removed_rows: usize,
     /// Of the removed rows, those turned into variable bounds.
@@ -148,8 +163,41 @@ pub struct Presolved {
     pub row_kept: Vec<usize>,
     /// What was done.
     pub stats: PresolveStats,
+    /// Indicator binaries whose value postsolve chooses (in removal order).
+    pub indicators: Vec<Indicator>,
     /// Per original variable: binary.
     orig_binary: Vec<bool>,
+}
+
+/// A binary removed by presolve whose value postsolve chooses from the original rows it was in
+/// (the value with the smaller violation, 0 on ties). Its `value` entry is 0 (the objective
+/// does not depend on it).
+#[derive(Debug, Clone)]
+pub struct Indicator {
+    /// The original variable.
+    pub var: usize,
+    /// The rows it was in (merged coefficients over the original variables; bounds as
+    /// presolve left them: redundant sides dropped, duplicates' bounds intersected).
+    pub rows: Vec<Row>,
+}
+
+impl Indicator {
+    /// Largest violation of the rows, relative to `1 + |bound|`, with the binary at `v`.
+    fn violation(&self, x: &[f64], v: f64) -> f64 {
+        let mut worst: f64 = 0.0;
+        for row in &self.rows {
+            let (lo, hi) = (row.lo, row.hi);
+            let ax: f64 = row
+                .coeffs
+                .iter()
+                .map(|&(j, a)| a * if j == self.var { v } else { x[j] })
+                .sum();
+            worst = worst
+                .max((lo - ax) / (1.0 + lo.abs()))
+                .max((ax - hi) / (1.0 + hi.abs()));
+        }
+        worst
+    }
 }
 
 impl Presolved {
@@ -157,7 +205,8 @@ impl Presolved {
     /// values). Entries missing from a too short `x_reduced` are `NaN`.
     pub fn postsolve(&self, x_reduced: &[f64]) -> Vec<f64> {
         let mut k = 0;
-        self.value
+        let mut x: Vec<f64> = self
+            .value
             .iter()
             .map(|v| match v {
                 Some(v) => *v,
@@ -167,7 +216,12 @@ impl Presolved {
                     x
                 }
             })
-            .collect()
+            .collect();
+        for ind in self.indicators.iter().rev() {
+            let (v0, v1) = (ind.violation(&x, 0.0), ind.violation(&x, 1.0));
+            x[ind.var] = if v1 < v0 { 1.0 } else { 0.0 };
+        }
+        x
     }
 
     /// The reduced point of the original point `x_orig` (the kept entries). Entries missing from
@@ -185,11 +239,18 @@ impl Presolved {
     pub fn reduce_hint(&self, hint: &[f64]) -> Option<Vec<f64>> {
         let mut out = Vec::new();
         let mut h = hint.iter();
+        let mut is_indicator = vec![false; self.value.len()];
+        for ind in &self.indicators {
+            is_indicator[ind.var] = true;
+        }
         for (j, v) in self.value.iter().enumerate() {
             if !self.orig_binary[j] {
                 continue;
             }
             let x = *h.next()?;
+            if is_indicator[j] {
+                continue;
+            }
             match v {
                 Some(fv) if (x - fv).abs() > 0.5 => return None,
                 Some(_) => {}
@@ -244,6 +305,7 @@ struct Work<'a> {
     qnbr: Vec<(usize, f64)>,
     queue: Vec<usize>,
     inq: Vec<bool>,
+    indicators: Vec<Indicator>,
     stats: PresolveStats,
 }
 
@@ -396,6 +458,7 @@ impl<'a> Work<'a> {
             qnbr,
             queue: (0..m).collect(),
             inq: vec![true; m],
+            indicators: Vec::new(),
             stats: PresolveStats::default(),
         }
     }
@@ -552,9 +615,14 @@ impl<'a> Work<'a> {
                     duplicates_done = true;
                     self.merge_duplicates()?;
                 }
-                if self.queue.is_empty() && self.s.dual_fixing && dual_passes < self.s.max_rounds {
+                if self.queue.is_empty() && dual_passes < self.s.max_rounds {
                     dual_passes += 1;
-                    self.dual_fix();
+                    if self.s.dual_fixing {
+                        self.dual_fix();
+                    }
+                    if self.queue.is_empty() && self.s.binary_choice {
+                        self.binary_choice();
+                    }
                 }
                 if self.queue.is_empty() {
                     break;
@@ -909,6 +977,185 @@ impl<'a> Work<'a> {
         count
     }
 
+    /// Binary choice (see `PresolveSettings::binary_choice`); returns the number of binaries
+    /// fixed or removed.
+    fn binary_choice(&mut self) -> usize {
+        let mut count = 0;
+        let mut rows = Vec::new();
+        for b in 0..self.n {
+            if !self.binary[b] || self.fixed[b].is_some() {
+                continue;
+            }
+            let Some(q) = self.separable_q(b) else {
+                continue;
+            };
+            let d = self.diag[b];
+            if d < 0.0 {
+                continue;
+            }
+            rows.clear();
+            rows.extend(
+                self.crow[self.cstart[b]..self.cstart[b + 1]]
+                    .iter()
+                    .copied()
+                    .filter(|&r| self.alive[r]),
+            );
+            if rows.is_empty() {
+                continue;
+            }
+            let delta = 0.5 * d + q; // f(1) - f(0)
+            let cands: &[f64] = if delta > 0.0 {
+                &[0.0]
+            } else if delta < 0.0 {
+                &[1.0]
+            } else {
+                &[0.0, 1.0]
+            };
+            if let Some(&v) = cands
+                .iter()
+                .find(|&&v| rows.iter().all(|&r| self.redundant_with(r, b, v)))
+            {
+                self.fix(b, v);
+                self.stats.dual_fixed += 1;
+                count += 1;
+                continue;
+            }
+            let neutral = delta.abs() <= 1e-12 * (1.0 + q.abs() + d.abs());
+            if neutral && self.covers(b, &rows) {
+                let stored = rows
+                    .iter()
+                    .map(|&r| {
+                        let (st, en) = (self.rstart[r], self.rstart[r + 1]);
+                        Row {
+                            name: self.p.rows[r].name.clone(),
+                            coeffs: (st..en).map(|k| (self.ridx[k], self.rval[k])).collect(),
+                            lo: self.rlo[r],
+                            hi: self.rhi[r],
+                        }
+                    })
+                    .collect();
+                self.indicators.push(Indicator {
+                    var: b,
+                    rows: stored,
+                });
+                for &r in &rows {
+                    self.kill(r);
+                }
+                self.fixed[b] = Some(0.0);
+                self.lb[b] = 0.0;
+                self.ub[b] = 0.0;
+                self.plb[b] = 0.0;
+                self.pub_[b] = 0.0;
+                self.stats.free_indicators += 1;
+                count += 1;
+            }
+        }
+        count
+    }
+
+    /// Row `r` is redundant over the explicit bounds of its other free variables with the
+    /// binary `b` at `v`.
+    fn redundant_with(&self, r: usize, b: usize, v: f64) -> bool {
+        let mut cst = 0.0;
+        let mut ea = Act::default();
+        for k in self.rstart[r]..self.rstart[r + 1] {
+            let (j, a) = (self.ridx[k], self.rval[k]);
+            if j == b {
+                cst += a * v;
+            } else if let Some(x) = self.fixed[j] {
+                cst += a * x;
+            } else {
+                ea.add(a, self.lb[j], self.ub[j]);
+            }
+        }
+        let (lo, hi) = (self.rlo[r] - cst, self.rhi[r] - cst);
+        let tol = self.s.tol * (1.0 + finite_max(self.rlo[r], self.rhi[r]).max(cst.abs()));
+        let lo_ok = lo == -INF || (ea.min_inf == 0 && ea.min >= lo - tol);
+        let hi_ok = hi == INF || (ea.max_inf == 0 && ea.max <= hi + tol);
+        lo_ok && hi_ok
+    }
+
+    /// The rows of binary `b` are all on one expression `y` of other free variables (up to
+    /// scale), and the `y` intervals they allow with `b = 0` and `b = 1` cover the range of `y`
+    /// over the explicit bounds (up to `tol` and `indicator_gap`).
+    fn covers(&self, b: usize, rows: &[usize]) -> bool {
+        let free = |r: usize| {
+            (self.rstart[r]..self.rstart[r + 1])
+                .filter(move |&k| self.ridx[k] != b && self.fixed[self.ridx[k]].is_none())
+        };
+        let r0 = rows[0];
+        let Some(k0) = free(r0).next() else {
+            return false;
+        };
+        let f0 = self.rval[k0];
+        // range of y = (free part of r0) / f0
+        let mut ea = Act::default();
+        for k in free(r0) {
+            ea.add(
+                self.rval[k] / f0,
+                self.lb[self.ridx[k]],
+                self.ub[self.ridx[k]],
+            );
+        }
+        let ymin = if ea.min_inf == 0 { ea.min } else { -INF };
+        let ymax = if ea.max_inf == 0 { ea.max } else { INF };
+        let mut iv = [(-INF, INF); 2];
+        let mut gap = INF;
+        for &r in rows {
+            // same free part as r0 up to the factor f (its first free coefficient / f0)
+            let mut a = free(r0);
+            let mut c = free(r);
+            let mut f = 0.0;
+            loop {
+                match (a.next(), c.next()) {
+                    (None, None) => break,
+                    (Some(x), Some(y)) => {
+                        if self.ridx[x] != self.ridx[y] {
+                            return false;
+                        }
+                        let t = self.rval[y] / self.rval[x];
+                        if f == 0.0 {
+                            f = t;
+                        } else if (t - f).abs() > 1e-12 * f.abs() {
+                            return false;
+                        }
+                    }
+                    _ => return false,
+                }
+            }
+            // row r: lo <= (f f0) y + beta b + cst <= hi
+            let g = f * f0;
+            let beta = self.coef(r, b);
+            let cst = self.row_constant(r);
+            let scale = 1.0 + finite_max(self.rlo[r], self.rhi[r]).max(cst.abs());
+            gap = gap.min((self.s.tol * scale + self.s.indicator_gap) / g.abs());
+            for v in 0..2 {
+                let lo = self.rlo[r] - cst - beta * v as f64;
+                let hi = self.rhi[r] - cst - beta * v as f64;
+                let (l, u) = if g > 0.0 {
+                    (lo / g, hi / g)
+                } else {
+                    (hi / g, lo / g)
+                };
+                let l = if l.is_nan() { -INF } else { l };
+                let u = if u.is_nan() { INF } else { u };
+                iv[v].0 = iv[v].0.max(l);
+                iv[v].1 = iv[v].1.min(u);
+            }
+        }
+        // walk the nonempty pieces in order of their lower ends
+        let mut pieces: Vec<(f64, f64)> = iv.iter().copied().filter(|p| p.0 <= p.1 + gap).collect();
+        pieces.sort_by(|x, y| x.0.total_cmp(&y.0));
+        let mut cur = ymin;
+        for (l, u) in pieces {
+            if l > cur + gap {
+                return false;
+            }
+            cur = cur.max(u);
+        }
+        cur >= ymax - gap
+    }
+
     /// The merged coefficient of `j` in row `r` (rows are sorted by index).
     fn coef(&self, r: usize, j: usize) -> f64 {
         let (st, en) = (self.rstart[r], self.rstart[r + 1]);
@@ -1162,6 +1409,7 @@ impl<'a> Work<'a> {
             row_kept,
             stats: self.stats,
             orig_binary: self.binary,
+            indicators: self.indicators,
         }
     }
 }
