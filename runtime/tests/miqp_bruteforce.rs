@@ -333,9 +333,19 @@ fn miqp_integral_root_and_fixed_binaries() {
     p.add_quadratic(d1, d1, 2.0);
     p.q[d0] = -2.0;
     p.c = 1.0;
-    let r = miqp::solve(&p, &tight_settings()).unwrap();
+    let no_presolve = MiqpSettings {
+        presolve: false,
+        ..tight_settings()
+    };
+    let r = miqp::solve(&p, &no_presolve).unwrap();
     assert_eq!(r.status, MiqpStatus::Optimal);
     assert_eq!(r.nodes, 1);
+    assert!(r.objective.abs() < 1e-12);
+    assert_eq!(r.x.unwrap(), vec![1.0, 0.0]);
+    // presolve removes both binaries (isolated, at their separable optimum): no node at all
+    let r = miqp::solve(&p, &tight_settings()).unwrap();
+    assert_eq!(r.status, MiqpStatus::Optimal);
+    assert_eq!(r.nodes, 0);
     assert!(r.objective.abs() < 1e-12);
     assert_eq!(r.x.unwrap(), vec![1.0, 0.0]);
     // a binary whose bounds exclude both 0 and 1

@@ -22,6 +22,7 @@
 //!   c/8 per binary). If `P` is still singular, all binaries get it; any remaining singularity is
 //!   handled by the QP's proximal iterations (without early cutoff).
 #![allow(clippy::needless_range_loop)]
+use super::presolve::{presolve, PresolveOutcome, PresolveSettings, PresolveStats};
 use super::{Miqp, MiqpError};
 use crate::qp::{ActiveConstraint, ActiveSetSettings, ActiveSetSolver, LdpStatus};
 use std::time::Instant;
@@ -54,6 +55,12 @@ pub struct MiqpSettings {
     pub branching: Branching,
     /// Bound propagation on rows with binaries at every node.
     pub propagate: bool,
+    /// Presolve (`miqp::presolve`) before branch-and-bound; solutions are mapped back.
+    pub presolve: bool,
+    /// Node bound also from the Lagrangian of the relaxation with `x^2 = x` on decoupled
+    /// binaries (`ActiveSetSolver::linearized_binary_bound`): removes the weakening by a
+    /// `c/2 (d^2 - d)` regularization at fractional binaries that no active row holds.
+    pub linearized_bound: bool,
     /// Simple rounding of every node's relaxation (an incumbent whenever the fractional
     /// binaries can be rounded without violating a row); it also steers `EarliestIndex`
     /// branching to the first binary that cannot be rounded.
@@ -73,6 +80,8 @@ impl Default for MiqpSettings {
             binary_regularization: 1.0,
             branching: Branching::EarliestIndex,
             propagate: true,
+            presolve: true,
+            linearized_bound: true,
             rounding: true,
             qp: ActiveSetSettings::default(),
         }
@@ -161,6 +170,8 @@ pub struct MiqpResult {
     pub qp_iterations: usize,
     /// Binaries fixed by bound propagation (summed over nodes).
     pub propagated_fixings: usize,
+    /// What presolve did (`None` when it was off or proved infeasibility).
+    pub presolve: Option<PresolveStats>,
     /// Wall-clock time of the solve in seconds.
     pub solve_time_s: f64,
 }
@@ -219,11 +230,82 @@ impl MiqpSolver {
     }
 
     /// Solve `p`, optionally starting from the binary assignment `hint` (one value per binary in
-    /// variable order; ignored if it has the wrong length or is not 0/1).
+    /// variable order; `NaN` leaves a binary free; ignored if it has the wrong length or another
+    /// value is not 0/1).
     pub fn solve(&mut self, p: &Miqp, hint: Option<&[f64]>) -> Result<MiqpResult, MiqpError> {
         let t0 = Instant::now();
         self.settings.validate().map_err(MiqpError::Settings)?;
         p.validate()?;
+        if !self.settings.presolve {
+            return self.solve_tightened(p, hint, t0);
+        }
+        let pre = match presolve(p, &PresolveSettings::default())? {
+            PresolveOutcome::Infeasible { .. } => {
+                let res = MiqpResult {
+                    status: MiqpStatus::Infeasible,
+                    objective: f64::NAN,
+                    x: None,
+                    best_bound: f64::INFINITY,
+                    gap: f64::INFINITY,
+                    nodes: 0,
+                    qp_solves: 0,
+                    qp_iterations: 0,
+                    propagated_fixings: 0,
+                    presolve: None,
+                    solve_time_s: 0.0,
+                };
+                return Ok(self.finish(res, t0));
+            }
+            PresolveOutcome::Reduced(pre) => pre,
+        };
+        // the hint on the kept binaries (a conflicting entry is dropped: NaN)
+        let rhint: Option<Vec<f64>> = hint.and_then(|h| {
+            let bins = p.binaries();
+            (h.len() == bins.len()).then(|| {
+                bins.iter()
+                    .zip(h)
+                    .filter(|(&j, _)| pre.value[j].is_none())
+                    .map(|(_, &v)| v)
+                    .collect()
+            })
+        });
+        let q = &pre.problem;
+        let mut res = if q.n() == 0 {
+            let x: Vec<f64> = Vec::new();
+            let obj = q.objective(&x);
+            MiqpResult {
+                status: MiqpStatus::Optimal,
+                objective: obj,
+                x: Some(x),
+                best_bound: obj,
+                gap: 0.0,
+                nodes: 0,
+                qp_solves: 0,
+                qp_iterations: 0,
+                propagated_fixings: 0,
+                presolve: None,
+                solve_time_s: 0.0,
+            }
+        } else {
+            self.solve_tightened(q, rhint.as_deref(), t0)?
+        };
+        if let Some(xr) = res.x.take() {
+            let x = pre.postsolve(&xr);
+            res.objective = p.objective(&x);
+            res.x = Some(x);
+        }
+        res.presolve = Some(pre.stats.clone());
+        res.solve_time_s = t0.elapsed().as_secs_f64();
+        Ok(res)
+    }
+
+    /// Branch-and-bound on `p` after the root big-M coefficient tightening.
+    fn solve_tightened(
+        &mut self,
+        p: &Miqp,
+        hint: Option<&[f64]>,
+        t0: Instant,
+    ) -> Result<MiqpResult, MiqpError> {
         if self.settings.propagate {
             if let Some(tight) = tighten_big_m(p) {
                 return self.solve_impl(&tight, hint, t0);
@@ -253,6 +335,7 @@ impl MiqpSolver {
             qp_solves: 0,
             qp_iterations: 0,
             propagated_fixings: 0,
+            presolve: None,
             solve_time_s: 0.0,
         };
 
@@ -406,7 +489,13 @@ impl MiqpSolver {
         }
         open.push(root);
         self.qp.clear_working_set();
-        let mut act = vec![0.0; prop_rows.len()];
+        let mut rs = RoundScratch::default();
+        let mut wsbuf: Vec<ActiveConstraint> = Vec::new();
+        let mut active_var = vec![false; n];
+        let mut is_bin = vec![false; n];
+        for &j in &bins {
+            is_bin[j] = true;
+        }
         let mut xr: Vec<f64> = Vec::with_capacity(n);
         let mut last_fix = root_fix.clone();
         let mut have_last = false;
@@ -523,7 +612,12 @@ impl MiqpSolver {
                     continue;
                 }
             }
-            let relax = self.qp.ldp_objective() + p.c;
+            let mut relax = self.qp.ldp_objective() + p.c;
+            if s.linearized_bound {
+                if let Some(lb) = self.qp.linearized_binary_bound(&is_bin) {
+                    relax = relax.max(lb + p.c);
+                }
+            }
             if relax >= level {
                 pruned_min = pruned_min.min(relax.max(node.bound));
                 continue;
@@ -536,7 +630,7 @@ impl MiqpSolver {
             let mut hard: Option<usize> = None;
             let mut rounded: Option<f64> = None;
             if s.rounding {
-                match ctx.simple_round(x, &node.fix, s.int_tol, &mut act, &mut xr) {
+                match ctx.simple_round(x, &node.fix, s.int_tol, &mut rs, &mut xr) {
                     Ok(()) => {
                         let obj = p.objective(&xr);
                         if incumbent.as_ref().is_none_or(|(o, _)| obj < *o) {
@@ -546,8 +640,24 @@ impl MiqpSolver {
                     Err(k) => hard = Some(k),
                 }
             }
+            // binaries in an active row of the relaxation: where the rounding succeeds (or is
+            // off), branching on one of them moves the bound; a binary that no active row holds
+            // gives two children with the same bound
+            let use_active =
+                s.branching == Branching::EarliestIndex && hard.is_none_or(|h| node.fix[h] >= 0);
+            if use_active {
+                self.qp.working_set_into(&mut wsbuf);
+                for c in &wsbuf {
+                    if c.row >= n {
+                        for &(j, _) in &p.rows[c.row - n].coeffs {
+                            active_var[j] = true;
+                        }
+                    }
+                }
+            }
             // branching candidate among free binaries
             let mut branch: Option<usize> = None;
+            let mut first_active: Option<usize> = None;
             let mut best_frac = -1.0;
             let mut max_dev = 0.0f64;
             for (k, &j) in bins.iter().enumerate() {
@@ -559,8 +669,17 @@ impl MiqpSolver {
                 if dev > s.int_tol {
                     match s.branching {
                         Branching::EarliestIndex => {
-                            branch = Some(hard.filter(|&h| node.fix[h] < 0).unwrap_or(k));
-                            break;
+                            if !use_active {
+                                branch = Some(hard.filter(|&h| node.fix[h] < 0).unwrap_or(k));
+                                break;
+                            }
+                            if branch.is_none() {
+                                branch = Some(k);
+                            }
+                            if active_var[j] {
+                                first_active = Some(k);
+                                break;
+                            }
                         }
                         Branching::MostFractional => {
                             if dev > best_frac {
@@ -569,6 +688,18 @@ impl MiqpSolver {
                             }
                         }
                     }
+                }
+            }
+            if use_active {
+                for c in &wsbuf {
+                    if c.row >= n {
+                        for &(j, _) in &p.rows[c.row - n].coeffs {
+                            active_var[j] = false;
+                        }
+                    }
+                }
+                if first_active.is_some() {
+                    branch = first_active;
                 }
             }
             if branch.is_none() {
@@ -731,6 +862,18 @@ struct Ctx<'a> {
     prop_rows: &'a [PropRow],
     /// For each variable, the propagation rows it appears in (row, coefficient).
     col_rows: Vec<Vec<(usize, f64)>>,
+    /// For each variable, rows that an increase (`.0`) or a decrease (`.1`) can violate
+    /// ("locks"): a tie in rounding goes the way with fewer.
+    locks: Vec<(u32, u32)>,
+}
+
+/// Scratch of the rounding heuristic (allocated once per solve).
+#[derive(Default)]
+struct RoundScratch {
+    open: Vec<bool>,
+    act: Vec<f64>,
+    omin: Vec<f64>,
+    omax: Vec<f64>,
 }
 
 /// Scratch of the worklist propagation (allocated once per solve).
@@ -757,9 +900,25 @@ impl<'a> Ctx<'a> {
         prop_rows: &'a [PropRow],
     ) -> Self {
         let mut col_rows = vec![Vec::new(); lb.len()];
+        let mut locks = vec![(0u32, 0u32); lb.len()];
         for (r, row) in prop_rows.iter().enumerate() {
             for &(j, a) in &row.coeffs {
                 col_rows[j].push((r, a));
+                let (up_hi, up_lo) = (a > 0.0, a < 0.0);
+                if row.hi < f64::INFINITY {
+                    if up_hi {
+                        locks[j].0 += 1;
+                    } else {
+                        locks[j].1 += 1;
+                    }
+                }
+                if row.lo > f64::NEG_INFINITY {
+                    if up_lo {
+                        locks[j].0 += 1;
+                    } else {
+                        locks[j].1 += 1;
+                    }
+                }
             }
         }
         Ctx {
@@ -769,6 +928,7 @@ impl<'a> Ctx<'a> {
             ub,
             prop_rows,
             col_rows,
+            locks,
         }
     }
 
@@ -851,57 +1011,122 @@ impl<'a> Ctx<'a> {
         self.run_queue(fix, vlo, vhi, sc)
     }
 
-    /// Simple rounding of a relaxation `x` (SCIP's "simple rounding" with actual slacks): the
-    /// binaries in index order, each to its nearer value if every row it appears in stays
-    /// satisfied, else to the other value if that keeps them satisfied. `Ok` leaves an
-    /// integer-feasible point in `xr`; `Err(k)` names the first binary that neither value
-    /// keeps feasible (a good branching candidate: the relaxation cannot be rounded past it).
+    /// Simple rounding of a relaxation `x` (SCIP's "simple rounding", with actual slacks and a
+    /// propagation over the binaries): the continuous part stays at `x`; a binary is rounded to
+    /// a value for which every row it appears in can still be met by the binaries not yet
+    /// rounded (their activity ranges). First those that only one value fits, a few sweeps,
+    /// then the rest in index order to the nearer value (near a tie, the direction fewer rows
+    /// lock). `Ok` leaves an integer-feasible point in `xr`; `Err(k)` names the first binary
+    /// that neither value fits (a good branching candidate: the relaxation cannot be rounded
+    /// past it).
     fn simple_round(
         &self,
         x: &[f64],
         fix: &[i8],
         int_tol: f64,
-        act: &mut [f64],
+        rs: &mut RoundScratch,
         xr: &mut Vec<f64>,
     ) -> Result<(), usize> {
         xr.clear();
         xr.extend_from_slice(x);
-        for (r, row) in self.prop_rows.iter().enumerate() {
-            act[r] = row.coeffs.iter().map(|&(j, a)| a * x[j]).sum();
-        }
-        let fits = |act: &[f64], j: usize, dv: f64| {
-            self.col_rows[j].iter().all(|&(r, a)| {
-                let row = &self.prop_rows[r];
-                let v = act[r] + a * dv;
-                let old = act[r];
-                // a row already violated by rounding noise may not get worse
-                let hi_ok = v <= row.hi + 1e-7 * (1.0 + row.hi.abs()) || v <= old;
-                let lo_ok = v >= row.lo - 1e-7 * (1.0 + row.lo.abs()) || v >= old;
-                hi_ok && lo_ok
-            })
-        };
+        let nrow = self.prop_rows.len();
+        rs.open.clear();
+        rs.open.resize(x.len(), false);
         for (k, &j) in self.bins.iter().enumerate() {
-            let v0 = xr[j];
-            let near = v0.round().clamp(0.0, 1.0);
-            let target = if fix[k] >= 0 {
-                Some(fix[k] as f64)
-            } else if (v0 - near).abs() <= int_tol || fits(act, j, near - v0) {
-                Some(near)
-            } else if fits(act, j, (1.0 - near) - v0) {
-                Some(1.0 - near)
+            let near = x[j].round().clamp(0.0, 1.0);
+            if fix[k] >= 0 {
+                xr[j] = fix[k] as f64;
+            } else if (x[j] - near).abs() <= int_tol {
+                xr[j] = near;
             } else {
-                None
-            };
-            let Some(t) = target else {
-                return Err(k);
-            };
-            let dv = t - v0;
-            if dv != 0.0 {
-                for &(r, a) in &self.col_rows[j] {
-                    act[r] += a * dv;
+                rs.open[j] = true;
+            }
+        }
+        rs.act.clear();
+        rs.act.resize(nrow, 0.0);
+        rs.omin.clear();
+        rs.omin.resize(nrow, 0.0);
+        rs.omax.clear();
+        rs.omax.resize(nrow, 0.0);
+        for (r, row) in self.prop_rows.iter().enumerate() {
+            for &(j, a) in &row.coeffs {
+                if rs.open[j] {
+                    rs.omin[r] += a.min(0.0);
+                    rs.omax[r] += a.max(0.0);
+                } else {
+                    rs.act[r] += a * xr[j];
                 }
             }
+        }
+        let fits = |rs: &RoundScratch, j: usize, t: f64| {
+            self.col_rows[j].iter().all(|&(r, a)| {
+                let row = &self.prop_rows[r];
+                let f = rs.act[r] + a * t;
+                let mn = rs.omin[r] - a.min(0.0);
+                let mx = rs.omax[r] - a.max(0.0);
+                f + mn <= row.hi + 1e-7 * (1.0 + row.hi.abs())
+                    && f + mx >= row.lo - 1e-7 * (1.0 + row.lo.abs())
+            })
+        };
+        let commit = |rs: &mut RoundScratch, xr: &mut [f64], j: usize, t: f64| {
+            for &(r, a) in &self.col_rows[j] {
+                rs.act[r] += a * t;
+                rs.omin[r] -= a.min(0.0);
+                rs.omax[r] -= a.max(0.0);
+            }
+            rs.open[j] = false;
             xr[j] = t;
+        };
+        let mut open_bins = self.bins.iter().filter(|&&j| rs.open[j]).count();
+        for _ in 0..4 {
+            if open_bins == 0 {
+                break;
+            }
+            let mut changed = false;
+            for (k, &j) in self.bins.iter().enumerate() {
+                if !rs.open[j] {
+                    continue;
+                }
+                match (fits(rs, j, 0.0), fits(rs, j, 1.0)) {
+                    (false, false) => return Err(k),
+                    (true, false) => commit(rs, xr, j, 0.0),
+                    (false, true) => commit(rs, xr, j, 1.0),
+                    (true, true) => continue,
+                }
+                open_bins -= 1;
+                changed = true;
+            }
+            if !changed {
+                break;
+            }
+        }
+        for (k, &j) in self.bins.iter().enumerate() {
+            if open_bins == 0 {
+                break;
+            }
+            if !rs.open[j] {
+                continue;
+            }
+            let v0 = x[j];
+            let near = if (v0 - 0.5).abs() < 0.1 {
+                let (up, down) = self.locks[j];
+                if up < down {
+                    1.0
+                } else {
+                    0.0
+                }
+            } else {
+                v0.round().clamp(0.0, 1.0)
+            };
+            let t = if fits(rs, j, near) {
+                near
+            } else if fits(rs, j, 1.0 - near) {
+                1.0 - near
+            } else {
+                return Err(k);
+            };
+            commit(rs, xr, j, t);
+            open_bins -= 1;
         }
         Ok(())
     }

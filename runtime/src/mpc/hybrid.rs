@@ -48,8 +48,9 @@
 //! # Semidefinite cost on binaries
 //! A binary `d` without cost gets `c/2 d^2 - c/2 d` (zero at 0 and 1, so every integer point
 //! keeps its objective; relaxation bounds weaken by at most `c/8` per binary) with
-//! `c = binary_regularization` (default: 1e-2 times the largest cost curvature of a
-//! continuous variable). Real `z` whose changes no cost sees (e.g. `z = d x` with several modes
+//! `c = binary_regularization` (default: 1e-4 times the largest cost curvature of a
+//! continuous variable; measured on the UAV model: 1e-2 gave 8,000+ nodes per solve, 1e-4 about
+//! 700 with the same optima, 1e-5 and below numerical failures in the node QPs). Real `z` whose changes no cost sees (e.g. `z = d x` with several modes
 //! feeding the same states) still leave the Hessian singular; the dual active-set QP would then
 //! run proximal iterations (measured: seconds per MIQP on a 21-variable problem, and a
 //! `NumericalError`). So when the Hessian is not clearly definite, every `z` gets `eps z^2`
@@ -278,7 +279,7 @@ pub struct HybridConfig {
     pub bounds: Bounds,
     /// Optional terminal polyhedron.
     pub terminal: Option<Terminal>,
-    /// `c` of `c/2 d^2 - c/2 d` on binaries without cost; `None`: 1e-2 times the largest
+    /// `c` of `c/2 d^2 - c/2 d` on binaries without cost; `None`: 1e-4 times the largest
     /// diagonal entry of the cost Hessian (at least 1e-6).
     pub binary_regularization: Option<f64>,
     /// `eps` of `eps z^2` added on every real auxiliary when the Hessian is singular
@@ -991,7 +992,7 @@ impl HybridMpc {
             .fold(0.0f64, f64::max);
         let binary_reg = cfg
             .binary_regularization
-            .unwrap_or((1e-2 * max_diag).max(1e-6));
+            .unwrap_or((1e-4 * max_diag).max(1e-8));
         let mut q_const = vec![0.0; nvar];
         if binary_reg > 0.0 {
             for j in 0..nvar {
@@ -1021,7 +1022,7 @@ impl HybridMpc {
         // our own regularization is in the problem; the solver's stays as its fallback for
         // the case that the Hessian is still singular
         if settings.binary_regularization > 0.0 {
-            settings.binary_regularization = binary_reg.max(1e-6);
+            settings.binary_regularization = binary_reg.max(1e-8);
         }
         miqp.q = q_const.clone();
         let bins = miqp.binaries();
