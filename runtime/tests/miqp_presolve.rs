@@ -749,6 +749,7 @@ fn settings_variant(case: usize) -> PresolveSettings {
 #[test]
 fn random_miqps_vs_brute_force() {
     let mut rng = SmallRng::seed_from_u64(2026);
+    let mut rng_points = SmallRng::seed_from_u64(7);
     let (mut feasible, mut infeasible, mut detected, mut indicators) = (0, 0, 0, 0);
     let (mut bins_before, mut bins_after, mut rows_before, mut rows_after) = (0, 0, 0, 0);
     let cases = 400;
@@ -822,9 +823,9 @@ fn random_miqps_vs_brute_force() {
                 .iter()
                 .map(|v| {
                     if v.binary {
-                        rng.random_range(0..2) as f64
+                        rng_points.random_range(0..2) as f64
                     } else {
-                        3.0 * randn(&mut rng)
+                        3.0 * randn(&mut rng_points)
                     }
                 })
                 .collect();
@@ -961,13 +962,17 @@ mod uav {
 fn uav_hybrid_mpc_reduction() {
     let p = uav::posed([0.0; 3], [0.0; 3]);
     let nb = p.binaries().len();
-    let t = std::time::Instant::now();
+    let mut dt = f64::INFINITY;
+    for _ in 0..10 {
+        let t = std::time::Instant::now();
+        let _ = presolve(&p, &PresolveSettings::default());
+        dt = dt.min(t.elapsed().as_secs_f64() * 1e3);
+    }
     let pre = reduced(&p, &PresolveSettings::default());
-    let dt = t.elapsed().as_secs_f64() * 1e3;
     let q = &pre.problem;
     println!(
         "UAV at (0,0,0): {} vars ({nb} binary), {} rows -> {} vars ({} binary), {} rows in {dt:.2} ms \
-         (this build); {:?}",
+         (best of 10, this build); {:?}",
         p.n(),
         p.m(),
         q.n(),

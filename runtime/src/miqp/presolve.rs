@@ -306,6 +306,13 @@ struct Work<'a> {
     queue: Vec<usize>,
     inq: Vec<bool>,
     indicators: Vec<Indicator>,
+    /// Activity over the explicit bounds of the free variables and the constant of the fixed
+    /// ones, per row, at its last processing.
+    ract: Vec<Act>,
+    rcst: Vec<f64>,
+    /// Variables whose rows or separable cost changed since dual fixing and binary choice
+    /// last looked at them.
+    recheck: Vec<bool>,
     stats: PresolveStats,
 }
 
@@ -459,6 +466,9 @@ impl<'a> Work<'a> {
             queue: (0..m).collect(),
             inq: vec![true; m],
             indicators: Vec::new(),
+            ract: vec![Act::default(); m],
+            rcst: vec![0.0; m],
+            recheck: vec![true; n],
             stats: PresolveStats::default(),
         }
     }
@@ -486,6 +496,9 @@ impl<'a> Work<'a> {
             return;
         }
         self.fixed[j] = Some(v);
+        for k in self.qstart[j]..self.qstart[j + 1] {
+            self.recheck[self.qnbr[k].0] = true;
+        }
         self.lb[j] = v;
         self.ub[j] = v;
         self.plb[j] = v;
@@ -617,11 +630,17 @@ impl<'a> Work<'a> {
                 }
                 if self.queue.is_empty() && dual_passes < self.s.max_rounds {
                     dual_passes += 1;
+                    let check = std::mem::replace(&mut self.recheck, vec![false; self.n]);
                     if self.s.dual_fixing {
-                        self.dual_fix();
+                        self.dual_fix(&check);
                     }
                     if self.queue.is_empty() && self.s.binary_choice {
-                        self.binary_choice();
+                        self.binary_choice(&check);
+                    } else {
+                        // binary choice still has to look at these
+                        for (r, c) in self.recheck.iter_mut().zip(&check) {
+                            *r |= *c;
+                        }
                     }
                 }
                 if self.queue.is_empty() {
@@ -633,11 +652,12 @@ impl<'a> Work<'a> {
             }
             self.stats.rounds += 1;
             let mut batch = std::mem::take(&mut self.queue);
-            batch.sort_unstable();
+            if !batch.is_sorted() {
+                batch.sort_unstable();
+            }
+            // a row stays marked until processed: changes before then are seen this sweep
             for &r in &batch {
                 self.inq[r] = false;
-            }
-            for &r in &batch {
                 if self.alive[r] {
                     self.process_row(r, true)?;
                 }
@@ -648,8 +668,11 @@ impl<'a> Work<'a> {
                 std::mem::swap(&mut self.queue, &mut batch);
             }
         }
-        // final check of every row with the final fixings (no new bounds)
-        for r in 0..self.alive.len() {
+        // rows changed after their last sweep (rounds exhausted): check them with the final
+        // fixings (no new bounds); every other live row is up to date
+        let pending = std::mem::take(&mut self.queue);
+        for &r in &pending {
+            self.inq[r] = false;
             if self.alive[r] {
                 self.process_row(r, false)?;
             }
@@ -669,6 +692,8 @@ impl<'a> Work<'a> {
         let mut last = (0usize, 0.0);
         let mut pa = Act::default();
         let mut ea = Act::default();
+        // with implied bounds written, the explicit and propagation bounds are the same
+        let same_bounds = self.s.write_implied_bounds;
         for k in st..en {
             let (j, a) = (self.ridx[k], self.rval[k]);
             if let Some(v) = self.fixed[j] {
@@ -678,8 +703,15 @@ impl<'a> Work<'a> {
             nfree += 1;
             last = (j, a);
             pa.add(a, self.plb[j], self.pub_[j]);
-            ea.add(a, self.lb[j], self.ub[j]);
+            if !same_bounds {
+                ea.add(a, self.lb[j], self.ub[j]);
+            }
         }
+        if same_bounds {
+            ea = pa;
+        }
+        self.ract[r] = ea;
+        self.rcst[r] = cst;
         let lo = self.rlo[r] - cst;
         let hi = self.rhi[r] - cst;
         let bscale = |b: f64| if b.is_finite() { b.abs() } else { 0.0 };
@@ -744,6 +776,7 @@ impl<'a> Work<'a> {
         if !reduce {
             return Ok(());
         }
+        self.mark_row(r);
         let lo = self.rlo[r] - cst;
         let hi = self.rhi[r] - cst;
         if nfree == 1 {
@@ -766,6 +799,13 @@ impl<'a> Work<'a> {
         if self.alive[r] {
             self.alive[r] = false;
             self.stats.removed_rows += 1;
+            self.mark_row(r);
+        }
+    }
+
+    fn mark_row(&mut self, r: usize) {
+        for k in self.rstart[r]..self.rstart[r + 1] {
+            self.recheck[self.ridx[k]] = true;
         }
     }
 
@@ -917,10 +957,10 @@ impl<'a> Work<'a> {
     }
 
     /// Dual fixing over the live rows; returns the number of fixings.
-    fn dual_fix(&mut self) -> usize {
+    fn dual_fix(&mut self, check: &[bool]) -> usize {
         let mut count = 0;
         for j in 0..self.n {
-            if self.fixed[j].is_some() {
+            if self.fixed[j].is_some() || !(check[j] || self.recheck[j]) {
                 continue;
             }
             let Some(q) = self.separable_q(j) else {
@@ -979,11 +1019,11 @@ impl<'a> Work<'a> {
 
     /// Binary choice (see `PresolveSettings::binary_choice`); returns the number of binaries
     /// fixed or removed.
-    fn binary_choice(&mut self) -> usize {
+    fn binary_choice(&mut self, check: &[bool]) -> usize {
         let mut count = 0;
         let mut rows = Vec::new();
         for b in 0..self.n {
-            if !self.binary[b] || self.fixed[b].is_some() {
+            if !self.binary[b] || self.fixed[b].is_some() || !(check[b] || self.recheck[b]) {
                 continue;
             }
             let Some(q) = self.separable_q(b) else {
@@ -1055,21 +1095,18 @@ impl<'a> Work<'a> {
 
     /// Row `r` is redundant over the explicit bounds of its other free variables with the
     /// binary `b` at `v`.
+    ///
+    /// Uses the activity cached at the row's last processing: variables fixed and bounds
+    /// tightened since then only narrow the true range, so the test stays on the safe side.
     fn redundant_with(&self, r: usize, b: usize, v: f64) -> bool {
-        let mut cst = 0.0;
-        let mut ea = Act::default();
-        for k in self.rstart[r]..self.rstart[r + 1] {
-            let (j, a) = (self.ridx[k], self.rval[k]);
-            if j == b {
-                cst += a * v;
-            } else if let Some(x) = self.fixed[j] {
-                cst += a * x;
-            } else {
-                ea.add(a, self.lb[j], self.ub[j]);
-            }
-        }
+        let a = self.coef(r, b);
+        let mut ea = self.ract[r];
+        let (lo_c, hi_c) = term(a, 0.0, 1.0);
+        ea.min -= lo_c;
+        ea.max -= hi_c;
+        let cst = self.rcst[r] + a * v;
         let (lo, hi) = (self.rlo[r] - cst, self.rhi[r] - cst);
-        let tol = self.s.tol * (1.0 + finite_max(self.rlo[r], self.rhi[r]).max(cst.abs()));
+        let tol = self.s.tol * (1.0 + finite_max(self.rlo[r], self.rhi[r]).max(cst.abs()) + ea.mag);
         let lo_ok = lo == -INF || (ea.min_inf == 0 && ea.min >= lo - tol);
         let hi_ok = hi == INF || (ea.max_inf == 0 && ea.max <= hi + tol);
         lo_ok && hi_ok
@@ -1088,21 +1125,10 @@ impl<'a> Work<'a> {
             return false;
         };
         let f0 = self.rval[k0];
-        // range of y = (free part of r0) / f0
-        let mut ea = Act::default();
-        for k in free(r0) {
-            ea.add(
-                self.rval[k] / f0,
-                self.lb[self.ridx[k]],
-                self.ub[self.ridx[k]],
-            );
-        }
-        let ymin = if ea.min_inf == 0 { ea.min } else { -INF };
-        let ymax = if ea.max_inf == 0 { ea.max } else { INF };
-        let mut iv = [(-INF, INF); 2];
-        let mut gap = INF;
-        for &r in rows {
-            // same free part as r0 up to the factor f (its first free coefficient / f0)
+        // the factors f: free part of r = f * free part of r0
+        let mut factors = Vec::with_capacity(rows.len());
+        factors.push(1.0);
+        for &r in &rows[1..] {
             let mut a = free(r0);
             let mut c = free(r);
             let mut f = 0.0;
@@ -1123,6 +1149,22 @@ impl<'a> Work<'a> {
                     _ => return false,
                 }
             }
+            factors.push(f);
+        }
+        // range of y = (free part of r0) / f0
+        let mut ea = Act::default();
+        for k in free(r0) {
+            ea.add(
+                self.rval[k] / f0,
+                self.lb[self.ridx[k]],
+                self.ub[self.ridx[k]],
+            );
+        }
+        let ymin = if ea.min_inf == 0 { ea.min } else { -INF };
+        let ymax = if ea.max_inf == 0 { ea.max } else { INF };
+        let mut iv = [(-INF, INF); 2];
+        let mut gap = INF;
+        for (&r, &f) in rows.iter().zip(&factors) {
             // row r: lo <= (f f0) y + beta b + cst <= hi
             let g = f * f0;
             let beta = self.coef(r, b);
