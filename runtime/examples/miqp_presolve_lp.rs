@@ -2,7 +2,7 @@
 //! the presolve statistics and the presolve time (median and minimum over repeated runs).
 //!
 //! Run: `cargo run --release -p runtime --example miqp_presolve_lp -- FILE.lp [FILE.lp ...]
-//! [--repeat K]`
+//! [--repeat K] [--gap G]` (`--gap` sets `PresolveSettings::indicator_gap`).
 use runtime::miqp::lp_format::read_lp;
 use runtime::miqp::presolve::{presolve, PresolveOutcome, PresolveSettings};
 use std::time::Instant;
@@ -10,16 +10,22 @@ use std::time::Instant;
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let mut repeat = 200usize;
+    let mut gap = 0.0;
     let mut files = Vec::new();
     let mut it = args.iter();
     while let Some(a) = it.next() {
         if a == "--repeat" {
             repeat = it.next().and_then(|s| s.parse().ok()).expect("--repeat K");
+        } else if a == "--gap" {
+            gap = it.next().and_then(|s| s.parse().ok()).expect("--gap G");
         } else {
             files.push(a.clone());
         }
     }
-    let s = PresolveSettings::default();
+    let s = PresolveSettings {
+        indicator_gap: gap,
+        ..Default::default()
+    };
     for f in files {
         let text = std::fs::read_to_string(&f).expect("read LP file");
         let p = read_lp(&text).expect("parse LP file").miqp;

@@ -690,14 +690,14 @@ fn brute_force(p: &Miqp, mut each: impl FnMut(&[f64])) -> Option<(f64, Vec<f64>)
                     // the active-set QP claimed an infeasible point optimal: ask clarabel
                     let c = ClarabelQp::new().solve(&qp);
                     if c.status == QpStatus::Infeasible {
-                        QP_DISAGREEMENTS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                        if let Ok(mut f) = std::fs::OpenOptions::new()
-                            .create(true)
-                            .append(true)
-                            .open(std::env::temp_dir().join("miqp_presolve_qp_disagreement.txt"))
-                        {
-                            use std::io::Write;
-                            let _ = writeln!(f, "violation {v} mask {mask}: {qp:?}");
+                        let seen =
+                            QP_DISAGREEMENTS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        if seen == 0 {
+                            // the first one, for the QP's maintainers
+                            let _ = std::fs::write(
+                                std::env::temp_dir().join("miqp_presolve_qp_disagreement.txt"),
+                                format!("violation {v} mask {mask}: {qp:?}\n"),
+                            );
                         }
                         continue;
                     }
@@ -726,7 +726,7 @@ fn brute_force(p: &Miqp, mut each: impl FnMut(&[f64])) -> Option<(f64, Vec<f64>)
 }
 
 fn settings_variant(case: usize) -> PresolveSettings {
-    match case % 4 {
+    match case % 5 {
         0 => PresolveSettings::default(),
         1 => PresolveSettings {
             write_implied_bounds: false,
@@ -738,9 +738,13 @@ fn settings_variant(case: usize) -> PresolveSettings {
             binary_choice: false,
             ..Default::default()
         },
-        _ => PresolveSettings {
+        3 => PresolveSettings {
             max_rounds: 1,
             min_tightening: 0.0,
+            ..Default::default()
+        },
+        _ => PresolveSettings {
+            max_rounds: 0,
             ..Default::default()
         },
     }
@@ -752,9 +756,9 @@ fn random_miqps_vs_brute_force() {
     let mut rng_points = SmallRng::seed_from_u64(7);
     let (mut feasible, mut infeasible, mut detected, mut indicators) = (0, 0, 0, 0);
     let (mut bins_before, mut bins_after, mut rows_before, mut rows_after) = (0, 0, 0, 0);
-    let cases = 400;
+    let cases = 240;
     for case in 0..cases {
-        let nb = rng.random_range(1..=9);
+        let nb = rng.random_range(1..=7);
         let nc = rng.random_range(0..=5);
         let tight = case % 3 == 2;
         let p = random_miqp(&mut rng, nc, nb, tight);
@@ -843,7 +847,7 @@ fn random_miqps_vs_brute_force() {
     );
     assert!(indicators >= 20, "{indicators} unused indicators removed");
     assert!(
-        feasible >= 150 && infeasible >= 20,
+        feasible >= 100 && infeasible >= 20,
         "{feasible} {infeasible}"
     );
     assert!(

@@ -22,14 +22,29 @@
 //!    of `1/2 P_jj x^2 + q_j x` over `[lb, ub]` (kept if that is unbounded, so that the solver
 //!    reports it), a binary at the better of 0 and 1.
 //! 8. **Duplicate rows** (`duplicate_rows`): rows with the same support and proportional
-//!    coefficients are merged into one row with the intersected bounds.
+//!    coefficients (over the free variables) are merged into one row with the intersected
+//!    bounds.
+//! 9. **Binary choice** (`binary_choice`), for a binary with a separable cost: if its cheaper
+//!    value (either, on a tie) makes every row it is in redundant, it is fixed there; if its
+//!    cost is the same at 0 and 1 and all its rows are on one expression `y` of other variables
+//!    (besides the binary), and the `y` intervals allowed with 0 and with 1 together cover the
+//!    range of `y` over the explicit bounds, it is an indicator nothing uses: it is removed with
+//!    its rows, and `postsolve` picks its value from those rows (`Presolved::indicators`).
+//!    `indicator_gap` lets the two intervals leave a gap (strict inequalities compiled with a
+//!    margin `eps`): the reduced problem then also admits the points in the gap.
+//!
+//! Rows and columns are kept in compressed form (column incidence lists); a sweep processes
+//! the rows changed since the previous one, so the cost is linear in the nonzeros per sweep.
 //!
 //! Invariants (tested in `tests/miqp_presolve.rs`): for every point `xr` of the reduced
 //! problem, `p.objective(&pre.postsolve(&xr)) == pre.problem.objective(&xr)` up to rounding;
 //! when `xr` satisfies the reduced rows and bounds, `postsolve(xr)` satisfies the original ones
-//! up to `tol` (relative to the row's scale); and the reduced problem has the same optimal
-//! value as the original (dual fixing and isolated-variable removal may drop some of several
-//! optimal points, never all). Kept variables stay in their original relative order.
+//! up to `tol` relative to the row's scale (plus half of `indicator_gap` for the rows of
+//! removed indicators); and the reduced problem has the same optimal value as the original
+//! (dual fixing, binary choice and isolated-variable removal may drop some of several optimal
+//! points, never all). The feasibility map also holds for relaxed points (kept binaries
+//! fractional): removed binaries are always exactly 0 or 1. Kept variables stay in their
+//! original relative order.
 #![allow(clippy::needless_range_loop)]
 use super::{Miqp, MiqpError, Row, Variable};
 use std::collections::BTreeMap;
