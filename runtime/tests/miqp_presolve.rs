@@ -937,8 +937,13 @@ mod uav {
         x
     }
 
-    /// The MIQP posed at position `p` (previous desired position `pd`, previous input 0).
-    pub fn posed(p: [f64; 3], pd: [f64; 3]) -> runtime::miqp::Miqp {
+    /// The UAV hybrid MPC (one compile, posed at many states).
+    pub struct Uav {
+        m: Mld,
+        mpc: HybridMpc,
+    }
+
+    pub fn new() -> Uav {
         let m = load_mld();
         let cfg = HybridConfig {
             horizon: 10,
@@ -950,21 +955,32 @@ mod uav {
             },
             ..Default::default()
         };
-        let mut mpc = HybridMpc::new(&m, cfg).expect("hybrid MPC");
-        let refs = References {
-            y: Some(Reference::Constant(TARGET.to_vec())),
-            ..Default::default()
-        };
-        let x0 = state(&m, p, pd);
-        let failed = mpc.pose(&x0, &vec![0.0; m.nu], &refs).expect("posed");
-        assert!(failed.is_none(), "x0 violates {failed:?}");
-        mpc.miqp().clone()
+        let mpc = HybridMpc::new(&m, cfg).expect("hybrid MPC");
+        Uav { m, mpc }
+    }
+
+    impl Uav {
+        /// The MIQP posed at position `p` (previous desired position `pd`, previous input 0);
+        /// `None` when the state itself violates a constraint.
+        pub fn posed(&mut self, p: [f64; 3], pd: [f64; 3]) -> Option<runtime::miqp::Miqp> {
+            let refs = References {
+                y: Some(Reference::Constant(TARGET.to_vec())),
+                ..Default::default()
+            };
+            let x0 = state(&self.m, p, pd);
+            let u0 = vec![0.0; self.m.nu];
+            let failed = self.mpc.pose(&x0, &u0, &refs).expect("posed");
+            failed.is_none().then(|| self.mpc.miqp().clone())
+        }
     }
 }
 
 #[test]
 fn uav_hybrid_mpc_reduction() {
-    let p = uav::posed([0.0; 3], [0.0; 3]);
+    let mut uav = uav::new();
+    let p = uav
+        .posed([0.0; 3], [0.0; 3])
+        .expect("the start is feasible");
     let nb = p.binaries().len();
     let mut dt = f64::INFINITY;
     for _ in 0..10 {
@@ -1038,6 +1054,47 @@ fn uav_hybrid_mpc_reduction() {
         "postsolved relaxation violates by {vo} (reduced {vr})"
     );
     check_identity(&p, &pre_gap, &xr, "uav relaxation, gap");
+    // other states along the way to the target: a reduction every time, feasibility kept
+    let mut checked = 0;
+    for pos in [
+        [8.0, 8.0, 1.0],
+        [15.0, 15.0, 2.0],
+        [20.0, 21.0, 3.0],
+        [24.0, 24.0, 4.0],
+        [30.0, 31.0, 5.0],
+    ] {
+        let Some(p) = uav.posed(pos, pos) else {
+            continue;
+        };
+        checked += 1;
+        let pre = reduced(&p, &PresolveSettings::default());
+        let q = &pre.problem;
+        println!(
+            "UAV at {pos:?}: {} vars ({} binary), {} rows",
+            q.n(),
+            q.binaries().len(),
+            q.m()
+        );
+        assert!(
+            q.binaries().len() < nb && q.m() < p.m(),
+            "{pos:?}: {:?}",
+            pre.stats
+        );
+        // the reduced relaxation (one state: this is slow in debug builds)
+        let sol = (checked == 1).then(|| ClarabelQp::new().solve(&q.dense_relaxation()));
+        if let Some(sol) = sol.filter(|s| s.status == QpStatus::Optimal) {
+            let xr: Vec<f64> = sol.x.iter().copied().collect();
+            let (vr, vo) = (
+                rel_violation(q, &xr),
+                rel_violation(&p, &pre.postsolve(&xr)),
+            );
+            assert!(
+                vo <= vr + 1e-7,
+                "{pos:?}: postsolved violation {vo} (reduced {vr})"
+            );
+        }
+    }
+    assert!(checked >= 2, "only {checked} of the states are feasible");
     // objective identity at random points
     let mut rng = SmallRng::seed_from_u64(5);
     for _ in 0..10 {
