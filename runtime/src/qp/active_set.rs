@@ -156,6 +156,10 @@ pub struct ActiveSetSolver {
     /// M also as dense rows ((n+m) x n, row-major) when it is dense enough that contiguous dot
     /// products beat the sparse ones (empty otherwise).
     mdense: Vec<f64>,
+    /// Forward-solve cache of the constrained stationary point (`L y = -d_W`): the first
+    /// `y_valid` entries of `ycache` are current.
+    ycache: Vec<f64>,
+    y_valid: usize,
     /// Per variable: its row and column of `H` have off-diagonal entries (factored densely).
     coupled: Vec<bool>,
     /// Per variable: substituted out of the LDP (a decoupled variable with equal bounds, e.g. a
@@ -212,7 +216,23 @@ pub struct ActiveSetSolver {
 
 #[inline]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    // four accumulators: lets the compiler vectorize (a plain fold keeps the strict order)
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0f64; 4];
+    let mut ca = a.chunks_exact(4);
+    let mut cb = b.chunks_exact(4);
+    for (x, y) in (&mut ca).zip(&mut cb) {
+        acc[0] += x[0] * y[0];
+        acc[1] += x[1] * y[1];
+        acc[2] += x[2] * y[2];
+        acc[3] += x[3] * y[3];
+    }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for (x, y) in ca.remainder().iter().zip(cb.remainder()) {
+        s += x * y;
+    }
+    s
 }
 
 impl Default for ActiveSetSolver {
@@ -250,6 +270,8 @@ impl ActiveSetSolver {
             w: Vec::new(),
             mdense: Vec::new(),
             a_dense: Vec::new(),
+            ycache: Vec::new(),
+            y_valid: 0,
             coupled: Vec::new(),
             masked: Vec::new(),
             masked_list: Vec::new(),
@@ -362,6 +384,7 @@ impl ActiveSetSolver {
 
     /// Empty the working set (the next solve starts cold, with the equalities).
     pub fn clear_working_set(&mut self) {
+        self.y_valid = 0;
         for &r in &self.ws {
             self.in_ws[r] = false;
         }
@@ -374,6 +397,7 @@ impl ActiveSetSolver {
     /// Replace the working set by `set` (rows out of range, duplicates, rows whose side is
     /// infinite and rows dependent on earlier ones are skipped).
     pub fn set_working_set(&mut self, set: &[ActiveConstraint]) {
+        self.y_valid = 0;
         if !self.have_data {
             self.clear_working_set();
             return;
@@ -533,6 +557,8 @@ impl ActiveSetSolver {
         self.m = m;
         let nr = n + m;
         self.w = vec![0.0; n];
+        self.ycache = vec![0.0; n + 1];
+        self.y_valid = 0;
         self.masked = vec![false; n];
         self.masked_list = Vec::with_capacity(n);
         self.ufix = vec![0.0; n];
@@ -801,10 +827,7 @@ impl ActiveSetSolver {
         }
         // forward solve L y = l (in place), then y ./ D
         for i in 0..k {
-            let mut s = self.t1[i];
-            for j in 0..i {
-                s -= self.l[i * ln + j] * self.t1[j];
-            }
+            let s = self.t1[i] - dot(&self.l[i * ln..i * ln + i], &self.t1[..i]);
             self.t1[i] = s;
         }
         for i in 0..k {
@@ -855,6 +878,7 @@ impl ActiveSetSolver {
 
     /// Remove the working-set member at position `p` (rank-one update of the trailing block).
     fn ldl_remove(&mut self, p: usize) {
+        self.y_valid = self.y_valid.min(p);
         let k = self.ws.len();
         let ln = self.n + 1;
         let t = k - 1 - p;
@@ -896,24 +920,27 @@ impl ActiveSetSolver {
     fn csp(&mut self) {
         let k = self.ws.len();
         let ln = self.n + 1;
-        for i in 0..k {
+        // forward solve L y = -d_W, cached: appends keep the leading entries, a removal at p
+        // invalidates from p, a new solve (new bounds) all of them
+        for i in self.y_valid.min(k)..k {
             let r = self.ws[i];
             let di = if self.up[i] { self.dhi[r] } else { self.dlo[r] };
-            let mut s = -di;
-            for j in 0..i {
-                s -= self.l[i * ln + j] * self.lam_star[j];
-            }
-            self.lam_star[i] = s;
+            self.ycache[i] = -di - dot(&self.l[i * ln..i * ln + i], &self.ycache[..i]);
         }
+        self.y_valid = k;
         for i in 0..k {
-            self.lam_star[i] /= self.d[i];
+            self.lam_star[i] = self.ycache[i] / self.d[i];
         }
-        for i in (0..k).rev() {
-            let mut s = self.lam_star[i];
-            for j in i + 1..k {
-                s -= self.l[j * ln + i] * self.lam_star[j];
+        // L' lam = y by rows of L (L is stored by rows: a column sweep would stride through
+        // memory)
+        for i in (1..k).rev() {
+            let li = self.lam_star[i];
+            if li != 0.0 {
+                let row = &self.l[i * ln..i * ln + i];
+                for (t, &lij) in self.lam_star[..i].iter_mut().zip(row) {
+                    *t -= lij * li;
+                }
             }
-            self.lam_star[i] = s;
         }
     }
 
@@ -974,6 +1001,7 @@ impl ActiveSetSolver {
 
     /// The dual active-set iteration on the LDP. `cutoff` is in LDP units (1/2 ||u||^2).
     fn ldp(&mut self, cutoff: f64, budget: &mut usize) -> LdpStatus {
+        self.y_valid = 0;
         let n = self.n;
         let nr = n + self.m;
         let dual_tol = self.settings.dual_tol;
@@ -1039,7 +1067,18 @@ impl ActiveSetSolver {
             let mut best = primal_tol;
             let mut br = usize::MAX;
             let mut bup = true;
+            if self.mdense.is_empty() {
+                // sparse rows: the slacks in x-space, a_r'x against the bounds divided by the
+                // row's norm (= the LDP slack), cost nnz(A) instead of nnz(M)
+                let (b, r, up) = self.most_violated_x(primal_tol);
+                best = b;
+                br = r;
+                bup = up;
+            }
             for r in 0..nr {
+                if self.mdense.is_empty() {
+                    break;
+                }
                 if self.in_ws[r] || self.norm[r] == 0.0 || self.effz[r] {
                     continue;
                 }
@@ -1081,12 +1120,17 @@ impl ActiveSetSolver {
             }
             // Singular: direction p with M_W' p = -M_br (p_k = 1): solve L' p = -Lrow (t2).
             let ln = n + 1;
-            for i in (0..k).rev() {
-                let mut s = -self.t2[i];
-                for j in i + 1..k {
-                    s -= self.l[j * ln + i] * self.t1[j];
+            for i in 0..k {
+                self.t1[i] = -self.t2[i];
+            }
+            for i in (1..k).rev() {
+                let pi = self.t1[i];
+                if pi != 0.0 {
+                    let row = &self.l[i * ln..i * ln + i];
+                    for (t, &lij) in self.t1[..i].iter_mut().zip(row) {
+                        *t -= lij * pi;
+                    }
                 }
-                self.t1[i] = s;
             }
             let sgn = if bup { 1.0 } else { -1.0 };
             let mut tmin = f64::INFINITY;
@@ -1125,6 +1169,58 @@ impl ActiveSetSolver {
             }
             // else: still dependent on the reduced set; the next iterations repeat the test
         }
+    }
+
+    /// The most violated row outside the working set (violation above `tol` in LDP units),
+    /// from `x = R^{-1}(u - v)` and the rows of `A`: `(violation, row, upper side)`.
+    fn most_violated_x(&mut self, tol: f64) -> (f64, usize, bool) {
+        let n = self.n;
+        for &j in &self.masked_list {
+            self.u[j] = self.ufix[j];
+        }
+        self.recover_x();
+        for &j in &self.masked_list {
+            self.u[j] = 0.0;
+        }
+        let mut best = tol;
+        let mut br = usize::MAX;
+        let mut bup = true;
+        for r in 0..n + self.m {
+            if self.in_ws[r] || self.effz[r] {
+                continue;
+            }
+            let nr = self.norm[r];
+            if nr == 0.0 {
+                continue;
+            }
+            let (lo, hi) = (self.lo[r], self.hi[r]);
+            if lo == f64::NEG_INFINITY && hi == f64::INFINITY {
+                continue;
+            }
+            let ax = if r < n {
+                self.x[r]
+            } else {
+                let (s0, s1) = (self.ap[r - n], self.ap[r - n + 1]);
+                let mut s = 0.0;
+                for t in s0..s1 {
+                    s += self.ax[t] * self.x[self.ai[t]];
+                }
+                s
+            };
+            let vh = (ax - hi) / nr;
+            if vh > best {
+                best = vh;
+                br = r;
+                bup = true;
+            }
+            let vl = (lo - ax) / nr;
+            if vl > best {
+                best = vl;
+                br = r;
+                bup = false;
+            }
+        }
+        (best, br, bup)
     }
 
     /// Lazy mask update before a solve: a masked variable whose bounds differ now forces a new
@@ -1220,6 +1316,7 @@ impl ActiveSetSolver {
     /// Recompute L D of the working set from scratch (in its current order), dropping members
     /// that turn out dependent.
     fn refactor(&mut self) {
+        self.y_valid = 0;
         self.last_refactor = self.iterations;
         let ws = std::mem::take(&mut self.ws);
         let up = std::mem::take(&mut self.up);
