@@ -135,8 +135,11 @@ fn main() {
     if let Some(c) = arg("--breg") {
         cfg.binary_regularization = Some(c.parse().expect("--breg C"));
     }
-    if arg("--branching").as_deref() == Some("most-fractional") {
-        cfg.solver.branching = runtime::miqp::Branching::MostFractional;
+    match arg("--branching").as_deref() {
+        Some("most-fractional") => cfg.solver.branching = runtime::miqp::Branching::MostFractional,
+        Some("pseudocost") => cfg.solver.branching = runtime::miqp::Branching::Pseudocost,
+        Some("earliest") => cfg.solver.branching = runtime::miqp::Branching::EarliestIndex,
+        _ => {}
     }
     if let Some(g) = arg("--rel-gap") {
         cfg.solver.rel_gap = g.parse().expect("--rel-gap G");

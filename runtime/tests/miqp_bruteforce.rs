@@ -256,7 +256,29 @@ fn miqp_random_vs_brute_force() {
                 reference,
                 &format!("case {case} (most fractional, no propagation)"),
             );
-            let hint: Vec<f64> = (0..nb).map(|_| rng.random_range(0..2) as f64).collect();
+            let s3 = MiqpSettings {
+                branching: Branching::Pseudocost,
+                presolve: false,
+                rounding: false,
+                linearized_bound: false,
+                ..tight_settings()
+            };
+            check(
+                &p,
+                &s3,
+                reference,
+                &format!("case {case} (pseudocost, no presolve, rounding or linearized bound)"),
+            );
+            // a partial hint: NaN leaves a binary free
+            let hint: Vec<f64> = (0..nb)
+                .map(|i| {
+                    if i % 3 == 2 {
+                        f64::NAN
+                    } else {
+                        rng.random_range(0..2) as f64
+                    }
+                })
+                .collect();
             let r = miqp::solve_with_hint(&p, &s, Some(&hint)).unwrap();
             assert_eq!(
                 r.status == MiqpStatus::Optimal,

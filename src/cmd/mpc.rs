@@ -16,7 +16,7 @@
 //! [bounds]               # u_min, u_max, du_min, du_max, x_min, x_max, y_min, y_max (inf ok)
 //! [terminal]             # H x(N) <= h
 //! [solver]               # time_limit_s, node_limit, abs_gap, rel_gap, branching
-//!                        # ("earliest" | "most_fractional"), binary_regularization,
+//!                        # ("earliest" | "most_fractional" | "pseudocost"), binary_regularization,
 //!                        # aux_regularization
 //! ```
 
@@ -253,10 +253,11 @@ pub fn run(a: Args) -> Result<(), Failure> {
         hc.solver.branching = match b.as_str() {
             "earliest" => Branching::EarliestIndex,
             "most_fractional" => Branching::MostFractional,
+            "pseudocost" => Branching::Pseudocost,
             other => {
                 return Err(Failure::user(format!(
-                    "{cfg_path}: solver.branching must be \"earliest\" or \"most_fractional\", \
-                     got \"{other}\""
+                    "{cfg_path}: solver.branching must be \"earliest\", \"most_fractional\" \
+                     or \"pseudocost\", got \"{other}\""
                 )))
             }
         };

@@ -34,6 +34,11 @@ pub enum Branching {
     EarliestIndex,
     /// The binary whose relaxed value is closest to 1/2 (ties: earliest).
     MostFractional,
+    /// Pseudocosts (the average bound gain per unit change observed for each binary and
+    /// direction during this solve; unknown ones take the average): the product score of both
+    /// directions, among the fractional binaries in active rows and the first binary the
+    /// rounding cannot place (ties: earliest).
+    Pseudocost,
 }
 
 /// Branch-and-bound settings.
@@ -200,6 +205,8 @@ struct Node {
     depth: usize,
     /// In the subtree of the warm-start hint (searched first, then dropped).
     hint: bool,
+    /// How this node was made: (binary, up branch, parent bound, distance moved).
+    branched: Option<(usize, bool, f64, f64)>,
 }
 
 /// A propagation row: merged coefficients and bounds.
@@ -438,6 +445,7 @@ impl MiqpSolver {
             ws: Vec::new(),
             depth: 0,
             hint: false,
+            branched: None,
         };
         // The root's propagated state: every node starts from it.
         let mut root_lo = lb.clone();
@@ -483,6 +491,7 @@ impl MiqpSolver {
                         ws: Vec::new(),
                         depth: 0,
                         hint: true,
+                        branched: None,
                     });
                 }
             }
@@ -491,6 +500,10 @@ impl MiqpSolver {
         self.qp.clear_working_set();
         let mut rs = RoundScratch::default();
         let mut wsbuf: Vec<ActiveConstraint> = Vec::new();
+        // pseudocosts per binary: (down sum, down count, up sum, up count)
+        let mut pc = vec![(0.0f64, 0u32, 0.0f64, 0u32); nb];
+        let mut pc_tot = [(0.0f64, 0u32); 2];
+        let mut pc_avg = (1.0f64, 1.0f64);
         let mut active_var = vec![false; n];
         let mut is_bin = vec![false; n];
         for &j in &bins {
@@ -622,6 +635,29 @@ impl MiqpSolver {
                 pruned_min = pruned_min.min(relax.max(node.bound));
                 continue;
             }
+            if let Some((k, up, pb, fr)) = node.branched {
+                if pb.is_finite() {
+                    let gain = (relax - pb).max(0.0) / fr.max(1e-6);
+                    if up {
+                        pc[k].2 += gain;
+                        pc[k].3 += 1;
+                    } else {
+                        pc[k].0 += gain;
+                        pc[k].1 += 1;
+                    }
+                    pc_tot[usize::from(up)].0 += gain;
+                    pc_tot[usize::from(up)].1 += 1;
+                    for d in 0..2 {
+                        let (sm, c) = pc_tot[d];
+                        let a = if c > 0 { sm / c as f64 } else { 1.0 };
+                        if d == 0 {
+                            pc_avg.0 = a;
+                        } else {
+                            pc_avg.1 = a;
+                        }
+                    }
+                }
+            }
             let relax = relax.max(node.bound);
             xbuf.clear();
             xbuf.extend_from_slice(self.qp.x());
@@ -643,8 +679,11 @@ impl MiqpSolver {
             // binaries in an active row of the relaxation: where the rounding succeeds (or is
             // off), branching on one of them moves the bound; a binary that no active row holds
             // gives two children with the same bound
-            let use_active =
-                s.branching == Branching::EarliestIndex && hard.is_none_or(|h| node.fix[h] >= 0);
+            let use_active = match s.branching {
+                Branching::EarliestIndex => hard.is_none_or(|h| node.fix[h] >= 0),
+                Branching::Pseudocost => true,
+                Branching::MostFractional => false,
+            };
             if use_active {
                 self.qp.working_set_into(&mut wsbuf);
                 for c in &wsbuf {
@@ -685,6 +724,28 @@ impl MiqpSolver {
                             if dev > best_frac {
                                 best_frac = dev;
                                 branch = Some(k);
+                            }
+                        }
+                        Branching::Pseudocost => {
+                            if branch.is_none() {
+                                branch = Some(k);
+                            }
+                            if active_var[j] || hard == Some(k) {
+                                let f = x[j].clamp(0.0, 1.0);
+                                let est = |sum: f64, cnt: u32, avg: f64| {
+                                    if cnt > 0 {
+                                        sum / cnt as f64
+                                    } else {
+                                        avg
+                                    }
+                                };
+                                let dn = est(pc[k].0, pc[k].1, pc_avg.0) * f;
+                                let up = est(pc[k].2, pc[k].3, pc_avg.1) * (1.0 - f);
+                                let score = dn.max(1e-9) * up.max(1e-9);
+                                if score > best_frac {
+                                    best_frac = score;
+                                    first_active = Some(k);
+                                }
                             }
                         }
                     }
@@ -758,6 +819,7 @@ impl MiqpSolver {
                 ws,
                 depth: node.depth + 1,
                 hint: node.hint,
+                branched: Some((k, near == 0, relax, if near == 0 { 1.0 - xj } else { xj })),
             });
             let mut near_fix = node.fix;
             near_fix[k] = near;
@@ -767,6 +829,7 @@ impl MiqpSolver {
                 ws: Vec::new(),
                 depth: node.depth + 1,
                 hint: node.hint,
+                branched: Some((k, near == 1, relax, if near == 1 { 1.0 - xj } else { xj })),
             });
             if let Some(obj) = rounded {
                 // a new incumbent from rounding; polish its continuous part with every binary
