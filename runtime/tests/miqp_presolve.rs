@@ -96,6 +96,26 @@ fn propagation_fixes_a_binary() {
 }
 
 #[test]
+fn nearly_redundant_rows_are_kept() {
+    // x, y in [0, 1]: x + y <= 2 is redundant, x + y <= 2 - 1e-6 is not (and x + y >= 1e-6)
+    let mut p = Miqp::new("nearly");
+    let x = p.add_var("x", 0.0, 1.0);
+    let y = p.add_var("y", 0.0, 1.0);
+    p.add_row("redundant", vec![(x, 1.0), (y, 1.0)], -INF, 2.0);
+    p.add_row("nearly", vec![(x, 1.0), (y, 1.0)], 1e-6, 2.0 - 1e-6);
+    p.add_row("nearly2", vec![(x, 2.0), (y, -1.0)], -1.0 + 1e-6, INF);
+    p.add_quadratic(x, y, 1.0);
+    let s = PresolveSettings {
+        duplicate_rows: false,
+        ..Default::default()
+    };
+    let pre = reduced(&p, &s);
+    assert_eq!(pre.row_kept, vec![1, 2], "{:?}", pre.stats);
+    assert_eq!(pre.problem.rows[0].lo, 1e-6);
+    assert_eq!(pre.problem.rows[0].hi, 2.0 - 1e-6);
+}
+
+#[test]
 fn redundant_big_m_row_is_removed() {
     // x in [-1, 1]: x - 10 d <= 3 holds for every d; x - 10 d <= 0.5 does not.
     let mut p = Miqp::new("redundant");
@@ -602,7 +622,12 @@ fn random_miqp(rng: &mut SmallRng, nc: usize, nb: usize, tight: bool) -> Miqp {
                 p.add_quadratic(d, d, 0.2);
                 p.q[d] = -0.1;
             }
-            let eps = if rng.random_bool(0.2) { 1e-3 } else { 0.0 };
+            // eps > 0: an either-or constraint (y <= 0 or y >= eps), not removable
+            let eps = match rng.random_range(0..10) {
+                0 => 1e-3,
+                1 | 2 => 0.5 + rng.random::<f64>(),
+                _ => 0.0,
+            };
             let mut up = a.clone();
             up.push((d, M));
             p.add_row(format!("ind_up{t}"), up, -INF, M);
@@ -845,7 +870,7 @@ fn random_miqps_vs_brute_force() {
          binaries {bins_before} -> {bins_after} ({indicators} unused indicators), \
          rows {rows_before} -> {rows_after}"
     );
-    assert!(indicators >= 20, "{indicators} unused indicators removed");
+    assert!(indicators >= 10, "{indicators} unused indicators removed");
     assert!(
         feasible >= 100 && infeasible >= 20,
         "{feasible} {infeasible}"
