@@ -1,26 +1,36 @@
 //! Branch-and-bound for `Miqp` over the dual active-set QP.
 //!
-//! * **Relaxations** are solved by `ActiveSetSolver` with one factorization of `P` per problem
-//!   (kept across solves when `P` and `A` are unchanged). Fixing a binary is a change of its
-//!   bound row (`lo = hi`), which the QP keeps as an immutable member of the working set.
+//! * **Presolve** (`miqp::presolve`, on by default): propagation, fixings, redundant, singleton
+//!   and duplicate rows, isolated variables; the reduced problem is solved and mapped back.
+//!   Then a root big-M coefficient tightening (`tighten_big_m`).
+//! * **Relaxations** are solved by `ActiveSetSolver` (sparse rows; variables with a diagonal
+//!   cost factored alone). Fixing a binary is a change of its bound row (`lo = hi`); the QP
+//!   substitutes fixed decoupled variables out of its factorization.
+//! * **Node bound:** the relaxation's optimum, raised by a Lagrangian bound of the relaxation
+//!   with `x^2 = x` on decoupled binaries (`ActiveSetSolver::linearized_binary_bound`), which
+//!   undoes the weakening by a `c/2 (d^2 - d)` regularization at binaries no active row holds.
 //! * **Node selection:** depth first (near child first, hot-started from the parent's final
-//!   working set) until an incumbent exists, then best bound, each pick followed by a plunge
-//!   (dive) down its near children. The initial depth-first phase is the dive for an early
-//!   incumbent; a given binary assignment (e.g. the shifted previous MPC solution) is tried
-//!   first as a warm-start incumbent.
-//! * **Branching:** earliest binary index first (`Branching::EarliestIndex`, the time-step order
-//!   of MPC problems) or the most fractional one. The near child fixes the binary at the side
-//!   its relaxed value is closer to.
-//! * **Far children** and best-bound picks are warm-started from the parent's working set.
+//!   factors) until an incumbent exists, then best bound, each pick followed by a plunge down
+//!   its near children. A (partial) warm-start assignment (e.g. the shifted previous MPC
+//!   solution; `NaN` = free) is searched first, depth first within a node budget.
+//! * **Incumbents:** integral relaxations (polished with every binary fixed) and, at every
+//!   node, simple rounding of the relaxation with propagation over the binaries
+//!   (`Ctx::simple_round`), polished by one QP when it improves the incumbent.
+//! * **Branching** (`Branching`): by default the first binary the rounding cannot place, else
+//!   the earliest fractional binary in an active row of the relaxation, else the earliest
+//!   fractional one (time-step order in MPC problems); or the most fractional one; or
+//!   pseudocosts. The near child fixes the binary at the side its relaxed value is closer to.
+//! * **Far children** and best-bound picks start from the factors of the last node solved.
 //! * **Pruning:** a node whose bound is not below `incumbent - max(abs_gap, rel_gap |incumbent|)`
 //!   is dropped; relaxations run with that value as a cutoff, so the dual bound of the active-set
 //!   iteration stops dominated nodes early.
 //! * **Bound propagation** on rows with binaries at the root and at every node (activity bounds
-//!   from the variable bounds): fixes binaries implied by big-M rows, detects infeasible nodes.
+//!   from the variable bounds, a worklist from the root's or the parent's propagated state):
+//!   fixes binaries implied by big-M rows, detects infeasible nodes.
 //! * **Semidefinite `P`:** binaries without cost get `c/2 d^2 - c/2 d` added to the objective
-//!   (zero at d in {0, 1}, so integer optima are unchanged; relaxation bounds weaken by at most
-//!   c/8 per binary). If `P` is still singular, all binaries get it; any remaining singularity is
-//!   handled by the QP's proximal iterations (without early cutoff).
+//!   (zero at d in {0, 1}, so integer optima are unchanged). If `P` is still singular, all
+//!   binaries get it; any remaining singularity is handled by the QP's proximal iterations
+//!   (without early cutoff).
 #![allow(clippy::needless_range_loop)]
 use super::presolve::{presolve, PresolveOutcome, PresolveSettings, PresolveStats};
 use super::{Miqp, MiqpError};
@@ -200,8 +210,6 @@ struct Node {
     fix: Vec<i8>,
     /// Lower bound inherited from the parent relaxation.
     bound: f64,
-    /// Parent's final working set (warm start; empty for hot-started near children).
-    ws: Vec<ActiveConstraint>,
     depth: usize,
     /// In the subtree of the warm-start hint (searched first, then dropped).
     hint: bool,
@@ -442,7 +450,6 @@ impl MiqpSolver {
         let mut root = Node {
             fix: root_fix,
             bound: f64::NEG_INFINITY,
-            ws: Vec::new(),
             depth: 0,
             hint: false,
             branched: None,
@@ -488,7 +495,6 @@ impl MiqpSolver {
                     next = Some(Node {
                         fix,
                         bound: f64::NEG_INFINITY,
-                        ws: Vec::new(),
                         depth: 0,
                         hint: true,
                         branched: None,
@@ -589,9 +595,6 @@ impl MiqpSolver {
                 }
             }
             self.apply_bounds(&ctx, &node.fix, &base_lo, &base_hi);
-            if !hot {
-                self.qp.set_working_set(&node.ws);
-            }
             let cutoff = if level.is_finite() {
                 level - p.c
             } else {
@@ -810,13 +813,14 @@ impl MiqpSolver {
             let j = bins[k];
             let xj = xbuf[j];
             let near: i8 = if xj < 0.5 { 0 } else { 1 };
-            let ws = self.qp.working_set();
+            // Far children keep no working set: a best-bound pick starts from the factors of the
+            // last node solved (measured on the UAV MPC: median 1,902 QP iterations per solve
+            // against 4,556 when re-installing the parent's working set, same trees).
             let mut far_fix = node.fix.clone();
             far_fix[k] = 1 - near;
             open.push(Node {
                 fix: far_fix,
                 bound: relax,
-                ws,
                 depth: node.depth + 1,
                 hint: node.hint,
                 branched: Some((k, near == 0, relax, if near == 0 { 1.0 - xj } else { xj })),
@@ -826,7 +830,6 @@ impl MiqpSolver {
             next = Some(Node {
                 fix: near_fix,
                 bound: relax,
-                ws: Vec::new(),
                 depth: node.depth + 1,
                 hint: node.hint,
                 branched: Some((k, near == 1, relax, if near == 1 { 1.0 - xj } else { xj })),
