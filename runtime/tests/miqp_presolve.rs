@@ -308,6 +308,20 @@ fn dual_fixing() {
         ..Default::default()
     };
     assert_eq!(reduced(&p, &no).problem.binaries().len(), 3);
+    // g is cheaper at 0, but only g = 1 lets x reach its optimum 5 (x - 10 g <= 1): kept
+    let mut p = Miqp::new("dual2");
+    let x = p.add_var("x", 0.0, 10.0);
+    let g = p.add_binary("g");
+    p.add_row("r", vec![(x, 1.0), (g, -10.0)], -INF, 1.0);
+    p.add_quadratic(x, x, 2.0);
+    p.q[x] = -10.0;
+    p.q[g] = 0.1;
+    let pre = reduced(&p, &PresolveSettings::default());
+    assert_eq!(pre.value[g], None, "{:?}", pre.stats);
+    // with a cost making 1 no worse, g = 1 is optimal and fixed
+    p.q[g] = -0.1;
+    let pre = reduced(&p, &PresolveSettings::default());
+    assert_eq!(pre.value[g], Some(1.0), "{:?}", pre.stats);
 }
 
 #[test]
@@ -447,7 +461,15 @@ fn random_miqp(rng: &mut SmallRng, nc: usize, nb: usize, tight: bool) -> Miqp {
         for k in 0..nb {
             let i = cont[rng.random_range(0..nc)];
             let off = 3.0 * randn(rng);
-            if rng.random_bool(0.5) {
+            if rng.random_bool(0.3) {
+                // active when d = 0 (x <= off + M d): d locked downward only
+                p.add_row(
+                    format!("bigm_rev{k}"),
+                    vec![(i, 1.0), (bins[k], -M)],
+                    -INF,
+                    off,
+                );
+            } else if rng.random_bool(0.5) {
                 p.add_row(
                     format!("bigm_up{k}"),
                     vec![(i, 1.0), (bins[k], M)],
