@@ -169,6 +169,18 @@ pub fn mpc_qp(rng: &mut SmallRng, nx2: usize, N: usize) -> DenseQp {
 fn compare(qp: &DenseQp, ours: &mut ActiveSetSolver, label: &str) -> QpStatus {
     let a = ours.solve(qp);
     let c = ClarabelQp::new().solve(qp);
+    check_pair(qp, &a, &c, label, 1e-5)
+}
+
+/// Same status; when optimal, objective within 1e-8 relative, `x` within `xtol (1 + |x|)`,
+/// feasible within 1e-7.
+fn check_pair(
+    qp: &DenseQp,
+    a: &runtime::qp::QpSolution,
+    c: &runtime::qp::QpSolution,
+    label: &str,
+    xtol: f64,
+) -> QpStatus {
     assert_eq!(
         a.status, c.status,
         "{label}: status ours {:?} clarabel {:?}",
@@ -185,7 +197,7 @@ fn compare(qp: &DenseQp, ours: &mut ActiveSetSolver, label: &str) -> QpStatus {
         );
         let dx = (&a.x - &c.x).amax();
         assert!(
-            dx <= 1e-5 * (1.0 + c.x.amax()),
+            dx <= xtol * (1.0 + c.x.amax()),
             "{label}: |x - x_clarabel| = {dx:e}"
         );
         assert!(
@@ -456,4 +468,103 @@ fn qp_sparse_block_structure_vs_clarabel() {
     }
     // both outcomes must occur, or the test checks less than it claims
     assert!(statuses[0] > 10 && statuses[1] > 100, "{statuses:?}");
+}
+
+/// Fixed decoupled variables (substituted out of the factorization, e.g. fixed binaries) in
+/// sequences of solves on one solver whose bounds change between solves, as in
+/// branch-and-bound: fixings come and go (lazy and full re-masking, refactors), rows whose
+/// variables are all fixed (satisfied or not), and warm starts from the previous solve.
+#[test]
+fn qp_fixed_decoupled_sequences_vs_clarabel() {
+    let mut rng = SmallRng::seed_from_u64(5);
+    let mut statuses = [0usize; 2];
+    let mut uncertified = 0usize;
+    let cases: usize = std::env::var("HYSC_QP_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(60);
+    for case in 0..cases {
+        let n = rng.random_range(3..=30);
+        let m = rng.random_range(1..=2 * n);
+        let mut base = random_qp(&mut rng, n, m);
+        let dec: Vec<bool> = (0..n).map(|_| rng.random_bool(0.6)).collect();
+        for i in 0..n {
+            for j in 0..n {
+                if i != j && (dec[i] || dec[j]) {
+                    base.H[(i, j)] = 0.0;
+                }
+            }
+            if dec[i] {
+                base.H[(i, i)] = 0.01 + rng.random::<f64>();
+                base.lb[i] = 0.0;
+                base.ub[i] = 1.0;
+            }
+        }
+        for r in 0..m {
+            for j in 0..n {
+                if rng.random_bool(0.6) {
+                    base.A[(r, j)] = 0.0;
+                }
+            }
+        }
+        // rows around the point with the decoupled variables at 0.5: mostly feasible
+        let xc = DVector::from_fn(n, |i, _| {
+            if dec[i] {
+                0.5
+            } else if base.lb[i].is_finite() {
+                0.5 * (base.lb[i] + base.ub[i])
+            } else {
+                0.0
+            }
+        });
+        let ac = &base.A * &xc;
+        for r in 0..m {
+            let w = 1.0 + rng.random::<f64>();
+            base.bl[r] = if rng.random_bool(0.5) {
+                ac[r] - w
+            } else {
+                -INF
+            };
+            base.bu[r] = ac[r] + w;
+        }
+        let mut ours = ActiveSetSolver::default();
+        for step in 0..12 {
+            let mut qp = base.clone();
+            for (i, &di) in dec.iter().enumerate() {
+                if di && rng.random_bool(0.5) {
+                    let v = f64::from(u8::from(rng.random_bool(0.5)));
+                    qp.lb[i] = v;
+                    qp.ub[i] = v;
+                }
+            }
+            // a cycling dual iteration on a degenerate infeasible problem ends in
+            // NumericalError (never a wrong answer); it must stay rare
+            let a = ours.solve(&qp);
+            let c = ClarabelQp::new().solve(&qp);
+            if a.status == QpStatus::NumericalError {
+                assert_eq!(
+                    c.status,
+                    QpStatus::Infeasible,
+                    "fixed case {case} step {step}"
+                );
+                uncertified += 1;
+                continue;
+            }
+            // curvatures down to 0.01 leave x determined to about 1e-4 by an objective
+            // agreeing to 1e-8
+            let label = format!("fixed case {case} step {step} n {n}");
+            let st = check_pair(&qp, &a, &c, &label, 1e-4);
+            statuses[usize::from(st == QpStatus::Optimal)] += 1;
+        }
+    }
+    assert!(statuses[0] > 20 && statuses[1] > 200, "{statuses:?}");
+    let total = statuses[0] + statuses[1] + uncertified;
+    println!(
+        "optimal {}, infeasible {}, NumericalError (clarabel: infeasible) {uncertified}",
+        statuses[1], statuses[0]
+    );
+    assert!(
+        uncertified * 100 <= total,
+        "{uncertified} of {total} solves ended in NumericalError"
+    );
 }

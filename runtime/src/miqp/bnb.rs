@@ -34,7 +34,11 @@
 #![allow(clippy::needless_range_loop)]
 use super::presolve::{presolve, PresolveOutcome, PresolveSettings, PresolveStats};
 use super::{Miqp, MiqpError};
-use crate::qp::{ActiveConstraint, ActiveSetSettings, ActiveSetSolver, LdpStatus};
+use crate::qp::{
+    ActiveConstraint, ActiveSetSettings, ActiveSetSolver, ClarabelQp, DenseQp, LdpStatus, QpSolver,
+    QpStatus,
+};
+use nalgebra::DVector;
 use std::time::Instant;
 
 /// Branching rule.
@@ -185,6 +189,9 @@ pub struct MiqpResult {
     pub qp_iterations: usize,
     /// Binaries fixed by bound propagation (summed over nodes).
     pub propagated_fixings: usize,
+    /// Node relaxations that the active-set QP failed twice (cycling, iteration limit) and
+    /// the interior-point reference (clarabel) solved instead.
+    pub fallback_solves: usize,
     /// What presolve did (`None` when it was off or proved infeasibility).
     pub presolve: Option<PresolveStats>,
     /// Wall-clock time of the solve in seconds.
@@ -266,6 +273,7 @@ impl MiqpSolver {
                     qp_solves: 0,
                     qp_iterations: 0,
                     propagated_fixings: 0,
+                    fallback_solves: 0,
                     presolve: None,
                     solve_time_s: 0.0,
                 };
@@ -298,6 +306,7 @@ impl MiqpSolver {
                 qp_solves: 0,
                 qp_iterations: 0,
                 propagated_fixings: 0,
+                fallback_solves: 0,
                 presolve: None,
                 solve_time_s: 0.0,
             }
@@ -350,6 +359,7 @@ impl MiqpSolver {
             qp_solves: 0,
             qp_iterations: 0,
             propagated_fixings: 0,
+            fallback_solves: 0,
             presolve: None,
             solve_time_s: 0.0,
         };
@@ -622,16 +632,46 @@ impl MiqpSolver {
                     res.best_bound = f64::NEG_INFINITY;
                     return Ok(self.finish(res, t0));
                 }
-                LdpStatus::IterationLimit | LdpStatus::NumericalError => {
-                    failures += 1;
-                    self.qp.clear_working_set();
-                    continue;
-                }
+                LdpStatus::IterationLimit | LdpStatus::NumericalError => {}
             }
-            let mut relax = self.qp.ldp_objective() + p.c;
-            if s.linearized_bound {
-                if let Some(lb) = self.qp.linearized_binary_bound(&is_bin) {
-                    relax = relax.max(lb + p.c);
+            // the node's relaxation value and point: from the active-set QP, or (where it
+            // failed twice, e.g. cycling on a degenerate infeasible node) from the
+            // interior-point reference solver
+            let mut relax;
+            xbuf.clear();
+            if st == LdpStatus::Optimal {
+                relax = self.qp.ldp_objective() + p.c;
+                if s.linearized_bound {
+                    if let Some(lb) = self.qp.linearized_binary_bound(&is_bin) {
+                        relax = relax.max(lb + p.c);
+                    }
+                }
+                xbuf.extend_from_slice(self.qp.x());
+            } else {
+                self.qp.clear_working_set();
+                let (lo, hi) = (self.qp.row_lower(), self.qp.row_upper());
+                let node_qp = DenseQp {
+                    H: P.clone(),
+                    f: DVector::from_column_slice(&f),
+                    A: A.clone(),
+                    bl: DVector::from_column_slice(&lo[n..]),
+                    bu: DVector::from_column_slice(&hi[n..]),
+                    lb: DVector::from_column_slice(&lo[..n]),
+                    ub: DVector::from_column_slice(&hi[..n]),
+                };
+                let c = ClarabelQp::new().solve(&node_qp);
+                res.qp_solves += 1;
+                res.fallback_solves += 1;
+                match c.status {
+                    QpStatus::Optimal => {
+                        relax = c.objective + p.c;
+                        xbuf.extend_from_slice(c.x.as_slice());
+                    }
+                    QpStatus::Infeasible => continue,
+                    _ => {
+                        failures += 1;
+                        continue;
+                    }
                 }
             }
             if relax >= level {
@@ -662,8 +702,6 @@ impl MiqpSolver {
                 }
             }
             let relax = relax.max(node.bound);
-            xbuf.clear();
-            xbuf.extend_from_slice(self.qp.x());
             let x = &xbuf;
             // simple rounding: a candidate incumbent, or the first binary it cannot round
             let mut hard: Option<usize> = None;

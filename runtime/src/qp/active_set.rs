@@ -754,6 +754,13 @@ impl ActiveSetSolver {
         self.clear_working_set();
     }
 
+    /// Dimension of the LDP after substitution: a working set never holds more rows (a further
+    /// row is dependent, whatever its rounded pivot says).
+    #[inline]
+    fn dim(&self) -> usize {
+        self.n - self.masked_list.len()
+    }
+
     /// Sparse dot product of M row `r` with the dense vector `y`.
     #[inline]
     fn mdot(&self, r: usize, y: &[f64]) -> f64 {
@@ -857,7 +864,7 @@ impl ActiveSetSolver {
 
     /// Install a row at set-up time (skip when dependent). Returns whether installed.
     fn try_install(&mut self, row: usize, upper: bool) -> bool {
-        if self.ws.len() >= self.n {
+        if self.ws.len() >= self.dim() {
             return false;
         }
         let dk = self.ldl_candidate(row);
@@ -1114,8 +1121,10 @@ impl ActiveSetSolver {
                 // the same row keeps coming back: numerical cycling
                 return LdpStatus::NumericalError;
             }
-            if dk > self.settings.sing_tol && k < n {
-                self.ldl_append(br, bup, dk, 0.0);
+            if dk > self.settings.sing_tol && k < self.dim() {
+                // a correctly signed start (DAQP): with 0, a wrong-signed stationary multiplier
+                // would block at step 0 and drop the row at once, without progress (cycling)
+                self.ldl_append(br, bup, dk, if bup { 1.0 } else { -1.0 });
                 continue;
             }
             // Singular: direction p with M_W' p = -M_br (p_k = 1): solve L' p = -Lrow (t2).
@@ -1164,7 +1173,7 @@ impl ActiveSetSolver {
             }
             self.ldl_remove(jb);
             let dk = self.ldl_candidate(br);
-            if dk > self.settings.sing_tol && self.ws.len() < n {
+            if dk > self.settings.sing_tol && self.ws.len() < self.dim() {
                 self.ldl_append(br, bup, dk, t * sgn);
             }
             // else: still dependent on the reduced set; the next iterations repeat the test
@@ -1330,7 +1339,7 @@ impl ActiveSetSolver {
                 continue;
             }
             let dk = self.ldl_candidate(ws[i]);
-            if dk > self.settings.sing_tol && self.ws.len() < self.n {
+            if dk > self.settings.sing_tol && self.ws.len() < self.dim() {
                 self.ldl_append(ws[i], up[i], dk, lam[i]);
                 let last = self.immut.len() - 1;
                 self.immut[last] = immut[i];
