@@ -189,6 +189,8 @@ pub struct MiqpResult {
     pub qp_iterations: usize,
     /// Binaries fixed by bound propagation (summed over nodes).
     pub propagated_fixings: usize,
+    /// Binaries fixed by reduced costs of the linearized Lagrangian bound (summed over nodes).
+    pub reduced_cost_fixings: usize,
     /// Node relaxations that the active-set QP failed twice (cycling, iteration limit) and
     /// the interior-point reference (clarabel) solved instead.
     pub fallback_solves: usize,
@@ -274,6 +276,7 @@ impl MiqpSolver {
                     qp_iterations: 0,
                     propagated_fixings: 0,
                     fallback_solves: 0,
+                    reduced_cost_fixings: 0,
                     presolve: None,
                     solve_time_s: 0.0,
                 };
@@ -307,6 +310,7 @@ impl MiqpSolver {
                 qp_iterations: 0,
                 propagated_fixings: 0,
                 fallback_solves: 0,
+                reduced_cost_fixings: 0,
                 presolve: None,
                 solve_time_s: 0.0,
             }
@@ -360,6 +364,7 @@ impl MiqpSolver {
             qp_iterations: 0,
             propagated_fixings: 0,
             fallback_solves: 0,
+            reduced_cost_fixings: 0,
             presolve: None,
             solve_time_s: 0.0,
         };
@@ -638,12 +643,14 @@ impl MiqpSolver {
             // failed twice, e.g. cycling on a degenerate infeasible node) from the
             // interior-point reference solver
             let mut relax;
+            let mut lin_bound = None;
             xbuf.clear();
             if st == LdpStatus::Optimal {
                 relax = self.qp.ldp_objective() + p.c;
                 if s.linearized_bound {
                     if let Some(lb) = self.qp.linearized_binary_bound(&is_bin) {
                         relax = relax.max(lb + p.c);
+                        lin_bound = Some(lb + p.c);
                     }
                 }
                 xbuf.extend_from_slice(self.qp.x());
@@ -702,6 +709,22 @@ impl MiqpSolver {
                 }
             }
             let relax = relax.max(node.bound);
+            // reduced-cost fixing: a free binary whose flip alone lifts the Lagrangian bound to
+            // the pruning level keeps its preferred end in this subtree
+            let mut rc_moved = false;
+            if let (Some(lb), true) = (lin_bound, level.is_finite()) {
+                let cs = self.qp.linearized_costs();
+                for (k, &j) in bins.iter().enumerate() {
+                    let c = cs[j];
+                    if node.fix[k] < 0 && c != 0.0 && lb + c.abs() >= level {
+                        let v: i8 = if c > 0.0 { 0 } else { 1 };
+                        node.fix[k] = v;
+                        res.reduced_cost_fixings += 1;
+                        // the relaxation point no longer satisfies the node's fixings
+                        rc_moved |= (xbuf[j] - f64::from(v)).abs() > s.int_tol;
+                    }
+                }
+            }
             let x = &xbuf;
             // simple rounding: a candidate incumbent, or the first binary it cannot round
             let mut hard: Option<usize> = None;
@@ -803,6 +826,18 @@ impl MiqpSolver {
                 if first_active.is_some() {
                     branch = first_active;
                 }
+            }
+            if branch.is_none() && rc_moved {
+                // integral apart from binaries just fixed by reduced costs at other values:
+                // solve the node again with those fixings
+                next = Some(Node {
+                    fix: node.fix,
+                    bound: relax,
+                    depth: node.depth,
+                    hint: node.hint,
+                    branched: None,
+                });
+                continue;
             }
             if branch.is_none() {
                 // integral relaxation: polish with every binary fixed unless exactly integral

@@ -156,6 +156,8 @@ pub struct ActiveSetSolver {
     /// M also as dense rows ((n+m) x n, row-major) when it is dense enough that contiguous dot
     /// products beat the sparse ones (empty otherwise).
     mdense: Vec<f64>,
+    /// Per variable: reduced cost of a free decoupled binary from `linearized_binary_bound`.
+    lin_cost: Vec<f64>,
     /// Forward-solve cache of the constrained stationary point (`L y = -d_W`): the first
     /// `y_valid` entries of `ycache` are current.
     ycache: Vec<f64>,
@@ -270,6 +272,7 @@ impl ActiveSetSolver {
             w: Vec::new(),
             mdense: Vec::new(),
             a_dense: Vec::new(),
+            lin_cost: Vec::new(),
             ycache: Vec::new(),
             y_valid: 0,
             coupled: Vec::new(),
@@ -1495,6 +1498,8 @@ impl ActiveSetSolver {
         if self.prox != 0.0 || binary.len() != n {
             return None;
         }
+        self.lin_cost.clear();
+        self.lin_cost.resize(n, 0.0);
         let lin = |j: usize| binary[j] && !self.coupled[j];
         // g = f + sum mu_r a_r, constant -sum mu_r b_r
         let mut g = std::mem::take(&mut self.t2);
@@ -1540,6 +1545,8 @@ impl ActiveSetSolver {
                 } else {
                     let c = 0.5 * hjj + g[j];
                     lb += if c > 0.0 { c * lo } else { c * hi };
+                    // flipping this binary to its other end adds |c| (hi - lo) to the bound
+                    self.lin_cost[j] = c * (hi - lo);
                 }
             } else {
                 // -1/2 g_Q' H_QQ^{-1} g_Q = -1/2 ||R^{-T} g_Q||^2
@@ -1561,6 +1568,14 @@ impl ActiveSetSolver {
         self.t2 = g;
         lb -= 0.5 * q2;
         lb.is_finite().then(|| lb - 1e-9 * (1.0 + lb.abs()))
+    }
+
+    /// After `linearized_binary_bound`: per variable, the linear coefficient (times the box
+    /// width) of a free decoupled binary in that bound's Lagrangian (0 for the others). The
+    /// bound rises by `|c_j|` where binary `j` is forced to the end its sign does not prefer
+    /// (reduced-cost fixing).
+    pub fn linearized_costs(&self) -> &[f64] {
+        &self.lin_cost
     }
 
     /// The objective of the last optimal solve from the LDP, `1/2 ||u||^2 - 1/2 ||v||^2`
