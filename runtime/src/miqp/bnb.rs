@@ -1173,7 +1173,11 @@ impl<'a> Ctx<'a> {
         rs.open.resize(x.len(), false);
         for (k, &j) in self.bins.iter().enumerate() {
             let near = x[j].round().clamp(0.0, 1.0);
-            if fix[k] >= 0 {
+            if fix[k] >= 0 && (x[j] - fix[k] as f64).abs() > int_tol {
+                // fixed after the relaxation was solved (reduced costs): must fit like any
+                // other rounding
+                rs.open[j] = true;
+            } else if fix[k] >= 0 {
                 xr[j] = fix[k] as f64;
             } else if (x[j] - near).abs() <= int_tol {
                 xr[j] = near;
@@ -1217,6 +1221,16 @@ impl<'a> Ctx<'a> {
             xr[j] = t;
         };
         let mut open_bins = self.bins.iter().filter(|&&j| rs.open[j]).count();
+        for (k, &j) in self.bins.iter().enumerate() {
+            if rs.open[j] && fix[k] >= 0 {
+                let t = fix[k] as f64;
+                if !fits(rs, j, t) {
+                    return Err(k);
+                }
+                commit(rs, xr, j, t);
+                open_bins -= 1;
+            }
+        }
         for _ in 0..4 {
             if open_bins == 0 {
                 break;
