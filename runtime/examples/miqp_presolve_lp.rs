@@ -2,7 +2,9 @@
 //! the presolve statistics and the presolve time (median and minimum over repeated runs).
 //!
 //! Run: `cargo run --release -p runtime --example miqp_presolve_lp -- FILE.lp [FILE.lp ...]
-//! [--repeat K] [--gap G]` (`--gap` sets `PresolveSettings::indicator_gap`).
+//! [--repeat K] [--gap G] [--write-dir DIR]` (`--gap` sets `PresolveSettings::indicator_gap`;
+//! `--write-dir` writes each reduced problem as an LP file, e.g. for peer solvers whose
+//! licence limits the size).
 use runtime::miqp::lp_format::read_lp;
 use runtime::miqp::presolve::{presolve, PresolveOutcome, PresolveSettings};
 use std::time::Instant;
@@ -10,12 +12,15 @@ use std::time::Instant;
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let mut repeat = 200usize;
+    let mut write_dir: Option<String> = None;
     let mut gap = 0.0;
     let mut files = Vec::new();
     let mut it = args.iter();
     while let Some(a) = it.next() {
         if a == "--repeat" {
             repeat = it.next().and_then(|s| s.parse().ok()).expect("--repeat K");
+        } else if a == "--write-dir" {
+            write_dir = it.next().cloned();
         } else if a == "--gap" {
             gap = it.next().and_then(|s| s.parse().ok()).expect("--gap G");
         } else {
@@ -59,6 +64,14 @@ fn main() {
                     q.rows.iter().map(|r| r.coeffs.len()).sum::<usize>()
                 );
                 println!("  stats: {:?}", r.stats);
+                if let Some(d) = &write_dir {
+                    let name = std::path::Path::new(&f)
+                        .file_name()
+                        .map_or("reduced.lp".into(), |n| n.to_string_lossy().into_owned());
+                    std::fs::create_dir_all(d).expect("--write-dir");
+                    std::fs::write(format!("{d}/{name}"), runtime::miqp::lp_format::write_lp(q))
+                        .expect("write reduced LP");
+                }
             }
         }
         println!(
