@@ -1,11 +1,12 @@
 #!/usr/bin/env python3
 """Solve dumped LP files (CPLEX LP format) with our branch-and-bound (`hysc solve --json`),
-SCIP (pyscipopt), Gurobi (gurobipy) and, for MILPs only, HiGHS (highspy); print objectives,
+SCIP (pyscipopt), Gurobi (gurobipy), CPLEX (cplex, Community Edition: at most 1,000 variables and
+1,000 rows) and, for MILPs only, HiGHS (highspy); print objectives,
 times and nodes side by side. Not run in CI.
 
 Setup (once):
     python3 -m venv bench/peers/.venv
-    bench/peers/.venv/bin/pip install pyscipopt gurobipy highspy
+    bench/peers/.venv/bin/pip install pyscipopt gurobipy cplex highspy
 Usage:
     bench/peers/.venv/bin/python bench/peers/run_peers.py DIR_OR_FILE... \
         [--hysc target/release/hysc] [--time-limit 60] [--json out.json]
@@ -79,6 +80,34 @@ def gurobi(path, tl):
             "nodes": int(m.NodeCount)}
 
 
+def cplex_(path, tl):
+    try:
+        import cplex
+    except ImportError:
+        return None
+    c = cplex.Cplex()
+    for stream in (c.set_log_stream, c.set_results_stream, c.set_warning_stream, c.set_error_stream):
+        stream(None)
+    c.parameters.threads.set(1)
+    c.parameters.timelimit.set(tl)
+    c.parameters.mip.tolerances.mipgap.set(1e-6)
+    try:
+        c.read(path)
+        t0 = time.perf_counter()
+        c.solve()
+        t = time.perf_counter() - t0
+    except cplex.exceptions.CplexError as e:
+        msg = str(e)
+        return {"status": "licence" if "Community Edition" in msg else "error: " + msg[:60]}
+    st = c.solution.get_status_string()
+    try:
+        obj = c.solution.get_objective_value()
+    except cplex.exceptions.CplexError:
+        obj = None
+    return {"status": st, "objective": obj, "time_s": t,
+            "nodes": c.solution.progress.get_num_nodes_processed()}
+
+
 def highs(path, tl):
     try:
         import highspy
@@ -120,17 +149,19 @@ def main():
     if not files:
         sys.exit("no .lp files")
     rows = []
-    print(f'{"file":32} {"hysc":>26} {"SCIP":>26} {"Gurobi":>26} {"HiGHS":>20}  rel.diff')
+    print(f'{"file":32} {"hysc":>26} {"SCIP":>26} {"Gurobi":>26} {"CPLEX":>26} {"HiGHS":>20}  rel.diff')
     for f in files:
         r = {"file": f, "hysc": ours(f, a.hysc, a.time_limit), "scip": scip(f, a.time_limit),
-             "gurobi": gurobi(f, a.time_limit), "highs": highs(f, a.time_limit)}
-        refs = [x["objective"] for x in (r["scip"], r["gurobi"]) if x and x.get("objective") is not None]
+             "gurobi": gurobi(f, a.time_limit), "cplex": cplex_(f, a.time_limit),
+             "highs": highs(f, a.time_limit)}
+        refs = [x["objective"] for x in (r["scip"], r["gurobi"], r["cplex"])
+                if x and x.get("objective") is not None]
         diff = ""
         if refs and r["hysc"].get("objective") is not None:
             ref = min(refs)
             diff = f'{(r["hysc"]["objective"] - ref) / max(1.0, abs(ref)):.1e}'
         print(f'{os.path.basename(f):32} {fmt(r["hysc"]):>26} {fmt(r["scip"]):>26} '
-              f'{fmt(r["gurobi"]):>26} {fmt(r["highs"]):>20}  {diff}')
+              f'{fmt(r["gurobi"]):>26} {fmt(r["cplex"]):>26} {fmt(r["highs"]):>20}  {diff}')
         rows.append(r)
     if a.json:
         with open(a.json, "w") as fh:
