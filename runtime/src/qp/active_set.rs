@@ -153,6 +153,17 @@ pub struct ActiveSetSolver {
     mx: Vec<f64>,
     /// Dense scratch of length n (kept all-zero between uses).
     w: Vec<f64>,
+    /// M by columns (column pointers, row indices, values), for the substitution of fixed
+    /// variables in O(nnz of their columns).
+    cp: Vec<usize>,
+    crow: Vec<usize>,
+    cval: Vec<f64>,
+    /// Nonzero coefficients per row of M, and those left after the substitution.
+    nnz_row: Vec<u32>,
+    free_cnt: Vec<u32>,
+    /// Row bounds divided by the row norm (x-space pricing), refreshed per solve.
+    slo: Vec<f64>,
+    shi: Vec<f64>,
     /// M also as dense rows ((n+m) x n, row-major) when it is dense enough that contiguous dot
     /// products beat the sparse ones (empty otherwise).
     mdense: Vec<f64>,
@@ -270,6 +281,13 @@ impl ActiveSetSolver {
             mi: Vec::new(),
             mx: Vec::new(),
             w: Vec::new(),
+            cp: Vec::new(),
+            crow: Vec::new(),
+            cval: Vec::new(),
+            nnz_row: Vec::new(),
+            free_cnt: Vec::new(),
+            slo: Vec::new(),
+            shi: Vec::new(),
             mdense: Vec::new(),
             a_dense: Vec::new(),
             lin_cost: Vec::new(),
@@ -560,6 +578,9 @@ impl ActiveSetSolver {
         self.m = m;
         let nr = n + m;
         self.w = vec![0.0; n];
+        self.slo = vec![0.0; nr];
+        self.shi = vec![0.0; nr];
+        self.free_cnt = vec![0; nr];
         self.ycache = vec![0.0; n + 1];
         self.y_valid = 0;
         self.masked = vec![false; n];
@@ -744,6 +765,40 @@ impl ActiveSetSolver {
                 vals.iter_mut().for_each(|v| *v /= nr);
             }
         }
+        // the same rows by columns
+        let nrow = n + m;
+        self.nnz_row.clear();
+        self.nnz_row.resize(nrow, 0);
+        self.cp.clear();
+        self.cp.resize(n + 1, 0);
+        for r in 0..nrow {
+            for t in self.mp[r]..self.mp[r + 1] {
+                if self.mx[t] != 0.0 {
+                    self.nnz_row[r] += 1;
+                    self.cp[self.mi[t] + 1] += 1;
+                }
+            }
+        }
+        for j in 0..n {
+            self.cp[j + 1] += self.cp[j];
+        }
+        let total = self.cp[n];
+        self.crow.clear();
+        self.crow.resize(total, 0);
+        self.cval.clear();
+        self.cval.resize(total, 0.0);
+        let mut next: Vec<usize> = self.cp[..n].to_vec();
+        for r in 0..nrow {
+            for t in self.mp[r]..self.mp[r + 1] {
+                let v = self.mx[t];
+                if v != 0.0 {
+                    let j = self.mi[t];
+                    self.crow[next[j]] = r;
+                    self.cval[next[j]] = v;
+                    next[j] += 1;
+                }
+            }
+        }
         // density >= 1/4: keep dense rows too (small dense QPs such as the linear MPC)
         self.mdense.clear();
         if 4 * self.mx.len() >= (n + m) * n {
@@ -810,8 +865,11 @@ impl ActiveSetSolver {
                 continue;
             }
             let mv = self.mv[r];
-            self.dlo[r] = self.lo[r] / nr + mv;
-            self.dhi[r] = self.hi[r] / nr + mv;
+            let inv = 1.0 / nr;
+            self.slo[r] = self.lo[r] * inv;
+            self.shi[r] = self.hi[r] * inv;
+            self.dlo[r] = self.slo[r] + mv;
+            self.dhi[r] = self.shi[r] + mv;
         }
     }
 
@@ -1219,13 +1277,14 @@ impl ActiveSetSolver {
                 }
                 s
             };
-            let vh = (ax - hi) / nr;
+            let axs = ax / nr;
+            let vh = axs - self.shi[r];
             if vh > best {
                 best = vh;
                 br = r;
                 bup = true;
             }
-            let vl = (lo - ax) / nr;
+            let vl = self.slo[r] - axs;
             if vl > best {
                 best = vl;
                 br = r;
@@ -1283,31 +1342,28 @@ impl ActiveSetSolver {
             self.ufix[j] = self.dlo[j];
             self.fix_energy += self.ufix[j] * self.ufix[j];
         }
-        let any = !self.masked_list.is_empty();
-        for r in 0..n + self.m {
-            if !any {
-                self.effz[r] = false;
-                continue;
+        let nrow = n + self.m;
+        if self.masked_list.is_empty() {
+            self.effz.iter_mut().for_each(|v| *v = false);
+            return Ok(());
+        }
+        self.free_cnt.copy_from_slice(&self.nnz_row);
+        for &j in &self.masked_list {
+            let uj = self.ufix[j];
+            for t in self.cp[j]..self.cp[j + 1] {
+                let r = self.crow[t];
+                let sh = self.cval[t] * uj;
+                self.dlo[r] -= sh;
+                self.dhi[r] -= sh;
+                self.free_cnt[r] -= 1;
             }
-            if r < n && self.masked[r] {
-                self.effz[r] = true;
-                continue;
-            }
-            let mut sh = 0.0;
-            let mut free = false;
-            for t in self.mp[r]..self.mp[r + 1] {
-                let j = self.mi[t];
-                if self.masked[j] {
-                    sh += self.mx[t] * self.ufix[j];
-                } else if self.mx[t] != 0.0 {
-                    free = true;
-                }
-            }
-            self.dlo[r] -= sh;
-            self.dhi[r] -= sh;
-            self.effz[r] = !free;
-            if !free && self.norm[r] > 0.0 {
-                let tol = self.settings.primal_tol;
+        }
+        let tol = self.settings.primal_tol;
+        for r in 0..nrow {
+            let z = self.free_cnt[r] == 0;
+            self.effz[r] = z;
+            if z && !(r < n && self.masked[r]) && self.norm[r] > 0.0 {
+                // every coefficient substituted: a constant row, satisfied or infeasible
                 if self.dlo[r] > tol * (1.0 + self.dlo[r].abs())
                     || self.dhi[r] < -tol * (1.0 + self.dhi[r].abs())
                 {
