@@ -62,8 +62,10 @@
 //! # Per step
 //! The problem is allocated once ([`HybridMpc::new`]). Each solve only rewrites the row bounds
 //! (which depend on `x(0)` and `u(-1)`), the linear cost and the constant (which depend on the
-//! references too), so the QP factorization is reused; the previous solution's binaries shifted
-//! one step are offered as the warm-start incumbent.
+//! references too). The branch-and-bound presolves each posed MIQP at its `x(0)` (obstacles
+//! out of reach fix their binaries), so the node QP is factored once per step for the reduced
+//! problem (sparse rows: about a millisecond); the previous solution's binaries shifted one step
+//! (the last step's left free) are searched first.
 #![allow(non_snake_case)]
 #![allow(
     clippy::needless_range_loop,
