@@ -64,7 +64,8 @@
 //! (which depend on `x(0)` and `u(-1)`), the linear cost and the constant (which depend on the
 //! references too). The branch-and-bound presolves each posed MIQP at its `x(0)` (obstacles
 //! out of reach fix their binaries), so the node QP is factored once per step for the reduced
-//! problem (sparse rows: about a millisecond); the previous solution's binaries shifted one step
+//! problem (sparse rows: under 1 % of the solve time in a profile of the UAV benchmark); the
+//! previous solution's binaries shifted one step
 //! (the last step's left free) are searched first.
 #![allow(non_snake_case)]
 #![allow(
