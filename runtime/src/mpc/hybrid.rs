@@ -65,8 +65,8 @@
 //! references too). The branch-and-bound presolves each posed MIQP at its `x(0)` (obstacles
 //! out of reach fix their binaries), so the node QP is factored once per step for the reduced
 //! problem (sparse rows: under 1 % of the solve time in a profile of the UAV benchmark); the
-//! previous solution's binaries shifted one step
-//! (the last step's left free) are searched first.
+//! previous solution's binaries shifted one step (the last step's left free) are searched
+//! first.
 #![allow(non_snake_case)]
 #![allow(
     clippy::needless_range_loop,
