@@ -224,6 +224,15 @@ struct Node {
     hint: bool,
     /// How this node was made: (binary, up branch, parent bound, distance moved).
     branched: Option<(usize, bool, f64, f64)>,
+    /// The parent's propagated state (far children), to propagate only the difference.
+    pstate: Option<Box<PState>>,
+}
+
+/// Bounds and fixings after a node's propagation.
+struct PState {
+    fix: Vec<i8>,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
 }
 
 /// A propagation row: merged coefficients and bounds.
@@ -468,6 +477,7 @@ impl MiqpSolver {
             depth: 0,
             hint: false,
             branched: None,
+            pstate: None,
         };
         // The root's propagated state: every node starts from it.
         let mut root_lo = lb.clone();
@@ -513,6 +523,7 @@ impl MiqpSolver {
                         depth: 0,
                         hint: true,
                         branched: None,
+                        pstate: None,
                     });
                 }
             }
@@ -586,6 +597,11 @@ impl MiqpSolver {
                 // a hot-started near child continues from its parent's propagated state
                 let r = if hot && have_last {
                     ctx.propagate_diff(&last_fix, &mut node.fix, &mut vlo, &mut vhi, &mut sc)
+                } else if let Some(ps) = node.pstate.take() {
+                    // a far child continues from its parent's propagated state
+                    vlo.copy_from_slice(&ps.lo);
+                    vhi.copy_from_slice(&ps.hi);
+                    ctx.propagate_diff(&ps.fix, &mut node.fix, &mut vlo, &mut vhi, &mut sc)
                 } else {
                     ctx.propagate_from(
                         &root_fix,
@@ -836,6 +852,7 @@ impl MiqpSolver {
                     depth: node.depth,
                     hint: node.hint,
                     branched: None,
+                    pstate: None,
                 });
                 continue;
             }
@@ -897,6 +914,13 @@ impl MiqpSolver {
                 depth: node.depth + 1,
                 hint: node.hint,
                 branched: Some((k, near == 0, relax, if near == 0 { 1.0 - xj } else { xj })),
+                pstate: s.propagate.then(|| {
+                    Box::new(PState {
+                        fix: last_fix.clone(),
+                        lo: vlo.clone(),
+                        hi: vhi.clone(),
+                    })
+                }),
             });
             let mut near_fix = node.fix;
             near_fix[k] = near;
@@ -906,6 +930,7 @@ impl MiqpSolver {
                 depth: node.depth + 1,
                 hint: node.hint,
                 branched: Some((k, near == 1, relax, if near == 1 { 1.0 - xj } else { xj })),
+                pstate: None,
             });
             if let Some(obj) = rounded {
                 // a new incumbent from rounding; polish its continuous part with every binary
