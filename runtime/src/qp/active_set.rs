@@ -161,6 +161,8 @@ pub struct ActiveSetSolver {
     /// Nonzero coefficients per row of M, and those left after the substitution.
     nnz_row: Vec<u32>,
     free_cnt: Vec<u32>,
+    /// 1 / norm per row (0 for a zero row).
+    inv_norm: Vec<f64>,
     /// Row bounds divided by the row norm (x-space pricing), refreshed per solve.
     slo: Vec<f64>,
     shi: Vec<f64>,
@@ -288,6 +290,7 @@ impl ActiveSetSolver {
             free_cnt: Vec::new(),
             slo: Vec::new(),
             shi: Vec::new(),
+            inv_norm: Vec::new(),
             mdense: Vec::new(),
             a_dense: Vec::new(),
             lin_cost: Vec::new(),
@@ -765,6 +768,12 @@ impl ActiveSetSolver {
                 vals.iter_mut().for_each(|v| *v /= nr);
             }
         }
+        self.inv_norm.clear();
+        self.inv_norm.extend(
+            self.norm
+                .iter()
+                .map(|&v| if v > 0.0 { 1.0 / v } else { 0.0 }),
+        );
         // the same rows by columns
         let nrow = n + m;
         self.nnz_row.clear();
@@ -1271,13 +1280,14 @@ impl ActiveSetSolver {
                 self.x[r]
             } else {
                 let (s0, s1) = (self.ap[r - n], self.ap[r - n + 1]);
+                let x = &self.x;
                 let mut s = 0.0;
-                for t in s0..s1 {
-                    s += self.ax[t] * self.x[self.ai[t]];
+                for (v, &i) in self.ax[s0..s1].iter().zip(&self.ai[s0..s1]) {
+                    s += v * x[i];
                 }
                 s
             };
-            let axs = ax / nr;
+            let axs = ax * self.inv_norm[r];
             let vh = axs - self.shi[r];
             if vh > best {
                 best = vh;
