@@ -200,6 +200,28 @@ pub struct MiqpResult {
     pub solve_time_s: f64,
 }
 
+impl MiqpResult {
+    /// No incumbent, nothing counted yet: status `Infeasible`, bound `+inf` (the start of a
+    /// solve, and the result when presolve proves infeasibility).
+    fn empty() -> Self {
+        MiqpResult {
+            status: MiqpStatus::Infeasible,
+            objective: f64::NAN,
+            x: None,
+            best_bound: f64::INFINITY,
+            gap: f64::INFINITY,
+            nodes: 0,
+            qp_solves: 0,
+            qp_iterations: 0,
+            propagated_fixings: 0,
+            fallback_solves: 0,
+            reduced_cost_fixings: 0,
+            presolve: None,
+            solve_time_s: 0.0,
+        }
+    }
+}
+
 /// Solve `p` by branch-and-bound (a fresh solver; see `MiqpSolver` to reuse workspaces).
 pub fn solve(p: &Miqp, settings: &MiqpSettings) -> Result<MiqpResult, MiqpError> {
     MiqpSolver::new(settings.clone()).solve(p, None)
@@ -274,21 +296,7 @@ impl MiqpSolver {
         }
         let pre = match presolve(p, &PresolveSettings::default())? {
             PresolveOutcome::Infeasible { .. } => {
-                let res = MiqpResult {
-                    status: MiqpStatus::Infeasible,
-                    objective: f64::NAN,
-                    x: None,
-                    best_bound: f64::INFINITY,
-                    gap: f64::INFINITY,
-                    nodes: 0,
-                    qp_solves: 0,
-                    qp_iterations: 0,
-                    propagated_fixings: 0,
-                    fallback_solves: 0,
-                    reduced_cost_fixings: 0,
-                    presolve: None,
-                    solve_time_s: 0.0,
-                };
+                let res = MiqpResult::empty();
                 return Ok(self.finish(res, t0));
             }
             PresolveOutcome::Reduced(pre) => pre,
@@ -314,14 +322,7 @@ impl MiqpSolver {
                 x: Some(x),
                 best_bound: obj,
                 gap: 0.0,
-                nodes: 0,
-                qp_solves: 0,
-                qp_iterations: 0,
-                propagated_fixings: 0,
-                fallback_solves: 0,
-                reduced_cost_fixings: 0,
-                presolve: None,
-                solve_time_s: 0.0,
+                ..MiqpResult::empty()
             }
         } else {
             self.solve_tightened(q, rhint.as_deref(), t0)?
@@ -362,21 +363,7 @@ impl MiqpSolver {
         let m = p.m();
         let bins = p.binaries();
         let nb = bins.len();
-        let mut res = MiqpResult {
-            status: MiqpStatus::Infeasible,
-            objective: f64::NAN,
-            x: None,
-            best_bound: f64::INFINITY,
-            gap: f64::INFINITY,
-            nodes: 0,
-            qp_solves: 0,
-            qp_iterations: 0,
-            propagated_fixings: 0,
-            fallback_solves: 0,
-            reduced_cost_fixings: 0,
-            presolve: None,
-            solve_time_s: 0.0,
-        };
+        let mut res = MiqpResult::empty();
 
         // Dense data, with the binary regularization where a binary has no quadratic cost.
         let mut P = p.dense_P();
