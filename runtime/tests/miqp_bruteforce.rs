@@ -378,3 +378,33 @@ fn miqp_integral_root_and_fixed_binaries() {
         MiqpStatus::Infeasible
     );
 }
+
+/// A node QP that the active-set method cannot finish (here: an iteration limit of 1) is solved
+/// by clarabel instead: the optimum still equals brute force, and the fallback is counted.
+#[test]
+fn miqp_node_qp_failures_fall_back_to_clarabel() {
+    let mut rng = SmallRng::seed_from_u64(13);
+    let mut s = tight_settings();
+    s.qp.max_iter = 1;
+    let mut fallbacks = 0;
+    for case in 0..30 {
+        let nb = rng.random_range(2..=6);
+        let nc = rng.random_range(1..=4);
+        let p = random_miqp(&mut rng, nc, nb, case % 2 == 0);
+        let reference = brute_force(&p, false);
+        let r = miqp::solve(&p, &s).expect("valid problem");
+        fallbacks += r.fallback_solves;
+        match reference {
+            None => assert_eq!(r.status, MiqpStatus::Infeasible, "case {case}"),
+            Some(b) => {
+                assert_eq!(r.status, MiqpStatus::Optimal, "case {case}");
+                assert!(
+                    (r.objective - b).abs() <= 1e-6 * b.abs().max(1.0),
+                    "case {case}: bnb {} brute force {b}",
+                    r.objective
+                );
+            }
+        }
+    }
+    assert!(fallbacks > 10, "only {fallbacks} fallback solves");
+}

@@ -482,7 +482,7 @@ fn qp_fixed_decoupled_sequences_vs_clarabel() {
     let cases: usize = std::env::var("HYSC_QP_CASES")
         .ok()
         .and_then(|v| v.parse().ok())
-        .unwrap_or(60);
+        .unwrap_or(100);
     for case in 0..cases {
         let n = rng.random_range(3..=30);
         let m = rng.random_range(1..=2 * n);
@@ -542,6 +542,12 @@ fn qp_fixed_decoupled_sequences_vs_clarabel() {
             let a = ours.solve(&qp);
             let c = ClarabelQp::new().solve(&qp);
             if a.status == QpStatus::NumericalError {
+                // case 88 step 8 filled all remaining dimensions of the substituted LDP and then
+                // took a dependent row for independent (rounded pivot 2e-9): it must be certified
+                assert!(
+                    (case, step) != (88, 8),
+                    "fixed case 88 step 8: NumericalError (working set above the dimension?)"
+                );
                 assert_eq!(
                     c.status,
                     QpStatus::Infeasible,

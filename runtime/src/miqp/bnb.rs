@@ -427,18 +427,8 @@ impl MiqpSolver {
                 if row.coeffs.is_empty() {
                     continue;
                 }
-                let mut c = row.coeffs.clone();
-                c.sort_by_key(|e| e.0);
-                let mut merged: Vec<(usize, f64)> = Vec::with_capacity(c.len());
-                for (j, v) in c {
-                    match merged.last_mut() {
-                        Some(last) if last.0 == j => last.1 += v,
-                        _ => merged.push((j, v)),
-                    }
-                }
-                merged.retain(|e| e.1 != 0.0);
                 prop_rows.push(PropRow {
-                    coeffs: merged,
+                    coeffs: merge(&row.coeffs),
                     lo: row.lo,
                     hi: row.hi,
                 });

@@ -1,4 +1,5 @@
-//! A dense dual active-set QP solver in the style of DAQP (Arnström, Bemporad, Axehill 2022).
+//! A dual active-set QP solver in the style of DAQP (Arnström, Bemporad, Axehill 2022), on
+//! sparse rows (a dense copy of `M` where it is dense).
 //!
 //! The QP `min 1/2 x'Hx + f'x s.t. lo_r <= row_r(x) <= hi_r` (rows `0..n` are the variable bounds,
 //! rows `n..n+m` the rows of `A`) is turned into a least-distance problem (LDP): with `H = R'R`
@@ -19,6 +20,9 @@
 //!   branch-and-bound to prune dominated nodes).
 //! * Semidefinite `H`: Cholesky fails, `H + eps I` is used with proximal-point outer iterations
 //!   (`f_k = f - eps x_k`), which converge to a solution of the original QP; no cutoff then.
+//! * Variables whose row of `H` is zero off the diagonal are factored alone, so `M` keeps the
+//!   sparsity of `A`; such variables with equal bounds (fixed binaries) are substituted out of
+//!   the LDP (their column leaves every row, whose bounds absorb the fixed part).
 //! * The factorization of `H` and `M` is cached and reused while `H` and `A` are unchanged
 //!   (compared entry by entry); all workspaces are allocated once per problem size.
 #![allow(non_snake_case)]
