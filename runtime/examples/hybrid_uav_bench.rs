@@ -7,7 +7,9 @@
 //! every step. Prints time, nodes and QP iterations per solve: median / p95 / max.
 //!
 //! Run: `cargo run --release -p runtime --example hybrid_uav_bench -- [--steps K] [--dump DIR]
-//! [--time-limit S] [--csv FILE] [--verbose]`
+//! [--time-limit S] [--csv FILE] [--verbose] [--repeat-step K --repeat R]`; `--repeat-step K`
+//! solves step K R more times on copies of the controller and prints their median time (to
+//! profile one solve).
 #![allow(non_snake_case)]
 
 use compiler::mld::Mld;
@@ -116,6 +118,9 @@ fn main() {
     let dump = arg("--dump");
     let verbose = args.iter().any(|a| a == "--verbose");
     let time_limit: f64 = arg("--time-limit").map_or(f64::INFINITY, |s| s.parse().expect("S"));
+    let repeat_step: Option<usize> =
+        arg("--repeat-step").map(|s| s.parse().expect("--repeat-step K"));
+    let repeats: usize = arg("--repeat").map_or(100, |s| s.parse().expect("--repeat R"));
     let m = load_mld();
     println!(
         "uav_vehicle MLD: nx {} (Boolean {}), nu {}, nd {}, nz {}, ne {}",
@@ -167,6 +172,20 @@ fn main() {
     let mut csv = String::from("k,x,y,z,status,objective,nodes,qp_iterations,solve_time_ms\n");
     for k in 0..steps {
         let x0 = state(&m, pos, pd);
+        if repeat_step == Some(k) {
+            let mut t: Vec<f64> = (0..repeats)
+                .map(|_| {
+                    let mut c = mpc.clone();
+                    c.solve(&x0, &u_prev, &refs).expect("posed").solve_time_s * 1e3
+                })
+                .collect();
+            let (med, _, mx) = stats(&t);
+            t.sort_by(|a, b| a.total_cmp(b));
+            println!(
+                "step {k} solved {repeats} more times: median {med:.3} ms, min {:.3}, max {mx:.3}",
+                t[0]
+            );
+        }
         let sol = mpc.solve(&x0, &u_prev, &refs).expect("posed");
         if let Some(dir) = &dump {
             std::fs::create_dir_all(dir).expect("dump dir");

@@ -250,6 +250,16 @@ struct Node {
     pstate: Option<Box<PState>>,
 }
 
+/// The root propagation done for the big-M tightening: the fixings it started from, its
+/// outcome and its state.
+struct RootState {
+    fix0: Vec<i8>,
+    result: Option<usize>,
+    fix: Vec<i8>,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+}
+
 /// Bounds and fixings after a node's propagation.
 struct PState {
     fix: Vec<i8>,
@@ -257,26 +267,42 @@ struct PState {
     hi: Vec<f64>,
 }
 
-/// A propagation row: merged coefficients and bounds.
-struct PropRow {
-    coeffs: Vec<(usize, f64)>,
+/// The bounds of one row.
+#[derive(Clone, Copy)]
+struct RowBounds {
     lo: f64,
     hi: f64,
 }
 
 /// A reusable branch-and-bound solver (keeps the QP workspace and factorization across solves
-/// of problems with the same `P` and `A`, as in receding-horizon MPC).
+/// of problems with the same `P` and `A`, as in receding-horizon MPC, and the buffers of the
+/// problem data, propagation and rounding).
 #[derive(Debug, Clone)]
 pub struct MiqpSolver {
     settings: MiqpSettings,
     qp: ActiveSetSolver,
+    /// Rows, columns and variables of the problem being solved.
+    ctx: Ctx,
+    prop: PropScratch,
+    round: RoundScratch,
+    /// Dense `P` (n x n column-major) with the binary regularization, and `q` with it.
+    h: Vec<f64>,
+    f: Vec<f64>,
 }
 
 impl MiqpSolver {
     /// A solver with the given settings.
     pub fn new(settings: MiqpSettings) -> Self {
         let qp = ActiveSetSolver::new(settings.qp.clone());
-        MiqpSolver { settings, qp }
+        MiqpSolver {
+            settings,
+            qp,
+            ctx: Ctx::default(),
+            prop: PropScratch::default(),
+            round: RoundScratch::default(),
+            h: Vec::new(),
+            f: Vec::new(),
+        }
     }
 
     /// The settings.
@@ -344,63 +370,108 @@ impl MiqpSolver {
         hint: Option<&[f64]>,
         t0: Instant,
     ) -> Result<MiqpResult, MiqpError> {
-        if self.settings.propagate {
-            if let Some(tight) = tighten_big_m(p) {
-                return self.solve_impl(&tight, hint, t0);
+        let mut ctx = std::mem::take(&mut self.ctx);
+        let mut sc = std::mem::take(&mut self.prop);
+        ctx.build(p);
+        sc.reset(ctx.m());
+        let mut root_state = None;
+        if self.settings.propagate && !ctx.bins.is_empty() {
+            // the root propagation of the tightening; when nothing changes, the main solve
+            // starts from it (the same propagation) instead of repeating it
+            let n = p.n();
+            let mut fix = vec![-1i8; ctx.bins.len()];
+            for (k, &j) in ctx.bins.iter().enumerate() {
+                if ctx.lb[j] > 1e-9 {
+                    fix[k] = 1;
+                } else if ctx.ub[j] < 1.0 - 1e-9 {
+                    fix[k] = 0;
+                }
+            }
+            let fix0 = fix.clone();
+            let mut vlo = vec![0.0; n];
+            let mut vhi = vec![0.0; n];
+            let r = ctx.propagate(&mut fix, &mut vlo, &mut vhi, &mut sc);
+            let changed = r.is_some() && ctx.tighten_big_m(&vlo, &vhi);
+            if !changed {
+                root_state = Some(RootState {
+                    fix0,
+                    result: r,
+                    fix,
+                    lo: vlo,
+                    hi: vhi,
+                });
             }
         }
-        self.solve_impl(p, hint, t0)
+        let res = self.solve_impl(p, &ctx, &mut sc, root_state, hint, t0);
+        self.ctx = ctx;
+        self.prop = sc;
+        res
     }
 
     fn solve_impl(
         &mut self,
         p: &Miqp,
+        ctx: &Ctx,
+        sc: &mut PropScratch,
+        root_state: Option<RootState>,
         hint: Option<&[f64]>,
         t0: Instant,
     ) -> Result<MiqpResult, MiqpError> {
         let s = self.settings.clone();
         let n = p.n();
-        let m = p.m();
-        let bins = p.binaries();
+        let bins = &ctx.bins[..];
         let nb = bins.len();
         let mut res = MiqpResult::empty();
 
-        // Dense data, with the binary regularization where a binary has no quadratic cost.
-        let mut P = p.dense_P();
-        let mut f = p.q.clone();
+        // Dense P, with the binary regularization where a binary has no quadratic cost; A is
+        // the merged rows.
+        let P = &mut self.h;
+        P.clear();
+        P.resize(n * n, 0.0);
+        for (&(i, j), &v) in &p.quad {
+            if i < n && j < n {
+                P[j * n + i] += v;
+                if i != j {
+                    P[i * n + j] += v;
+                }
+            }
+        }
+        let f = &mut self.f;
+        f.clear();
+        f.extend_from_slice(&p.q);
         let c_reg = s.binary_regularization;
         let mut regularized = vec![false; n];
-        for &j in &bins {
-            if P[(j, j)] == 0.0 && c_reg > 0.0 {
-                P[(j, j)] += c_reg;
+        for &j in bins {
+            if P[j * n + j] == 0.0 && c_reg > 0.0 {
+                P[j * n + j] += c_reg;
                 f[j] -= 0.5 * c_reg;
                 regularized[j] = true;
             }
         }
-        let A = p.dense_A();
-        let a_slice: &[f64] = if m > 0 { A.as_slice() } else { &[] };
-        if !self.qp.load(n, m, P.as_slice(), &f, a_slice) {
+        if !self.qp.load_sparse(n, P, f, &ctx.rp, &ctx.ri, &ctx.rx) {
             return Err(MiqpError::NotFinite {
                 context: "problem data".into(),
             });
         }
         if self.qp.is_regularized() && c_reg > 0.0 {
-            for &j in &bins {
+            for &j in bins {
                 if !regularized[j] {
-                    P[(j, j)] += c_reg;
+                    P[j * n + j] += c_reg;
                     f[j] -= 0.5 * c_reg;
                 }
             }
-            self.qp.load(n, m, P.as_slice(), &f, a_slice);
+            self.qp.load_sparse(n, P, f, &ctx.rp, &ctx.ri, &ctx.rx);
         }
         if self.qp.is_nonconvex() {
             return Err(MiqpError::NotConvex);
         }
-        let (lb, ub) = p.var_bounds();
-        let mut base_lo: Vec<f64> = lb.clone();
-        let mut base_hi: Vec<f64> = ub.clone();
-        base_lo.extend(p.rows.iter().map(|r| r.lo));
-        base_hi.extend(p.rows.iter().map(|r| r.hi));
+        let (lb, ub) = (&ctx.lb[..], &ctx.ub[..]);
+        let mut base_lo: Vec<f64> = Vec::with_capacity(n + ctx.m());
+        let mut base_hi: Vec<f64> = Vec::with_capacity(n + ctx.m());
+        base_lo.extend_from_slice(lb);
+        base_hi.extend_from_slice(ub);
+        base_lo.extend_from_slice(&ctx.rlo);
+        base_hi.extend_from_slice(&ctx.rhi);
 
         // Root fixings from the binaries' bounds.
         let tol_b = 1e-9;
@@ -415,27 +486,6 @@ impl MiqpSolver {
                 (false, false) => return Ok(self.finish(res, t0)),
             }
         }
-
-        // Propagation rows: rows with at least one binary, coefficients merged.
-        let mut bin_of_var = vec![usize::MAX; n];
-        for (k, &j) in bins.iter().enumerate() {
-            bin_of_var[j] = k;
-        }
-        let mut prop_rows: Vec<PropRow> = Vec::new();
-        if s.propagate || s.rounding {
-            for row in &p.rows {
-                if row.coeffs.is_empty() {
-                    continue;
-                }
-                prop_rows.push(PropRow {
-                    coeffs: merge(&row.coeffs),
-                    lo: row.lo,
-                    hi: row.hi,
-                });
-            }
-        }
-        let ctx = Ctx::new(&bins, &bin_of_var, &lb, &ub, &prop_rows);
-        let mut sc = PropScratch::new(prop_rows.len());
 
         let mut incumbent: Option<(f64, Vec<f64>)> = None;
         let mut vlo = vec![0.0; n];
@@ -457,10 +507,19 @@ impl MiqpSolver {
             pstate: None,
         };
         // The root's propagated state: every node starts from it.
-        let mut root_lo = lb.clone();
-        let mut root_hi = ub.clone();
+        let mut root_lo = lb.to_vec();
+        let mut root_hi = ub.to_vec();
         if s.propagate {
-            match ctx.propagate(&mut root.fix, &mut root_lo, &mut root_hi, &mut sc) {
+            let r = match root_state {
+                Some(st) if st.fix0 == root.fix => {
+                    root.fix = st.fix;
+                    root_lo = st.lo;
+                    root_hi = st.hi;
+                    st.result
+                }
+                _ => ctx.propagate(&mut root.fix, &mut root_lo, &mut root_hi, sc),
+            };
+            match r {
                 Some(k) => res.propagated_fixings += k,
                 None => return Ok(self.finish_with(res, incumbent, f64::INFINITY, t0)),
             }
@@ -507,17 +566,13 @@ impl MiqpSolver {
         }
         open.push(root);
         self.qp.clear_working_set();
-        let mut rs = RoundScratch::default();
+        let mut rs = std::mem::take(&mut self.round);
         let mut wsbuf: Vec<ActiveConstraint> = Vec::new();
         // pseudocosts per binary: (down sum, down count, up sum, up count)
         let mut pc = vec![(0.0f64, 0u32, 0.0f64, 0u32); nb];
         let mut pc_tot = [(0.0f64, 0u32); 2];
         let mut pc_avg = (1.0f64, 1.0f64);
         let mut active_var = vec![false; n];
-        let mut is_bin = vec![false; n];
-        for &j in &bins {
-            is_bin[j] = true;
-        }
         let mut xr: Vec<f64> = Vec::with_capacity(n);
         let mut last_fix = root_fix.clone();
         let mut have_last = false;
@@ -573,12 +628,12 @@ impl MiqpSolver {
             if s.propagate {
                 // a hot-started near child continues from its parent's propagated state
                 let r = if hot && have_last {
-                    ctx.propagate_diff(&last_fix, &mut node.fix, &mut vlo, &mut vhi, &mut sc)
+                    ctx.propagate_diff(&last_fix, &mut node.fix, &mut vlo, &mut vhi, sc)
                 } else if let Some(ps) = node.pstate.take() {
                     // a far child continues from its parent's propagated state
                     vlo.copy_from_slice(&ps.lo);
                     vhi.copy_from_slice(&ps.hi);
-                    ctx.propagate_diff(&ps.fix, &mut node.fix, &mut vlo, &mut vhi, &mut sc)
+                    ctx.propagate_diff(&ps.fix, &mut node.fix, &mut vlo, &mut vhi, sc)
                 } else {
                     ctx.propagate_from(
                         &root_fix,
@@ -587,7 +642,7 @@ impl MiqpSolver {
                         &mut node.fix,
                         &mut vlo,
                         &mut vhi,
-                        &mut sc,
+                        sc,
                     )
                 };
                 match r {
@@ -602,7 +657,7 @@ impl MiqpSolver {
                     }
                 }
             }
-            self.apply_bounds(&ctx, &node.fix, &base_lo, &base_hi);
+            self.apply_bounds(ctx, &node.fix, &base_lo, &base_hi);
             let cutoff = if level.is_finite() {
                 level - p.c
             } else {
@@ -628,6 +683,7 @@ impl MiqpSolver {
                 LdpStatus::Unbounded => {
                     res.status = MiqpStatus::Unbounded;
                     res.best_bound = f64::NEG_INFINITY;
+                    self.round = rs;
                     return Ok(self.finish(res, t0));
                 }
                 LdpStatus::IterationLimit | LdpStatus::NumericalError => {}
@@ -641,7 +697,7 @@ impl MiqpSolver {
             if st == LdpStatus::Optimal {
                 relax = self.qp.ldp_objective() + p.c;
                 if s.linearized_bound {
-                    if let Some(lb) = self.qp.linearized_binary_bound(&is_bin) {
+                    if let Some(lb) = self.qp.linearized_binary_bound(&ctx.is_bin) {
                         relax = relax.max(lb + p.c);
                         lin_bound = Some(lb + p.c);
                     }
@@ -651,9 +707,9 @@ impl MiqpSolver {
                 self.qp.clear_working_set();
                 let (lo, hi) = (self.qp.row_lower(), self.qp.row_upper());
                 let node_qp = DenseQp {
-                    H: P.clone(),
-                    f: DVector::from_column_slice(&f),
-                    A: A.clone(),
+                    H: nalgebra::DMatrix::from_column_slice(n, n, &self.h),
+                    f: DVector::from_column_slice(&self.f),
+                    A: ctx.dense_a(),
                     bl: DVector::from_column_slice(&lo[n..]),
                     bu: DVector::from_column_slice(&hi[n..]),
                     lb: DVector::from_column_slice(&lo[..n]),
@@ -745,7 +801,7 @@ impl MiqpSolver {
                 self.qp.working_set_into(&mut wsbuf);
                 for c in &wsbuf {
                     if c.row >= n {
-                        for &(j, _) in &p.rows[c.row - n].coeffs {
+                        for &j in ctx.row_vars(c.row - n) {
                             active_var[j] = true;
                         }
                     }
@@ -811,7 +867,7 @@ impl MiqpSolver {
             if use_active {
                 for c in &wsbuf {
                     if c.row >= n {
-                        for &(j, _) in &p.rows[c.row - n].coeffs {
+                        for &j in ctx.row_vars(c.row - n) {
                             active_var[j] = false;
                         }
                     }
@@ -842,7 +898,7 @@ impl MiqpSolver {
                     for (k, &j) in bins.iter().enumerate() {
                         fix[k] = xs[j].round().clamp(0.0, 1.0) as i8;
                     }
-                    self.apply_bounds(&ctx, &fix, &base_lo, &base_hi);
+                    self.apply_bounds(ctx, &fix, &base_lo, &base_hi);
                     let st = self.qp.solve_rows(f64::INFINITY);
                     res.qp_solves += 1;
                     res.qp_iterations += self.qp.iterations();
@@ -853,7 +909,7 @@ impl MiqpSolver {
                     }
                 }
                 if ok {
-                    for &j in &bins {
+                    for &j in bins {
                         xs[j] = xs[j].round();
                     }
                     let obj = p.objective(&xs);
@@ -917,13 +973,13 @@ impl MiqpSolver {
                 for (k, &j) in bins.iter().enumerate() {
                     fix[k] = xr[j].round().clamp(0.0, 1.0) as i8;
                 }
-                self.apply_bounds(&ctx, &fix, &base_lo, &base_hi);
+                self.apply_bounds(ctx, &fix, &base_lo, &base_hi);
                 let st = self.qp.solve_rows(f64::INFINITY);
                 res.qp_solves += 1;
                 res.qp_iterations += self.qp.iterations();
                 if st == LdpStatus::Optimal {
                     let mut xs = self.qp.x().to_vec();
-                    for &j in &bins {
+                    for &j in bins {
                         xs[j] = xs[j].round();
                     }
                     let o = p.objective(&xs);
@@ -944,6 +1000,7 @@ impl MiqpSolver {
         } else if failures > 0 {
             res.status = MiqpStatus::NumericalError;
         }
+        self.round = rs;
         Ok(self.finish_with(res, incumbent, bound, t0))
     }
 
@@ -995,21 +1052,47 @@ impl MiqpSolver {
     }
 }
 
-struct Ctx<'a> {
-    bins: &'a [usize],
-    bin_of_var: &'a [usize],
-    lb: &'a [f64],
-    ub: &'a [f64],
-    prop_rows: &'a [PropRow],
-    /// For each variable, the propagation rows it appears in (row, coefficient).
-    col_rows: Vec<Vec<(usize, f64)>>,
+/// The problem's rows and variables as the branch-and-bound uses them, kept in the solver and
+/// rebuilt in place at every solve (no per-solve allocation once the sizes are reached).
+#[derive(Debug, Clone, Default)]
+struct Ctx {
+    /// Binary variables, increasing.
+    bins: Vec<usize>,
+    /// Per variable: its index in `bins`, or `usize::MAX`.
+    bin_of_var: Vec<usize>,
+    /// Per variable: it is binary.
+    is_bin: Vec<bool>,
+    /// Variable bounds (binaries intersected with [0, 1]).
+    lb: Vec<f64>,
+    ub: Vec<f64>,
+    /// All rows, coefficients merged (sorted by variable, no zeros), in compressed sparse rows:
+    /// row `r` is `ri[rp[r]..rp[r + 1]]`, `rx[..]`; bounds `rlo`, `rhi` (after the big-M
+    /// tightening once `tighten_big_m` ran). The QP's `A` is exactly these rows.
+    rp: Vec<usize>,
+    ri: Vec<usize>,
+    rx: Vec<f64>,
+    rlo: Vec<f64>,
+    rhi: Vec<f64>,
+    /// Per row: a propagation row (its given coefficient list was not empty).
+    rprop: Vec<bool>,
+    /// Number of propagation rows.
+    nprop: usize,
+    /// Columns of the propagation rows: variable `j` is in rows `cr[cp[j]..cp[j + 1]]` with
+    /// coefficients `cx[..]` (rows increasing).
+    cp: Vec<usize>,
+    cr: Vec<usize>,
+    cx: Vec<f64>,
     /// For each variable, rows that an increase (`.0`) or a decrease (`.1`) can violate
     /// ("locks"): a tie in rounding goes the way with fewer.
     locks: Vec<(u32, u32)>,
+    /// Merge buffer.
+    tmp: Vec<(usize, f64)>,
+    /// Fill positions of `refresh_columns`.
+    fill: Vec<usize>,
 }
 
-/// Scratch of the rounding heuristic (allocated once per solve).
-#[derive(Default)]
+/// Scratch of the rounding heuristic (kept across solves).
+#[derive(Debug, Clone, Default)]
 struct RoundScratch {
     open: Vec<bool>,
     act: Vec<f64>,
@@ -1017,60 +1100,172 @@ struct RoundScratch {
     omax: Vec<f64>,
 }
 
-/// Scratch of the worklist propagation (allocated once per solve).
+/// Scratch of the worklist propagation (kept across solves; the queue is empty and `queued`
+/// all false between propagations).
+#[derive(Debug, Clone, Default)]
 struct PropScratch {
     queue: std::collections::VecDeque<usize>,
     queued: Vec<bool>,
 }
 
 impl PropScratch {
-    fn new(rows: usize) -> Self {
-        PropScratch {
-            queue: std::collections::VecDeque::with_capacity(rows),
-            queued: vec![false; rows],
-        }
+    fn reset(&mut self, rows: usize) {
+        self.queue.clear();
+        self.queued.clear();
+        self.queued.resize(rows, false);
     }
 }
 
-impl<'a> Ctx<'a> {
-    fn new(
-        bins: &'a [usize],
-        bin_of_var: &'a [usize],
-        lb: &'a [f64],
-        ub: &'a [f64],
-        prop_rows: &'a [PropRow],
-    ) -> Self {
-        let mut col_rows = vec![Vec::new(); lb.len()];
-        let mut locks = vec![(0u32, 0u32); lb.len()];
-        for (r, row) in prop_rows.iter().enumerate() {
-            for &(j, a) in &row.coeffs {
-                col_rows[j].push((r, a));
-                let (up_hi, up_lo) = (a > 0.0, a < 0.0);
-                if row.hi < f64::INFINITY {
-                    if up_hi {
-                        locks[j].0 += 1;
-                    } else {
-                        locks[j].1 += 1;
+impl Ctx {
+    /// Rebuild from `p` (rows merged; columns and locks over the propagation rows).
+    fn build(&mut self, p: &Miqp) {
+        let n = p.n();
+        let m = p.m();
+        self.bins.clear();
+        self.bins.extend((0..n).filter(|&j| p.vars[j].binary));
+        self.bin_of_var.clear();
+        self.bin_of_var.resize(n, usize::MAX);
+        self.is_bin.clear();
+        self.is_bin.resize(n, false);
+        for (k, &j) in self.bins.iter().enumerate() {
+            self.bin_of_var[j] = k;
+            self.is_bin[j] = true;
+        }
+        self.lb.clear();
+        self.ub.clear();
+        for v in &p.vars {
+            if v.binary {
+                self.lb.push(v.lb.max(0.0));
+                self.ub.push(v.ub.min(1.0));
+            } else {
+                self.lb.push(v.lb);
+                self.ub.push(v.ub);
+            }
+        }
+        self.rp.clear();
+        self.ri.clear();
+        self.rx.clear();
+        self.rlo.clear();
+        self.rhi.clear();
+        self.rprop.clear();
+        self.rp.push(0);
+        self.nprop = 0;
+        for row in &p.rows {
+            let plain = row.coeffs.windows(2).all(|w| w[0].0 < w[1].0);
+            if plain {
+                for &(j, a) in &row.coeffs {
+                    if a != 0.0 {
+                        self.ri.push(j);
+                        self.rx.push(a);
                     }
                 }
-                if row.lo > f64::NEG_INFINITY {
-                    if up_lo {
-                        locks[j].0 += 1;
+            } else {
+                merge_into(&row.coeffs, &mut self.tmp);
+                for &(j, a) in &self.tmp {
+                    self.ri.push(j);
+                    self.rx.push(a);
+                }
+            }
+            self.rp.push(self.ri.len());
+            self.rlo.push(row.lo);
+            self.rhi.push(row.hi);
+            let prop = !row.coeffs.is_empty();
+            self.rprop.push(prop);
+            self.nprop += usize::from(prop);
+        }
+        // columns (rows increasing) and locks
+        self.cp.clear();
+        self.cp.resize(n + 1, 0);
+        for r in 0..m {
+            if self.rprop[r] {
+                for &j in &self.ri[self.rp[r]..self.rp[r + 1]] {
+                    self.cp[j + 1] += 1;
+                }
+            }
+        }
+        for j in 0..n {
+            self.cp[j + 1] += self.cp[j];
+        }
+        let nnz = self.cp[n];
+        self.cr.clear();
+        self.cr.resize(nnz, 0);
+        self.cx.clear();
+        self.cx.resize(nnz, 0.0);
+        self.locks.clear();
+        self.locks.resize(n, (0, 0));
+        // fill positions: `cp[j]` is advanced while filling, then shifted back
+        for r in 0..m {
+            if !self.rprop[r] {
+                continue;
+            }
+            let (lo, hi) = (self.rlo[r], self.rhi[r]);
+            for e in self.rp[r]..self.rp[r + 1] {
+                let (j, a) = (self.ri[e], self.rx[e]);
+                let pos = self.cp[j];
+                self.cr[pos] = r;
+                self.cx[pos] = a;
+                self.cp[j] += 1;
+                let (up_hi, up_lo) = (a > 0.0, a < 0.0);
+                if hi < f64::INFINITY {
+                    if up_hi {
+                        self.locks[j].0 += 1;
                     } else {
-                        locks[j].1 += 1;
+                        self.locks[j].1 += 1;
+                    }
+                }
+                if lo > f64::NEG_INFINITY {
+                    if up_lo {
+                        self.locks[j].0 += 1;
+                    } else {
+                        self.locks[j].1 += 1;
                     }
                 }
             }
         }
-        Ctx {
-            bins,
-            bin_of_var,
-            lb,
-            ub,
-            prop_rows,
-            col_rows,
-            locks,
+        for j in (1..=n).rev() {
+            self.cp[j] = self.cp[j - 1];
         }
+        self.cp[0] = 0;
+    }
+
+    /// Refresh the column coefficients `cx` from the rows (after `rx` changed; the pattern and
+    /// the signs, hence the locks, are unchanged).
+    fn refresh_columns(&mut self) {
+        let n = self.lb.len();
+        self.fill.clear();
+        self.fill.extend_from_slice(&self.cp[..n]);
+        for r in 0..self.rlo.len() {
+            if !self.rprop[r] {
+                continue;
+            }
+            for e in self.rp[r]..self.rp[r + 1] {
+                let j = self.ri[e];
+                self.cx[self.fill[j]] = self.rx[e];
+                self.fill[j] += 1;
+            }
+        }
+    }
+
+    /// The variables of row `r`.
+    fn row_vars(&self, r: usize) -> &[usize] {
+        &self.ri[self.rp[r]..self.rp[r + 1]]
+    }
+
+    /// Number of rows.
+    fn m(&self) -> usize {
+        self.rlo.len()
+    }
+
+    /// The rows as a dense m x n column-major matrix (for the interior-point fallback).
+    fn dense_a(&self) -> nalgebra::DMatrix<f64> {
+        let (m, n) = (self.m(), self.lb.len());
+        let mut a = nalgebra::DMatrix::zeros(m, n);
+        for r in 0..m {
+            for e in self.rp[r]..self.rp[r + 1] {
+                a[(r, self.ri[e])] = self.rx[e];
+            }
+        }
+        a
     }
 
     /// Bound propagation over the rows from the variable bounds: tightens the (local copies of
@@ -1084,8 +1279,8 @@ impl<'a> Ctx<'a> {
         vhi: &mut [f64],
         sc: &mut PropScratch,
     ) -> Option<usize> {
-        vlo.copy_from_slice(self.lb);
-        vhi.copy_from_slice(self.ub);
+        vlo.copy_from_slice(&self.lb);
+        vhi.copy_from_slice(&self.ub);
         for (k, &j) in self.bins.iter().enumerate() {
             if fix[k] >= 0 {
                 vlo[j] = fix[k] as f64;
@@ -1095,8 +1290,8 @@ impl<'a> Ctx<'a> {
                 vhi[j] = 1.0;
             }
         }
-        for r in 0..self.prop_rows.len() {
-            if !sc.queued[r] {
+        for r in 0..self.m() {
+            if self.rprop[r] && !sc.queued[r] {
                 sc.queued[r] = true;
                 sc.queue.push_back(r);
             }
@@ -1141,7 +1336,7 @@ impl<'a> Ctx<'a> {
                 }
                 vlo[j] = fix[k] as f64;
                 vhi[j] = fix[k] as f64;
-                for &(r, _) in &self.col_rows[j] {
+                for &r in &self.cr[self.cp[j]..self.cp[j + 1]] {
                     if !sc.queued[r] {
                         sc.queued[r] = true;
                         sc.queue.push_back(r);
@@ -1170,7 +1365,7 @@ impl<'a> Ctx<'a> {
     ) -> Result<(), usize> {
         xr.clear();
         xr.extend_from_slice(x);
-        let nrow = self.prop_rows.len();
+        let nrow = self.m();
         rs.open.clear();
         rs.open.resize(x.len(), false);
         for (k, &j) in self.bins.iter().enumerate() {
@@ -1193,8 +1388,9 @@ impl<'a> Ctx<'a> {
         rs.omin.resize(nrow, 0.0);
         rs.omax.clear();
         rs.omax.resize(nrow, 0.0);
-        for (r, row) in self.prop_rows.iter().enumerate() {
-            for &(j, a) in &row.coeffs {
+        for r in 0..nrow {
+            for e in self.rp[r]..self.rp[r + 1] {
+                let (j, a) = (self.ri[e], self.rx[e]);
                 if rs.open[j] {
                     rs.omin[r] += a.min(0.0);
                     rs.omax[r] += a.max(0.0);
@@ -1204,17 +1400,21 @@ impl<'a> Ctx<'a> {
             }
         }
         let fits = |rs: &RoundScratch, j: usize, t: f64| {
-            self.col_rows[j].iter().all(|&(r, a)| {
-                let row = &self.prop_rows[r];
-                let f = rs.act[r] + a * t;
-                let mn = rs.omin[r] - a.min(0.0);
-                let mx = rs.omax[r] - a.max(0.0);
-                f + mn <= row.hi + 1e-7 * (1.0 + row.hi.abs())
-                    && f + mx >= row.lo - 1e-7 * (1.0 + row.lo.abs())
-            })
+            let (c0, c1) = (self.cp[j], self.cp[j + 1]);
+            self.cr[c0..c1]
+                .iter()
+                .zip(&self.cx[c0..c1])
+                .all(|(&r, &a)| {
+                    let (lo, hi) = (self.rlo[r], self.rhi[r]);
+                    let f = rs.act[r] + a * t;
+                    let mn = rs.omin[r] - a.min(0.0);
+                    let mx = rs.omax[r] - a.max(0.0);
+                    f + mn <= hi + 1e-7 * (1.0 + hi.abs()) && f + mx >= lo - 1e-7 * (1.0 + lo.abs())
+                })
         };
         let commit = |rs: &mut RoundScratch, xr: &mut [f64], j: usize, t: f64| {
-            for &(r, a) in &self.col_rows[j] {
+            let (c0, c1) = (self.cp[j], self.cp[j + 1]);
+            for (&r, &a) in self.cr[c0..c1].iter().zip(&self.cx[c0..c1]) {
                 rs.act[r] += a * t;
                 rs.omin[r] -= a.min(0.0);
                 rs.omax[r] -= a.max(0.0);
@@ -1302,7 +1502,7 @@ impl<'a> Ctx<'a> {
         let before = fix.iter().filter(|&&v| v >= 0).count();
         // bounded work: continuous bounds can creep by small steps along cycles of rows
         let mut visits = 0usize;
-        let max_visits = 3 * self.prop_rows.len() + 100;
+        let max_visits = 3 * self.nprop + 100;
         while let Some(r) = sc.queue.pop_front() {
             sc.queued[r] = false;
             visits += 1;
@@ -1328,9 +1528,14 @@ impl<'a> Ctx<'a> {
         vhi: &mut [f64],
         sc: &mut PropScratch,
     ) -> bool {
-        let row = &self.prop_rows[r];
+        let (e0, e1) = (self.rp[r], self.rp[r + 1]);
+        let (idx, val) = (&self.ri[e0..e1], &self.rx[e0..e1]);
+        let row = RowBounds {
+            lo: self.rlo[r],
+            hi: self.rhi[r],
+        };
         let (mut minf, mut mininf, mut maxf, mut maxinf) = (0.0, 0usize, 0.0, 0usize);
-        for &(j, a) in &row.coeffs {
+        for (&j, &a) in idx.iter().zip(val) {
             let (lo_c, hi_c) = if a > 0.0 {
                 (a * vlo[j], a * vhi[j])
             } else {
@@ -1360,7 +1565,7 @@ impl<'a> Ctx<'a> {
         if !use_hi && !use_lo {
             return true;
         }
-        for &(j, a) in &row.coeffs {
+        for (&j, &a) in idx.iter().zip(val) {
             let (lo_c, hi_c) = if a > 0.0 {
                 (a * vlo[j], a * vhi[j])
             } else {
@@ -1441,7 +1646,7 @@ impl<'a> Ctx<'a> {
                 requeue = (vlo[j] - ol) > 5e-2 * width || (oh - vhi[j]) > 5e-2 * width;
             }
             if requeue {
-                for &(r2, _) in &self.col_rows[j] {
+                for &r2 in &self.cr[self.cp[j]..self.cp[j + 1]] {
                     if r2 != r && !sc.queued[r2] {
                         sc.queued[r2] = true;
                         sc.queue.push_back(r2);
@@ -1453,121 +1658,95 @@ impl<'a> Ctx<'a> {
     }
 }
 
-/// Coefficient tightening of one-sided rows on binaries (big-M rows), with variable bounds
-/// tightened by propagation at the root: for `a'x <= b` and a binary `k` whose one value makes
-/// the row redundant by a margin `d`, the coefficient (and for `a_k > 0` the right-hand side)
-/// shrinks by `d`. The integer-feasible set is unchanged, the relaxation is tighter. `None` when
-/// nothing changes (or the root is infeasible: the main solve reports it).
-fn tighten_big_m(p: &Miqp) -> Option<Miqp> {
-    let n = p.n();
-    let bins = p.binaries();
-    if bins.is_empty() {
-        return None;
-    }
-    let (lb, ub) = p.var_bounds();
-    let mut bin_of_var = vec![usize::MAX; n];
-    for (k, &j) in bins.iter().enumerate() {
-        bin_of_var[j] = k;
-    }
-    let prop_rows: Vec<PropRow> = p
-        .rows
-        .iter()
-        .filter(|r| !r.coeffs.is_empty())
-        .map(|r| PropRow {
-            coeffs: merge(&r.coeffs),
-            lo: r.lo,
-            hi: r.hi,
-        })
-        .collect();
-    let ctx = Ctx::new(&bins, &bin_of_var, &lb, &ub, &prop_rows);
-    let mut sc = PropScratch::new(prop_rows.len());
-    let mut fix = vec![-1i8; bins.len()];
-    for (k, &j) in bins.iter().enumerate() {
-        if lb[j] > 1e-9 {
-            fix[k] = 1;
-        } else if ub[j] < 1.0 - 1e-9 {
-            fix[k] = 0;
-        }
-    }
-    let mut vlo = vec![0.0; n];
-    let mut vhi = vec![0.0; n];
-    ctx.propagate(&mut fix, &mut vlo, &mut vhi, &mut sc)?;
-    let mut out = p.clone();
-    let mut changed = false;
-    for (r, row) in p.rows.iter().enumerate() {
-        let (sign, b) = match (row.lo > f64::NEG_INFINITY, row.hi < f64::INFINITY) {
-            (false, true) => (1.0, row.hi),
-            (true, false) => (-1.0, -row.lo),
-            _ => continue,
-        };
-        let mut c: Vec<(usize, f64)> = merge(&row.coeffs)
-            .into_iter()
-            .map(|(j, a)| (j, sign * a))
-            .collect();
-        let mut b = b;
-        let mut maxact = 0.0;
-        let mut finite = true;
-        for &(j, a) in &c {
-            let v = if a > 0.0 { a * vhi[j] } else { a * vlo[j] };
-            if v.is_finite() {
-                maxact += v;
-            } else {
-                finite = false;
+impl Ctx {
+    /// Coefficient tightening of one-sided rows on binaries (big-M rows), with the variable
+    /// bounds `vlo`, `vhi` tightened by propagation at the root: for `a'x <= b` and a binary `k`
+    /// whose one value makes the row redundant by a margin `d`, the coefficient (and for
+    /// `a_k > 0` the right-hand side) shrinks by `d`. The integer-feasible set is unchanged, the
+    /// relaxation is tighter. Changes the rows in place (coefficients keep their signs, so the
+    /// pattern and the locks stay); true when something changed.
+    fn tighten_big_m(&mut self, vlo: &[f64], vhi: &[f64]) -> bool {
+        let mut changed = false;
+        for r in 0..self.m() {
+            let (lo, hi) = (self.rlo[r], self.rhi[r]);
+            let (sign, b0) = match (lo > f64::NEG_INFINITY, hi < f64::INFINITY) {
+                (false, true) => (1.0, hi),
+                (true, false) => (-1.0, -lo),
+                _ => continue,
+            };
+            let (e0, e1) = (self.rp[r], self.rp[r + 1]);
+            let mut b = b0;
+            let mut maxact = 0.0;
+            let mut finite = true;
+            for e in e0..e1 {
+                let (j, a) = (self.ri[e], sign * self.rx[e]);
+                let v = if a > 0.0 { a * vhi[j] } else { a * vlo[j] };
+                if v.is_finite() {
+                    maxact += v;
+                } else {
+                    finite = false;
+                }
             }
-        }
-        if !finite || maxact <= b {
-            continue;
-        }
-        let mut row_changed = false;
-        for e in c.iter_mut() {
-            let (j, a) = *e;
-            let k = bin_of_var[j];
-            if k == usize::MAX || vlo[j] == vhi[j] {
+            if !finite || maxact <= b {
                 continue;
             }
-            let tol = 1e-7 * (1.0 + b.abs());
-            if a > 0.0 {
-                // x_k = 0 makes the row redundant by d
-                let d = b - (maxact - a);
-                if d > tol && d < a {
-                    e.1 = a - d;
-                    b -= d;
-                    maxact -= d;
-                    row_changed = true;
+            let mut row_changed = false;
+            for e in e0..e1 {
+                let (j, a) = (self.ri[e], sign * self.rx[e]);
+                let k = self.bin_of_var[j];
+                if k == usize::MAX || vlo[j] == vhi[j] {
+                    continue;
                 }
-            } else {
-                // x_k = 1 makes the row redundant by d
-                let d = b - (maxact + a);
-                if d > tol && d < -a {
-                    e.1 = a + d;
-                    row_changed = true;
+                let tol = 1e-7 * (1.0 + b.abs());
+                if a > 0.0 {
+                    // x_k = 0 makes the row redundant by d
+                    let d = b - (maxact - a);
+                    if d > tol && d < a {
+                        self.rx[e] = sign * (a - d);
+                        b -= d;
+                        maxact -= d;
+                        row_changed = true;
+                    }
+                } else {
+                    // x_k = 1 makes the row redundant by d
+                    let d = b - (maxact + a);
+                    if d > tol && d < -a {
+                        self.rx[e] = sign * (a + d);
+                        row_changed = true;
+                    }
+                }
+            }
+            if row_changed {
+                changed = true;
+                if sign > 0.0 {
+                    self.rhi[r] = b;
+                } else {
+                    self.rlo[r] = -b;
                 }
             }
         }
-        if row_changed {
-            changed = true;
-            let o = &mut out.rows[r];
-            o.coeffs = c.into_iter().map(|(j, a)| (j, sign * a)).collect();
-            if sign > 0.0 {
-                o.hi = b;
-            } else {
-                o.lo = -b;
-            }
+        if changed {
+            self.refresh_columns();
         }
+        changed
     }
-    changed.then_some(out)
 }
 
-fn merge(coeffs: &[(usize, f64)]) -> Vec<(usize, f64)> {
-    let mut c = coeffs.to_vec();
-    c.sort_by_key(|e| e.0);
-    let mut merged: Vec<(usize, f64)> = Vec::with_capacity(c.len());
-    for (j, v) in c {
-        match merged.last_mut() {
-            Some(last) if last.0 == j => last.1 += v,
-            _ => merged.push((j, v)),
+/// `coeffs` merged into `out`: sorted by variable (stable), repeated indices summed in their
+/// order, zeros dropped.
+fn merge_into(coeffs: &[(usize, f64)], out: &mut Vec<(usize, f64)>) {
+    out.clear();
+    out.extend_from_slice(coeffs);
+    out.sort_by_key(|e| e.0);
+    let mut w = 0;
+    for i in 0..out.len() {
+        if w > 0 && out[w - 1].0 == out[i].0 {
+            out[w - 1].1 += out[i].1;
+        } else {
+            out[w] = out[i];
+            w += 1;
         }
     }
-    merged.retain(|e| e.1 != 0.0);
-    merged
+    out.truncate(w);
+    out.retain(|e| e.1 != 0.0);
 }

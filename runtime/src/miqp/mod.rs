@@ -4,8 +4,8 @@
 //! The problem form:
 //! `min 1/2 x'Px + q'x + c  s.t.  lo_r <= a_r'x <= hi_r (rows),  lb <= x <= ub,  x_j in {0, 1}`
 //! for the binary variables `j`. Rows are stored sparse (`(variable, coefficient)` lists) and
-//! `P` as its upper triangle, so that builders can add blocks incrementally; the solver makes
-//! them dense once per solve.
+//! `P` as its upper triangle, so that builders can add blocks incrementally; the solver merges
+//! the rows into compressed sparse rows and makes `P` dense once per solve.
 #![allow(non_snake_case)]
 #![allow(clippy::needless_range_loop)]
 
