@@ -7,6 +7,7 @@ use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
 use runtime::qp::{
     ActiveConstraint, ActiveSetSettings, ActiveSetSolver, ClarabelQp, DenseQp, QpSolver, QpStatus,
+    RowGrouping,
 };
 
 const INF: f64 = f64::INFINITY;
@@ -572,5 +573,144 @@ fn qp_fixed_decoupled_sequences_vs_clarabel() {
     assert!(
         uncertified * 100 <= total,
         "{uncertified} of {total} solves ended in NumericalError"
+    );
+}
+
+/// A condensed-MIQP-like QP whose rows share a few directions on the coupled block (as the two
+/// rows of an `AD` item, or one face of several obstacles over the same predicted position),
+/// each scaled and with its own decoupled entries (big-M coefficients on [0, 1] variables):
+/// the grouped row representation (`RowGrouping`).
+fn grouped_qp(rng: &mut SmallRng) -> (DenseQp, Vec<bool>) {
+    let c = rng.random_range(2..=8);
+    let d = rng.random_range(2..=40);
+    let n = c + d;
+    let mut qp = random_qp(rng, n, 0);
+    let dec: Vec<bool> = (0..n).map(|i| i >= c).collect();
+    for i in 0..n {
+        for j in 0..n {
+            if i != j && (dec[i] || dec[j]) {
+                qp.H[(i, j)] = 0.0;
+            }
+        }
+        if dec[i] {
+            qp.H[(i, i)] = 0.01 + rng.random::<f64>();
+            qp.lb[i] = 0.0;
+            qp.ub[i] = 1.0;
+        }
+    }
+    let ndir = rng.random_range(1..=4);
+    let dirs: Vec<Vec<f64>> = (0..ndir)
+        .map(|_| {
+            (0..c)
+                .map(|_| {
+                    if rng.random_bool(0.6) {
+                        randn(rng)
+                    } else {
+                        0.0
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    let m = rng.random_range(ndir..=6 * ndir + 3 * c);
+    let mut A = DMatrix::zeros(m, n);
+    for r in 0..m {
+        if r % 5 != 4 {
+            let k = rng.random_range(0..ndir);
+            let s =
+                if rng.random_bool(0.5) { -1.0 } else { 1.0 } * (0.2 + 3.0 * rng.random::<f64>());
+            for q in 0..c {
+                A[(r, q)] = s * dirs[k][q];
+            }
+        }
+        for _ in 0..rng.random_range(0..=3) {
+            let j = rng.random_range(c..n);
+            A[(r, j)] = 10.0 * randn(rng);
+        }
+    }
+    let xc = DVector::from_fn(n, |i, _| if dec[i] { 0.5 } else { 0.0 });
+    let ac = &A * &xc;
+    let mut bl = DVector::from_element(m, -INF);
+    let mut bu = DVector::from_element(m, INF);
+    for r in 0..m {
+        let w = 0.5 + 2.0 * rng.random::<f64>();
+        if rng.random_bool(0.5) {
+            bl[r] = ac[r] - w;
+        }
+        bu[r] = ac[r] + w;
+    }
+    qp.A = A;
+    qp.bl = bl;
+    qp.bu = bu;
+    (qp, dec)
+}
+
+/// Grouped rows (automatic and forced) and ungrouped ones against clarabel, over sequences of
+/// fixings of the decoupled variables on one solver (masking, warm starts).
+#[test]
+fn qp_grouped_rows_vs_clarabel() {
+    let mut rng = SmallRng::seed_from_u64(6);
+    let mut statuses = [0usize; 2];
+    let mut grouped = 0usize;
+    let mut uncertified = 0usize;
+    for case in 0..120 {
+        let (base, dec) = grouped_qp(&mut rng);
+        let mut solvers: Vec<ActiveSetSolver> =
+            [RowGrouping::Auto, RowGrouping::Always, RowGrouping::Never]
+                .into_iter()
+                .map(|g| {
+                    ActiveSetSolver::new(ActiveSetSettings {
+                        row_grouping: g,
+                        ..Default::default()
+                    })
+                })
+                .collect();
+        for step in 0..6 {
+            let mut qp = base.clone();
+            if step > 0 {
+                for (i, &di) in dec.iter().enumerate() {
+                    if di && rng.random_bool(0.4) {
+                        let v = f64::from(u8::from(rng.random_bool(0.5)));
+                        qp.lb[i] = v;
+                        qp.ub[i] = v;
+                    }
+                }
+            }
+            let c = ClarabelQp::new().solve(&qp);
+            if c.status == QpStatus::Optimal && qp.max_violation(&c.x) > 1e-6 {
+                // an inaccurate reference (seen once: "optimal" with a violation of 38, where
+                // all three of ours find the problem infeasible) decides nothing
+                continue;
+            }
+            for (s, ours) in solvers.iter_mut().enumerate() {
+                let a = ours.solve(&qp);
+                if s == 1 {
+                    assert!(
+                        ours.row_directions().is_some(),
+                        "case {case}: Always must group"
+                    );
+                }
+                if s == 2 {
+                    assert!(ours.row_directions().is_none());
+                }
+                if s == 0 && step == 0 && ours.row_directions().is_some() {
+                    grouped += 1;
+                }
+                if a.status == QpStatus::NumericalError && c.status == QpStatus::Infeasible {
+                    uncertified += 1;
+                    continue;
+                }
+                let label = format!("grouped case {case} step {step} solver {s}");
+                let st = check_pair(&qp, &a, &c, &label, 1e-4);
+                statuses[usize::from(st == QpStatus::Optimal)] += 1;
+            }
+        }
+    }
+    println!("{statuses:?} grouped (auto) {grouped} uncertified {uncertified}");
+    assert!(statuses[0] > 20 && statuses[1] > 500, "{statuses:?}");
+    assert!(grouped > 30, "Auto grouped only {grouped} of 120 problems");
+    assert!(
+        uncertified * 100 <= statuses[0] + statuses[1],
+        "{uncertified} NumericalError"
     );
 }

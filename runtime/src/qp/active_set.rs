@@ -50,7 +50,64 @@ pub struct ActiveSetSettings {
     pub prox_tol: f64,
     /// Start each solve from the previous solve's working set (when dimensions and `H`, `A` agree).
     pub warm_start: bool,
+    /// Share the coupled part of rows that are parallel there (see `RowGrouping`).
+    pub row_grouping: RowGrouping,
 }
+
+/// Rows whose coefficients on the coupled variables (those with off-diagonal entries in `H`)
+/// are parallel share one direction: the row is `s_r g' x_C + (its decoupled entries)`. Then
+/// the products the iteration needs (row activities in pricing, `M_W M_a` for a new row,
+/// `u = -M_W' lam`) cost one dot product per distinct direction plus the decoupled entries,
+/// instead of the coupled entries of every row. Big-M models give many such rows: both rows of
+/// an `AD` item, and condition rows of several obstacles over the same predicted position.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RowGrouping {
+    /// Group when it saves work: fewer than half as many directions as rows with a coupled part,
+    /// and one product per direction cheaper than the rows' coupled entries.
+    #[default]
+    Auto,
+    /// Never group (every row by its own entries).
+    Never,
+    /// Always group (up to 4,096 directions), e.g. to test the grouped path.
+    Always,
+}
+
+/// The grouped row representation (`RowGrouping`), built with the factorization.
+#[derive(Debug, Clone, Default)]
+struct Groups {
+    /// In use for the current factorization.
+    on: bool,
+    /// Number of directions `G`, coupled variables `c` and their indices.
+    g: usize,
+    c: usize,
+    cidx: Vec<usize>,
+    /// Per row (`n + m`): its direction (`NONE`: no coupled part), its scale in x-space
+    /// (`A_r,C = sx_r gA_g`) and in the scaled LDP (`M_r,C = sm_r gM_g`).
+    grp: Vec<u32>,
+    sx: Vec<f64>,
+    sm: Vec<f64>,
+    /// Directions in x-space (`G x c`, unit norm) and in LDP space `gM = gA R_CC^{-1}` (`G x c`).
+    ga: Vec<f64>,
+    /// The x-space directions by their nonzeros (variable indices).
+    gap: Vec<usize>,
+    gai: Vec<usize>,
+    gax: Vec<f64>,
+    gm: Vec<f64>,
+    /// Gram matrix `gM gM'` (`G x G`).
+    gram: Vec<f64>,
+    /// Decoupled entries per row: of `A` (bound rows: the unit entry) and of `M` (scaled).
+    xp: Vec<usize>,
+    xi: Vec<usize>,
+    xx: Vec<f64>,
+    dp: Vec<usize>,
+    di: Vec<usize>,
+    dx: Vec<f64>,
+    /// Scratch: per direction (`G`), per coupled variable (`c`).
+    tg: Vec<f64>,
+    tc: Vec<f64>,
+}
+
+const NONE: u32 = u32::MAX;
 
 impl Default for ActiveSetSettings {
     fn default() -> Self {
@@ -63,6 +120,7 @@ impl Default for ActiveSetSettings {
             prox_max_outer: 2_000,
             prox_tol: 1e-9,
             warm_start: true,
+            row_grouping: RowGrouping::Auto,
         }
     }
 }
@@ -231,6 +289,12 @@ pub struct ActiveSetSolver {
     adds: Vec<u32>,
     /// Iteration count at the last refactorization of L D.
     last_refactor: usize,
+    /// Rows sharing directions on the coupled variables.
+    grp: Groups,
+    /// The loaded `f` while `refined_binary_bound` re-centers it (else empty), and scratch.
+    bound_f: Vec<f64>,
+    f_save: Vec<f64>,
+    lin_save: Vec<f64>,
 }
 
 #[inline]
@@ -333,7 +397,17 @@ impl ActiveSetSolver {
             mv: Vec::new(),
             fk_cached: Vec::new(),
             mv_valid: false,
+            grp: Groups::default(),
+            bound_f: Vec::new(),
+            f_save: Vec::new(),
+            lin_save: Vec::new(),
         }
+    }
+
+    /// Number of shared row directions in use (`RowGrouping`), `None` when rows are not grouped
+    /// for the loaded problem.
+    pub fn row_directions(&self) -> Option<usize> {
+        self.grp.on.then_some(self.grp.g)
     }
 
     /// The settings in use.
@@ -822,7 +896,180 @@ impl ActiveSetSolver {
                 }
             }
         }
+        self.build_groups(&cidx, &rinv_c);
         self.clear_working_set();
+    }
+
+    /// The grouped representation of the rows (`RowGrouping`), from the rows of `A`, the
+    /// scaled rows `M` and `R^{-1}` of the coupled block (`rinv_c`, row-major `c x c`).
+    fn build_groups(&mut self, cidx: &[usize], rinv_c: &[f64]) {
+        let (n, m) = (self.n, self.m);
+        let nrow = n + m;
+        let c = cidx.len();
+        let mut gr = std::mem::take(&mut self.grp);
+        gr.on = false;
+        gr.g = 0;
+        gr.c = c;
+        gr.cidx.clear();
+        gr.cidx.extend_from_slice(cidx);
+        let mode = self.settings.row_grouping;
+        let dense = !self.mdense.is_empty() && mode == RowGrouping::Auto;
+        if mode == RowGrouping::Never || dense || c == 0 {
+            self.grp = gr;
+            return;
+        }
+        let mut pos = vec![usize::MAX; n];
+        for (p, &i) in cidx.iter().enumerate() {
+            pos[i] = p;
+        }
+        for v in [&mut gr.grp] {
+            v.clear();
+            v.resize(nrow, NONE);
+        }
+        for v in [&mut gr.sx, &mut gr.sm] {
+            v.clear();
+            v.resize(nrow, 0.0);
+        }
+        gr.ga.clear();
+        for v in [&mut gr.xp, &mut gr.xi, &mut gr.dp, &mut gr.di] {
+            v.clear();
+        }
+        gr.xx.clear();
+        gr.dx.clear();
+        gr.xp.push(0);
+        gr.dp.push(0);
+        let max_groups = 4096;
+        let mut map: std::collections::HashMap<Vec<i64>, Vec<u32>> = Default::default();
+        let mut ent: Vec<(usize, f64)> = Vec::new();
+        let mut key: Vec<i64> = Vec::new();
+        let mut coupled_rows = 0usize;
+        let mut coupled_nnz = 0usize;
+        for r in 0..nrow {
+            ent.clear();
+            if r < n {
+                if self.coupled[r] {
+                    ent.push((pos[r], 1.0));
+                } else {
+                    gr.xi.push(r);
+                    gr.xx.push(1.0);
+                }
+            } else {
+                for e in self.ap[r - n]..self.ap[r - n + 1] {
+                    let (j, a) = (self.ai[e], self.ax[e]);
+                    if a == 0.0 {
+                        continue;
+                    }
+                    if self.coupled[j] {
+                        ent.push((pos[j], a));
+                    } else {
+                        gr.xi.push(j);
+                        gr.xx.push(a);
+                    }
+                }
+            }
+            gr.xp.push(gr.xi.len());
+            for t in self.mp[r]..self.mp[r + 1] {
+                let j = self.mi[t];
+                if !self.coupled[j] {
+                    gr.di.push(j);
+                    gr.dx.push(self.mx[t]);
+                }
+            }
+            gr.dp.push(gr.di.len());
+            if ent.is_empty() || self.norm[r] == 0.0 {
+                continue;
+            }
+            coupled_rows += 1;
+            coupled_nnz += ent.len();
+            ent.sort_unstable_by_key(|e| e.0);
+            let nrm = ent.iter().map(|e| e.1 * e.1).sum::<f64>().sqrt();
+            let sc = if ent[0].1 < 0.0 { -nrm } else { nrm };
+            // key: positions and entries rounded to 2^-30; candidates are compared exactly
+            // (to 1e-14), so rounding only decides which candidates are looked at
+            key.clear();
+            for &(p, a) in &ent {
+                key.push(p as i64);
+                key.push(((a / sc) * (1u64 << 30) as f64).round() as i64);
+            }
+            let cands = map.entry(key.clone()).or_default();
+            let mut found = NONE;
+            for &g in cands.iter() {
+                let row = &gr.ga[g as usize * c..(g as usize + 1) * c];
+                let nz = row.iter().filter(|v| **v != 0.0).count();
+                if nz == ent.len() && ent.iter().all(|&(p, a)| (row[p] - a / sc).abs() <= 1e-14) {
+                    found = g;
+                    break;
+                }
+            }
+            if found == NONE {
+                if gr.g >= max_groups {
+                    self.grp = gr;
+                    return;
+                }
+                found = gr.g as u32;
+                cands.push(found);
+                let base = gr.ga.len();
+                gr.ga.resize(base + c, 0.0);
+                for &(p, a) in &ent {
+                    gr.ga[base + p] = a / sc;
+                }
+                gr.g += 1;
+            }
+            gr.grp[r] = found;
+            gr.sx[r] = sc;
+            gr.sm[r] = sc / self.norm[r];
+        }
+        let g = gr.g;
+        // sharing pays when rows outnumber directions (products per direction are by their
+        // nonzeros, so never more than the rows' own entries)
+        if mode == RowGrouping::Auto && 2 * g > coupled_rows {
+            self.grp = gr;
+            return;
+        }
+        let _ = coupled_nnz;
+        gr.gap.clear();
+        gr.gai.clear();
+        gr.gax.clear();
+        gr.gap.push(0);
+        for k in 0..g {
+            for (p, &v) in gr.ga[k * c..(k + 1) * c].iter().enumerate() {
+                if v != 0.0 {
+                    gr.gai.push(gr.cidx[p]);
+                    gr.gax.push(v);
+                }
+            }
+            gr.gap.push(gr.gai.len());
+        }
+        // gM = gA R^{-1} (R^{-1} upper triangular), then the Gram matrix
+        gr.gm.clear();
+        gr.gm.resize(g * c, 0.0);
+        for k in 0..g {
+            let a = &gr.ga[k * c..(k + 1) * c];
+            let out = &mut gr.gm[k * c..(k + 1) * c];
+            for (p, &ap) in a.iter().enumerate() {
+                if ap != 0.0 {
+                    let rrow = &rinv_c[p * c..(p + 1) * c];
+                    for q in p..c {
+                        out[q] += ap * rrow[q];
+                    }
+                }
+            }
+        }
+        gr.gram.clear();
+        gr.gram.resize(g * g, 0.0);
+        for a in 0..g {
+            for b in a..g {
+                let v = dot(&gr.gm[a * c..(a + 1) * c], &gr.gm[b * c..(b + 1) * c]);
+                gr.gram[a * g + b] = v;
+                gr.gram[b * g + a] = v;
+            }
+        }
+        gr.tg.clear();
+        gr.tg.resize(g, 0.0);
+        gr.tc.clear();
+        gr.tc.resize(c, 0.0);
+        gr.on = true;
+        self.grp = gr;
     }
 
     /// Dimension of the LDP after substitution: a working set never holds more rows (a further
@@ -890,21 +1137,66 @@ impl ActiveSetSolver {
     fn ldl_candidate(&mut self, row: usize) -> f64 {
         let k = self.ws.len();
         let ln = self.n + 1;
-        let (s0, s1) = (self.mp[row], self.mp[row + 1]);
         let mut dk = 0.0;
-        for t in s0..s1 {
-            let j = self.mi[t];
-            if !self.masked[j] {
-                self.w[j] = self.mx[t];
-                dk += self.mx[t] * self.mx[t];
+        if self.grp.on {
+            // coupled parts by the Gram matrix of the directions, decoupled entries by a
+            // scatter of the new row
+            let gr = &self.grp;
+            let (s0, s1) = (gr.dp[row], gr.dp[row + 1]);
+            for t in s0..s1 {
+                let j = gr.di[t];
+                if !self.masked[j] {
+                    self.w[j] = gr.dx[t];
+                    dk += gr.dx[t] * gr.dx[t];
+                }
             }
-        }
-        for i in 0..k {
-            let wi = self.ws[i];
-            self.t1[i] = self.mdot(wi, &self.w);
-        }
-        for t in s0..s1 {
-            self.w[self.mi[t]] = 0.0;
+            let g = gr.grp[row];
+            if g != NONE {
+                let sr = gr.sm[row];
+                let grow = &gr.gram[g as usize * gr.g..(g as usize + 1) * gr.g];
+                dk += sr * sr * grow[g as usize];
+                for i in 0..k {
+                    let wi = self.ws[i];
+                    let gi = gr.grp[wi];
+                    let mut s = if gi != NONE {
+                        sr * gr.sm[wi] * grow[gi as usize]
+                    } else {
+                        0.0
+                    };
+                    for t in gr.dp[wi]..gr.dp[wi + 1] {
+                        s += gr.dx[t] * self.w[gr.di[t]];
+                    }
+                    self.t1[i] = s;
+                }
+            } else {
+                for i in 0..k {
+                    let wi = self.ws[i];
+                    let mut s = 0.0;
+                    for t in gr.dp[wi]..gr.dp[wi + 1] {
+                        s += gr.dx[t] * self.w[gr.di[t]];
+                    }
+                    self.t1[i] = s;
+                }
+            }
+            for t in s0..s1 {
+                self.w[gr.di[t]] = 0.0;
+            }
+        } else {
+            let (s0, s1) = (self.mp[row], self.mp[row + 1]);
+            for t in s0..s1 {
+                let j = self.mi[t];
+                if !self.masked[j] {
+                    self.w[j] = self.mx[t];
+                    dk += self.mx[t] * self.mx[t];
+                }
+            }
+            for i in 0..k {
+                let wi = self.ws[i];
+                self.t1[i] = self.mdot(wi, &self.w);
+            }
+            for t in s0..s1 {
+                self.w[self.mi[t]] = 0.0;
+            }
         }
         // forward solve L y = l (in place), then y ./ D
         for i in 0..k {
@@ -1128,11 +1420,40 @@ impl ActiveSetSolver {
             self.lam[..k].copy_from_slice(&self.lam_star[..k]);
             // u = -M_W' lam
             self.u.iter_mut().for_each(|v| *v = 0.0);
-            for i in 0..k {
-                let li = self.lam[i];
-                let r = self.ws[i];
-                for t in self.mp[r]..self.mp[r + 1] {
-                    self.u[self.mi[t]] -= li * self.mx[t];
+            if self.grp.on {
+                let gr = &mut self.grp;
+                gr.tg.iter_mut().for_each(|v| *v = 0.0);
+                for i in 0..k {
+                    let li = self.lam[i];
+                    let r = self.ws[i];
+                    let g = gr.grp[r];
+                    if g != NONE {
+                        gr.tg[g as usize] += li * gr.sm[r];
+                    }
+                    for t in gr.dp[r]..gr.dp[r + 1] {
+                        self.u[gr.di[t]] -= li * gr.dx[t];
+                    }
+                }
+                let c = gr.c;
+                gr.tc.iter_mut().for_each(|v| *v = 0.0);
+                for g in 0..gr.g {
+                    let wg = gr.tg[g];
+                    if wg != 0.0 {
+                        for (t, &v) in gr.tc.iter_mut().zip(&gr.gm[g * c..(g + 1) * c]) {
+                            *t -= wg * v;
+                        }
+                    }
+                }
+                for (q, &j) in gr.cidx.iter().enumerate() {
+                    self.u[j] += gr.tc[q];
+                }
+            } else {
+                for i in 0..k {
+                    let li = self.lam[i];
+                    let r = self.ws[i];
+                    for t in self.mp[r]..self.mp[r + 1] {
+                        self.u[self.mi[t]] -= li * self.mx[t];
+                    }
                 }
             }
             for &j in &self.masked_list {
@@ -1148,7 +1469,8 @@ impl ActiveSetSolver {
             let mut best = primal_tol;
             let mut br = usize::MAX;
             let mut bup = true;
-            if self.mdense.is_empty() {
+            let x_pricing = self.mdense.is_empty() || self.grp.on;
+            if x_pricing {
                 // sparse rows: the slacks in x-space, a_r'x against the bounds divided by the
                 // row's norm (= the LDP slack), cost nnz(A) instead of nnz(M)
                 let (b, r, up) = self.most_violated_x(primal_tol);
@@ -1157,7 +1479,7 @@ impl ActiveSetSolver {
                 bup = up;
             }
             for r in 0..nr {
-                if self.mdense.is_empty() {
+                if x_pricing {
                     break;
                 }
                 if self.in_ws[r] || self.norm[r] == 0.0 || self.effz[r] {
@@ -1268,6 +1590,9 @@ impl ActiveSetSolver {
         let mut best = tol;
         let mut br = usize::MAX;
         let mut bup = true;
+        if self.grp.on {
+            return self.most_violated_grouped(tol);
+        }
         for r in 0..n + self.m {
             if self.in_ws[r] || self.effz[r] {
                 continue;
@@ -1312,6 +1637,57 @@ impl ActiveSetSolver {
     /// mask; newly fixed variables join the mask only once there are more than a few of them
     /// (until then they enter the working set as equality rows, which keeps the factors of a
     /// hot start). True when the mask changed (the factors must be rebuilt).
+    /// `most_violated_x` on grouped rows: one product per direction, then per row its scale
+    /// times that product plus its decoupled entries.
+    fn most_violated_grouped(&mut self, tol: f64) -> (f64, usize, bool) {
+        let n = self.n;
+        let gr = &mut self.grp;
+        for g in 0..gr.g {
+            let mut s = 0.0;
+            for t in gr.gap[g]..gr.gap[g + 1] {
+                s += gr.gax[t] * self.x[gr.gai[t]];
+            }
+            gr.tg[g] = s;
+        }
+        let gr = &self.grp;
+        let x = &self.x;
+        let mut best = tol;
+        let mut br = usize::MAX;
+        let mut bup = true;
+        for r in 0..n + self.m {
+            if self.in_ws[r] || self.effz[r] || self.norm[r] == 0.0 {
+                continue;
+            }
+            let (slo, shi) = (self.slo[r], self.shi[r]);
+            if slo == f64::NEG_INFINITY && shi == f64::INFINITY {
+                continue;
+            }
+            let g = gr.grp[r];
+            let mut ax = if g != NONE {
+                gr.sx[r] * gr.tg[g as usize]
+            } else {
+                0.0
+            };
+            for t in gr.xp[r]..gr.xp[r + 1] {
+                ax += gr.xx[t] * x[gr.xi[t]];
+            }
+            let axs = ax * self.inv_norm[r];
+            let vh = axs - shi;
+            if vh > best {
+                best = vh;
+                br = r;
+                bup = true;
+            }
+            let vl = slo - axs;
+            if vl > best {
+                best = vl;
+                br = r;
+                bup = false;
+            }
+        }
+        (best, br, bup)
+    }
+
     fn update_mask_lazy(&mut self) -> bool {
         let mut pending = 0usize;
         for j in 0..self.n {
@@ -1575,6 +1951,14 @@ impl ActiveSetSolver {
         let mut g = std::mem::take(&mut self.t2);
         g.clear();
         g.extend_from_slice(&self.f);
+        if self.bound_f.len() == n {
+            // during `refined_binary_bound`: the linearized objective's own costs
+            for j in 0..n {
+                if lin(j) {
+                    g[j] = self.bound_f[j];
+                }
+            }
+        }
         let mut cst = 0.0;
         for (i, &r) in self.ws.iter().enumerate() {
             let mut lam = self.lam[i];
@@ -1638,6 +2022,85 @@ impl ActiveSetSolver {
         self.t2 = g;
         lb -= 0.5 * q2;
         lb.is_finite().then(|| lb - 1e-9 * (1.0 + lb.abs()))
+    }
+
+    /// A tighter `linearized_binary_bound` by proximal re-centering, after an optimal solve.
+    ///
+    /// A decoupled binary with curvature `h = H_jj` carries `h/2 (x^2 - x)` (zero at 0 and 1,
+    /// e.g. the regularization that makes `H` definite): the loaded QP's relaxation sits below
+    /// the relaxation of the linearized objective by up to `h/8` per fractional binary, and
+    /// branch-and-bound would have to branch on every one of them to close that gap. Here the
+    /// term is re-centered at the last solution `x_k` (`h/2 (x - x_k)^2` plus the linear cost
+    /// of the linearized objective: one proximal-point step on that relaxation), the QP is solved
+    /// again warm, and the Lagrangian bound of the linearized problem is taken at the new
+    /// multipliers; up to `rounds` times, stopping once the bound reaches `cutoff` or stalls.
+    /// Each step is a valid bound (any multipliers give one); the steps converge to the
+    /// relaxation of the linearized objective. Afterwards `f` is restored, `x()` is the last
+    /// re-centered solution (feasible for the same rows) and `linearized_costs` belong to the
+    /// best bound, and `iterations()` counts the iterations of the re-solves. Returns the best
+    /// bound (at least the plain `linearized_binary_bound`), `None`
+    /// when no bound is available (semidefinite `H`, wrong `binary` length).
+    pub fn refined_binary_bound(
+        &mut self,
+        binary: &[bool],
+        rounds: usize,
+        cutoff: f64,
+    ) -> Option<f64> {
+        let n = self.n;
+        self.iterations = 0;
+        let mut best = self.linearized_binary_bound(binary)?;
+        if rounds == 0 || best >= cutoff {
+            return Some(best);
+        }
+        let mut fsave = std::mem::take(&mut self.f_save);
+        fsave.clear();
+        fsave.extend_from_slice(&self.f);
+        let mut cbest = std::mem::take(&mut self.lin_save);
+        cbest.clear();
+        cbest.extend_from_slice(&self.lin_cost);
+        self.bound_f.clear();
+        self.bound_f.extend_from_slice(&fsave);
+        let mut any = false;
+        for j in 0..n {
+            if binary[j] && !self.coupled[j] && self.lo[j] != self.hi[j] {
+                any = true;
+            }
+        }
+        let mut total = 0usize;
+        if any {
+            for _ in 0..rounds {
+                for j in 0..n {
+                    if binary[j] && !self.coupled[j] {
+                        let h = self.h[j * n + j];
+                        self.f[j] = fsave[j] + 0.5 * h - h * self.x[j];
+                    }
+                }
+                let st = self.solve_rows(f64::INFINITY);
+                total += self.iterations;
+                if st != LdpStatus::Optimal {
+                    break;
+                }
+                let Some(b) = self.linearized_binary_bound(binary) else {
+                    break;
+                };
+                let gain = b - best;
+                if b > best {
+                    best = b;
+                    cbest.clear();
+                    cbest.extend_from_slice(&self.lin_cost);
+                }
+                if best >= cutoff || gain <= 1e-9 * (1.0 + best.abs()) {
+                    break;
+                }
+            }
+        }
+        self.iterations = total;
+        self.f.copy_from_slice(&fsave);
+        self.bound_f.clear();
+        std::mem::swap(&mut self.lin_cost, &mut cbest);
+        self.lin_save = cbest;
+        self.f_save = fsave;
+        Some(best)
     }
 
     /// After `linearized_binary_bound`: per variable, the linear coefficient (times the box

@@ -64,7 +64,9 @@ pub trait QpSolver {
 pub mod active_set;
 pub mod clarabel;
 
-pub use active_set::{ActiveConstraint, ActiveSetSettings, ActiveSetSolver, LdpStatus};
+pub use active_set::{
+    ActiveConstraint, ActiveSetSettings, ActiveSetSolver, LdpStatus, RowGrouping,
+};
 pub use clarabel::{ClarabelQp, ClarabelSettings};
 
 impl DenseQp {
