@@ -1085,6 +1085,9 @@ struct Ctx {
     /// For each variable, rows that an increase (`.0`) or a decrease (`.1`) can violate
     /// ("locks"): a tie in rounding goes the way with fewer.
     locks: Vec<(u32, u32)>,
+    /// `propagate_row` may skip a row side whose slack exceeds every term's range (off when
+    /// some continuous variable's bounds cross: the skipped pass would report that).
+    slack_skip: bool,
     /// Merge buffer.
     tmp: Vec<(usize, f64)>,
     /// Fill positions of `refresh_columns`.
@@ -1095,9 +1098,14 @@ struct Ctx {
 #[derive(Debug, Clone, Default)]
 struct RoundScratch {
     open: Vec<bool>,
+    /// Per row (valid for the rows of open binaries only): activity of the placed variables,
+    /// and the least and largest contribution of the open binaries.
     act: Vec<f64>,
     omin: Vec<f64>,
     omax: Vec<f64>,
+    /// The rows of the open binaries, and their marks (all false between calls).
+    rows: Vec<usize>,
+    need: Vec<bool>,
 }
 
 /// Scratch of the worklist propagation (kept across solves; the queue is empty and `queued`
@@ -1142,6 +1150,7 @@ impl Ctx {
                 self.ub.push(v.ub);
             }
         }
+        self.slack_skip = self.lb.iter().zip(&self.ub).all(|(l, u)| l <= u);
         self.rp.clear();
         self.ri.clear();
         self.rx.clear();
@@ -1382,22 +1391,37 @@ impl Ctx {
                 rs.open[j] = true;
             }
         }
-        rs.act.clear();
+        // activities of the rows of the open binaries (no other row is looked at)
         rs.act.resize(nrow, 0.0);
-        rs.omin.clear();
         rs.omin.resize(nrow, 0.0);
-        rs.omax.clear();
         rs.omax.resize(nrow, 0.0);
-        for r in 0..nrow {
+        rs.need.resize(nrow, false);
+        rs.rows.clear();
+        for &j in self.bins.iter() {
+            if rs.open[j] {
+                for &r in &self.cr[self.cp[j]..self.cp[j + 1]] {
+                    if !rs.need[r] {
+                        rs.need[r] = true;
+                        rs.rows.push(r);
+                    }
+                }
+            }
+        }
+        for &r in &rs.rows {
+            rs.need[r] = false;
+            let (mut act, mut omin, mut omax) = (0.0, 0.0, 0.0);
             for e in self.rp[r]..self.rp[r + 1] {
                 let (j, a) = (self.ri[e], self.rx[e]);
                 if rs.open[j] {
-                    rs.omin[r] += a.min(0.0);
-                    rs.omax[r] += a.max(0.0);
+                    omin += a.min(0.0);
+                    omax += a.max(0.0);
                 } else {
-                    rs.act[r] += a * xr[j];
+                    act += a * xr[j];
                 }
             }
+            rs.act[r] = act;
+            rs.omin[r] = omin;
+            rs.omax[r] = omax;
         }
         let fits = |rs: &RoundScratch, j: usize, t: f64| {
             let (c0, c1) = (self.cp[j], self.cp[j + 1]);
@@ -1535,6 +1559,8 @@ impl Ctx {
             hi: self.rhi[r],
         };
         let (mut minf, mut mininf, mut maxf, mut maxinf) = (0.0, 0usize, 0.0, 0usize);
+        // the largest range of a term and the size of the terms (finite parts)
+        let (mut range, mut mag) = (0.0f64, 0.0f64);
         for (&j, &a) in idx.iter().zip(val) {
             let (lo_c, hi_c) = if a > 0.0 {
                 (a * vlo[j], a * vhi[j])
@@ -1545,12 +1571,20 @@ impl Ctx {
                 mininf += 1;
             } else {
                 minf += lo_c;
+                mag += lo_c.abs();
             }
             if hi_c == f64::INFINITY {
                 maxinf += 1;
             } else {
                 maxf += hi_c;
+                mag += hi_c.abs();
             }
+            let w = hi_c - lo_c;
+            range = if w.is_nan() {
+                f64::INFINITY
+            } else {
+                range.max(w)
+            };
         }
         let tol_hi = 1e-9 * (1.0 + row.hi.abs());
         let tol_lo = 1e-9 * (1.0 + row.lo.abs());
@@ -1560,8 +1594,21 @@ impl Ctx {
         if maxinf == 0 && maxf < row.lo - tol_lo.max(1e-9 * maxf.abs()) {
             return false;
         }
-        let use_hi = row.hi < f64::INFINITY && mininf <= 1;
-        let use_lo = row.lo > f64::NEG_INFINITY && maxinf <= 1;
+        let mut use_hi = row.hi < f64::INFINITY && mininf <= 1;
+        let mut use_lo = row.lo > f64::NEG_INFINITY && maxinf <= 1;
+        if self.slack_skip && range.is_finite() {
+            // a side whose slack exceeds every term's range implies no bound (the tightening
+            // below needs `hi - (minf - lo_c) < hi_c`, resp. `lo - (maxf - hi_c) > lo_c`, far
+            // beyond the rounding of these sums): skip it
+            if use_hi && mininf == 0 {
+                let safety = 1e-9 * (row.hi.abs() + mag + range) + 1e-300;
+                use_hi = row.hi - minf < range + safety;
+            }
+            if use_lo && maxinf == 0 {
+                let safety = 1e-9 * (row.lo.abs() + mag + range) + 1e-300;
+                use_lo = maxf - row.lo < range + safety;
+            }
+        }
         if !use_hi && !use_lo {
             return true;
         }
