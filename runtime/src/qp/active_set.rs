@@ -105,6 +105,27 @@ struct Groups {
     /// Scratch: per direction (`G`), per coupled variable (`c`).
     tg: Vec<f64>,
     tc: Vec<f64>,
+    /// Decoupled x-space entries divided by the row norm (pricing works on scaled slacks).
+    xxs: Vec<f64>,
+    /// The pricing candidates of the current solve, packed: rows that are neither zero nor free
+    /// nor redundant over the variable box (every point of the box satisfies them, so the final
+    /// point, which satisfies the box, does too).
+    cand: Vec<PRow>,
+    /// Scratch: activity range of each direction over the box.
+    glo: Vec<f64>,
+    ghi: Vec<f64>,
+}
+
+/// One pricing candidate: scaled bounds, scaled direction factor, direction, decoupled entries.
+#[derive(Debug, Clone, Copy)]
+struct PRow {
+    slo: f64,
+    shi: f64,
+    s: f64,
+    g: u32,
+    r: u32,
+    x0: u32,
+    x1: u32,
 }
 
 const NONE: u32 = u32::MAX;
@@ -1022,7 +1043,7 @@ impl ActiveSetSolver {
         let g = gr.g;
         // sharing pays when rows outnumber directions (products per direction are by their
         // nonzeros, so never more than the rows' own entries)
-        if mode == RowGrouping::Auto && 2 * g > coupled_rows {
+        if g == 0 || (mode == RowGrouping::Auto && 2 * g > coupled_rows) {
             self.grp = gr;
             return;
         }
@@ -1068,6 +1089,17 @@ impl ActiveSetSolver {
         gr.tg.resize(g, 0.0);
         gr.tc.clear();
         gr.tc.resize(c, 0.0);
+        gr.xxs.clear();
+        for r in 0..nrow {
+            let inv = self.inv_norm[r];
+            for t in gr.xp[r]..gr.xp[r + 1] {
+                gr.xxs.push(gr.xx[t] * inv);
+            }
+        }
+        gr.glo.clear();
+        gr.glo.resize(g, 0.0);
+        gr.ghi.clear();
+        gr.ghi.resize(g, 0.0);
         gr.on = true;
         self.grp = gr;
     }
@@ -1637,6 +1669,71 @@ impl ActiveSetSolver {
     /// mask; newly fixed variables join the mask only once there are more than a few of them
     /// (until then they enter the working set as equality rows, which keeps the factors of a
     /// hot start). True when the mask changed (the factors must be rebuilt).
+    /// The packed pricing candidates for the current bounds (grouped rows only).
+    fn pack_candidates(&mut self) {
+        let n = self.n;
+        let gr = &mut self.grp;
+        for g in 0..gr.g {
+            let (mut lo, mut hi) = (0.0, 0.0);
+            for t in gr.gap[g]..gr.gap[g + 1] {
+                let (j, a) = (gr.gai[t], gr.gax[t]);
+                let (l, h) = (self.lo[j], self.hi[j]);
+                if a > 0.0 {
+                    lo += a * l;
+                    hi += a * h;
+                } else {
+                    lo += a * h;
+                    hi += a * l;
+                }
+            }
+            gr.glo[g] = lo;
+            gr.ghi[g] = hi;
+        }
+        gr.cand.clear();
+        for r in 0..n + self.m {
+            if self.effz[r] || self.norm[r] == 0.0 {
+                continue;
+            }
+            let (lo, hi) = (self.lo[r], self.hi[r]);
+            if lo == f64::NEG_INFINITY && hi == f64::INFINITY {
+                continue;
+            }
+            let g = gr.grp[r];
+            if r >= n && lo != hi {
+                // activity range over the box (NaN from inf - inf never passes the tests)
+                let (mut amin, mut amax) = (0.0, 0.0);
+                if g != NONE {
+                    let sx = gr.sx[r];
+                    let (a, b) = (sx * gr.glo[g as usize], sx * gr.ghi[g as usize]);
+                    amin += a.min(b);
+                    amax += a.max(b);
+                }
+                for t in gr.xp[r]..gr.xp[r + 1] {
+                    let (j, a) = (gr.xi[t], gr.xx[t]);
+                    let (l, h) = (a * self.lo[j], a * self.hi[j]);
+                    amin += l.min(h);
+                    amax += l.max(h);
+                }
+                let scale = 1.0 + amin.abs().max(amax.abs());
+                let ok_hi = hi == f64::INFINITY || amax <= hi - 1e-9 * scale;
+                let ok_lo = lo == f64::NEG_INFINITY || amin >= lo + 1e-9 * scale;
+                if ok_hi && ok_lo {
+                    continue;
+                }
+            }
+            let inv = self.inv_norm[r];
+            gr.cand.push(PRow {
+                slo: self.slo[r],
+                shi: self.shi[r],
+                s: if g != NONE { gr.sx[r] * inv } else { 0.0 },
+                g: if g != NONE { g } else { 0 },
+                r: r as u32,
+                x0: gr.xp[r] as u32,
+                x1: gr.xp[r + 1] as u32,
+            });
+        }
+    }
+
     /// `most_violated_x` on grouped rows: one product per direction, then per row its scale
     /// times that product plus its decoupled entries.
     fn most_violated_grouped(&mut self, tol: f64) -> (f64, usize, bool) {
@@ -1654,37 +1751,29 @@ impl ActiveSetSolver {
         let mut best = tol;
         let mut br = usize::MAX;
         let mut bup = true;
-        for r in 0..n + self.m {
-            if self.in_ws[r] || self.effz[r] || self.norm[r] == 0.0 {
+        for c in &gr.cand {
+            let r = c.r as usize;
+            if self.in_ws[r] {
                 continue;
             }
-            let (slo, shi) = (self.slo[r], self.shi[r]);
-            if slo == f64::NEG_INFINITY && shi == f64::INFINITY {
-                continue;
+            let mut axs = c.s * gr.tg[c.g as usize];
+            for t in c.x0 as usize..c.x1 as usize {
+                axs += gr.xxs[t] * x[gr.xi[t]];
             }
-            let g = gr.grp[r];
-            let mut ax = if g != NONE {
-                gr.sx[r] * gr.tg[g as usize]
-            } else {
-                0.0
-            };
-            for t in gr.xp[r]..gr.xp[r + 1] {
-                ax += gr.xx[t] * x[gr.xi[t]];
-            }
-            let axs = ax * self.inv_norm[r];
-            let vh = axs - shi;
+            let vh = axs - c.shi;
             if vh > best {
                 best = vh;
                 br = r;
                 bup = true;
             }
-            let vl = slo - axs;
+            let vl = c.slo - axs;
             if vl > best {
                 best = vl;
                 br = r;
                 bup = false;
             }
         }
+        let _ = n;
         (best, br, bup)
     }
 
@@ -1832,6 +1921,9 @@ impl ActiveSetSolver {
             if let Err(st) = self.apply_mask() {
                 return st;
             }
+            if self.grp.on {
+                self.pack_candidates();
+            }
             self.prepare_ws();
             let cut = if cutoff.is_finite() {
                 cutoff + 0.5 * dot(&self.v, &self.v)
@@ -1860,6 +1952,9 @@ impl ActiveSetSolver {
             if let Err(st) = self.apply_mask() {
                 status = st;
                 break;
+            }
+            if self.grp.on {
+                self.pack_candidates();
             }
             if first {
                 self.prepare_ws();
