@@ -80,6 +80,11 @@ pub struct MiqpSettings {
     /// binaries (`ActiveSetSolver::linearized_binary_bound`): removes the weakening by a
     /// `c/2 (d^2 - d)` regularization at fractional binaries that no active row holds.
     pub linearized_bound: bool,
+    /// Once an incumbent exists, rounds of proximal re-centering of the binaries'
+    /// `c/2 (d^2 - d)` term for the node bound (`ActiveSetSolver::refined_binary_bound`; each
+    /// round one warm QP re-solve): the bound then approaches the relaxation of the MIQP's own
+    /// objective instead of the regularized one. 0: the plain Lagrangian bound only.
+    pub bound_rounds: usize,
     /// Simple rounding of every node's relaxation (an incumbent whenever the fractional
     /// binaries can be rounded without violating a row); it also steers `EarliestIndex`
     /// branching to the first binary that cannot be rounded.
@@ -101,6 +106,7 @@ impl Default for MiqpSettings {
             propagate: true,
             presolve: true,
             linearized_bound: true,
+            bound_rounds: 0,
             rounding: true,
             qp: ActiveSetSettings::default(),
         }
@@ -697,7 +703,16 @@ impl MiqpSolver {
             if st == LdpStatus::Optimal {
                 relax = self.qp.ldp_objective() + p.c;
                 if s.linearized_bound {
-                    if let Some(lb) = self.qp.linearized_binary_bound(&ctx.is_bin) {
+                    // with an incumbent, proximal re-centering rounds (`bound_rounds`) lift the
+                    // bound to the relaxation of the linearized objective
+                    let rounds = if level.is_finite() { s.bound_rounds } else { 0 };
+                    let cut = if level.is_finite() {
+                        level - p.c
+                    } else {
+                        f64::INFINITY
+                    };
+                    if let Some(lb) = self.qp.refined_binary_bound(&ctx.is_bin, rounds, cut) {
+                        res.qp_iterations += self.qp.iterations();
                         relax = relax.max(lb + p.c);
                         lin_bound = Some(lb + p.c);
                     }
