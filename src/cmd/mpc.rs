@@ -17,7 +17,7 @@
 //! [terminal]             # H x(N) <= h
 //! [solver]               # time_limit_s, node_limit, abs_gap, rel_gap, branching
 //!                        # ("earliest" | "most_fractional" | "pseudocost"), binary_regularization,
-//!                        # aux_regularization
+//!                        # aux_regularization, bound_rounds (proximal rounds of the node bound)
 //! ```
 
 use super::compile::{compile_file, ParamArgs};
@@ -116,6 +116,7 @@ struct SolverCfg {
     branching: Option<String>,
     binary_regularization: Option<f64>,
     aux_regularization: Option<f64>,
+    bound_rounds: Option<usize>,
 }
 
 #[derive(Deserialize, Debug)]
@@ -248,6 +249,9 @@ pub fn run(a: Args) -> Result<(), Failure> {
     }
     if let Some(v) = s.rel_gap {
         hc.solver.rel_gap = v;
+    }
+    if let Some(v) = s.bound_rounds {
+        hc.solver.bound_rounds = v;
     }
     if let Some(b) = &s.branching {
         hc.solver.branching = match b.as_str() {

@@ -312,7 +312,8 @@ pub struct ActiveSetSolver {
     last_refactor: usize,
     /// Rows sharing directions on the coupled variables.
     grp: Groups,
-    /// The loaded `f` while `refined_binary_bound` re-centers it (else empty), and scratch.
+    /// The loaded `f` while the binaries are re-centered (`recenter_binaries`; else empty),
+    /// and scratch.
     bound_f: Vec<f64>,
     f_save: Vec<f64>,
     lin_save: Vec<f64>,
@@ -589,6 +590,7 @@ impl ActiveSetSolver {
                 return false;
             }
             self.f.copy_from_slice(f);
+            self.bound_f.clear();
             return true;
         }
         let mut ap = Vec::with_capacity(m + 1);
@@ -663,6 +665,7 @@ impl ActiveSetSolver {
             self.have_data = true;
         }
         self.f.copy_from_slice(f);
+        self.bound_f.clear();
         true
     }
 
@@ -2047,7 +2050,7 @@ impl ActiveSetSolver {
         g.clear();
         g.extend_from_slice(&self.f);
         if self.bound_f.len() == n {
-            // during `refined_binary_bound`: the linearized objective's own costs
+            // re-centered (`recenter_binaries`): the loaded costs
             for j in 0..n {
                 if lin(j) {
                     g[j] = self.bound_f[j];
@@ -2119,22 +2122,58 @@ impl ActiveSetSolver {
         lb.is_finite().then(|| lb - 1e-9 * (1.0 + lb.abs()))
     }
 
+    /// Re-center the decoupled binaries' curvature at the current point (after an optimal
+    /// solve): a decoupled binary with `h = H_jj` carries `h/2 (x^2 - x)` in the loaded
+    /// objective (zero at 0 and 1, e.g. the regularization that makes `H` definite); its linear
+    /// cost becomes that of `h/2 (x - x_k)^2` plus the cost of the linearized objective
+    /// (`x^2 -> x`), so the next solve is one proximal-point step on the relaxation of the
+    /// linearized objective. Until `uncenter` (or a new `load`), solves use the re-centered
+    /// costs: their `ldp_objective` and cutoff are not bounds of the loaded problem, while
+    /// `linearized_binary_bound` keeps using the loaded costs and stays a valid bound.
+    pub fn recenter_binaries(&mut self, binary: &[bool]) {
+        let n = self.n;
+        if binary.len() != n {
+            return;
+        }
+        if self.bound_f.len() != n {
+            self.bound_f.clear();
+            self.bound_f.extend_from_slice(&self.f);
+        }
+        for j in 0..n {
+            if binary[j] && !self.coupled[j] {
+                let h = self.h[j * n + j];
+                self.f[j] = self.bound_f[j] + 0.5 * h - h * self.x[j];
+            }
+        }
+    }
+
+    /// Back to the loaded linear costs after `recenter_binaries` (no-op otherwise).
+    pub fn uncenter(&mut self) {
+        if self.bound_f.len() == self.n {
+            self.f.copy_from_slice(&self.bound_f);
+        }
+        self.bound_f.clear();
+    }
+
+    /// True between `recenter_binaries` and `uncenter`.
+    pub fn is_centered(&self) -> bool {
+        self.have_data && self.bound_f.len() == self.n
+    }
+
     /// A tighter `linearized_binary_bound` by proximal re-centering, after an optimal solve.
     ///
-    /// A decoupled binary with curvature `h = H_jj` carries `h/2 (x^2 - x)` (zero at 0 and 1,
-    /// e.g. the regularization that makes `H` definite): the loaded QP's relaxation sits below
-    /// the relaxation of the linearized objective by up to `h/8` per fractional binary, and
-    /// branch-and-bound would have to branch on every one of them to close that gap. Here the
-    /// term is re-centered at the last solution `x_k` (`h/2 (x - x_k)^2` plus the linear cost
-    /// of the linearized objective: one proximal-point step on that relaxation), the QP is solved
-    /// again warm, and the Lagrangian bound of the linearized problem is taken at the new
-    /// multipliers; up to `rounds` times, stopping once the bound reaches `cutoff` or stalls.
-    /// Each step is a valid bound (any multipliers give one); the steps converge to the
-    /// relaxation of the linearized objective. Afterwards `f` is restored, `x()` is the last
-    /// re-centered solution (feasible for the same rows) and `linearized_costs` belong to the
-    /// best bound, and `iterations()` counts the iterations of the re-solves. Returns the best
-    /// bound (at least the plain `linearized_binary_bound`), `None`
-    /// when no bound is available (semidefinite `H`, wrong `binary` length).
+    /// The loaded QP's relaxation sits below the relaxation of the linearized objective by up
+    /// to `h/8` per fractional binary (see `recenter_binaries`), and branch-and-bound would
+    /// have to branch on every one of them to close that gap. Here, up to `rounds` times, the
+    /// binaries are re-centered at the last solution, the QP is solved again warm, and the
+    /// Lagrangian bound of the linearized problem is taken at the new multipliers, stopping
+    /// once the bound reaches `cutoff` or stalls. Each step is a valid bound (any multipliers
+    /// give one); the steps converge to the relaxation of the linearized objective. Afterwards
+    /// the costs are as before the call (re-centered only if they were), `x()` is the last
+    /// re-centered solution (feasible for the same rows), `linearized_costs` belong to the best
+    /// bound and `iterations()` counts the re-solves' iterations. Returns the best bound (at
+    /// least the plain `linearized_binary_bound`), `None` when no bound is available
+    /// (semidefinite `H`, wrong `binary` length).
     pub fn refined_binary_bound(
         &mut self,
         binary: &[bool],
@@ -2147,29 +2186,18 @@ impl ActiveSetSolver {
         if rounds == 0 || best >= cutoff {
             return Some(best);
         }
+        let was = self.is_centered();
         let mut fsave = std::mem::take(&mut self.f_save);
         fsave.clear();
         fsave.extend_from_slice(&self.f);
         let mut cbest = std::mem::take(&mut self.lin_save);
         cbest.clear();
         cbest.extend_from_slice(&self.lin_cost);
-        self.bound_f.clear();
-        self.bound_f.extend_from_slice(&fsave);
-        let mut any = false;
-        for j in 0..n {
-            if binary[j] && !self.coupled[j] && self.lo[j] != self.hi[j] {
-                any = true;
-            }
-        }
+        let any = (0..n).any(|j| binary[j] && !self.coupled[j] && self.lo[j] != self.hi[j]);
         let mut total = 0usize;
         if any {
             for _ in 0..rounds {
-                for j in 0..n {
-                    if binary[j] && !self.coupled[j] {
-                        let h = self.h[j * n + j];
-                        self.f[j] = fsave[j] + 0.5 * h - h * self.x[j];
-                    }
-                }
+                self.recenter_binaries(binary);
                 let st = self.solve_rows(f64::INFINITY);
                 total += self.iterations;
                 if st != LdpStatus::Optimal {
@@ -2190,8 +2218,10 @@ impl ActiveSetSolver {
             }
         }
         self.iterations = total;
+        if !was {
+            self.uncenter();
+        }
         self.f.copy_from_slice(&fsave);
-        self.bound_f.clear();
         std::mem::swap(&mut self.lin_cost, &mut cbest);
         self.lin_save = cbest;
         self.f_save = fsave;
