@@ -963,9 +963,8 @@ impl ActiveSetSolver {
         gr.xp.push(0);
         gr.dp.push(0);
         let max_groups = 4096;
-        let mut map: std::collections::HashMap<Vec<i64>, Vec<u32>> = Default::default();
+        let mut map: std::collections::HashMap<u64, Vec<u32>> = Default::default();
         let mut ent: Vec<(usize, f64)> = Vec::new();
-        let mut key: Vec<i64> = Vec::new();
         let mut coupled_rows = 0usize;
         let mut coupled_nnz = 0usize;
         for r in 0..nrow {
@@ -1010,12 +1009,14 @@ impl ActiveSetSolver {
             let sc = if ent[0].1 < 0.0 { -nrm } else { nrm };
             // key: positions and entries rounded to 2^-30; candidates are compared exactly
             // (to 1e-14), so rounding only decides which candidates are looked at
-            key.clear();
+            let mut key = 0x9e37_79b9_7f4a_7c15u64;
             for &(p, a) in &ent {
-                key.push(p as i64);
-                key.push(((a / sc) * (1u64 << 30) as f64).round() as i64);
+                let q = ((a / sc) * (1u64 << 30) as f64).round() as i64 as u64;
+                for v in [p as u64, q] {
+                    key = (key ^ v).wrapping_mul(0x100_0000_01b3).rotate_left(29);
+                }
             }
-            let cands = map.entry(key.clone()).or_default();
+            let cands = map.entry(key).or_default();
             let mut found = NONE;
             for &g in cands.iter() {
                 let row = &gr.ga[g as usize * c..(g as usize + 1) * c];
