@@ -32,7 +32,7 @@
 //!   binaries get it; any remaining singularity is handled by the QP's proximal iterations
 //!   (without early cutoff).
 #![allow(clippy::needless_range_loop)]
-use super::presolve::{presolve, PresolveOutcome, PresolveSettings, PresolveStats};
+use super::presolve::{presolve_validated, PresolveOutcome, PresolveSettings, PresolveStats};
 use super::{Miqp, MiqpError};
 use crate::qp::{
     ActiveConstraint, ActiveSetSettings, ActiveSetSolver, ClarabelQp, DenseQp, LdpStatus, QpSolver,
@@ -326,7 +326,7 @@ impl MiqpSolver {
         if !self.settings.presolve {
             return self.solve_tightened(p, hint, t0);
         }
-        let pre = match presolve(p, &PresolveSettings::default())? {
+        let pre = match presolve_validated(p, &PresolveSettings::default(), false)? {
             PresolveOutcome::Infeasible { .. } => {
                 let res = MiqpResult::empty();
                 return Ok(self.finish(res, t0));

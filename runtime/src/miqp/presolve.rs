@@ -284,10 +284,21 @@ impl Presolved {
 pub fn presolve(p: &Miqp, s: &PresolveSettings) -> Result<PresolveOutcome, MiqpError> {
     s.validate().map_err(MiqpError::Settings)?;
     p.validate()?;
+    presolve_validated(p, s, true)
+}
+
+/// `presolve` of a problem already validated; without `names` the reduced problem's variables
+/// and rows have empty names (the branch-and-bound does not read them).
+pub(crate) fn presolve_validated(
+    p: &Miqp,
+    s: &PresolveSettings,
+    names: bool,
+) -> Result<PresolveOutcome, MiqpError> {
+    s.validate().map_err(MiqpError::Settings)?;
     let mut w = Work::new(p, s);
     match w.run() {
         Err(reason) => Ok(PresolveOutcome::Infeasible { reason }),
-        Ok(()) => Ok(PresolveOutcome::Reduced(w.build())),
+        Ok(()) => Ok(PresolveOutcome::Reduced(w.build(names))),
     }
 }
 
@@ -1392,8 +1403,9 @@ impl<'a> Work<'a> {
         cst
     }
 
-    fn build(self) -> Presolved {
+    fn build(self, names: bool) -> Presolved {
         let p = self.p;
+        let name = |s: &String| if names { s.clone() } else { String::new() };
         let n = self.n;
         let mut kept = Vec::new();
         let mut new_index = vec![usize::MAX; n];
@@ -1403,11 +1415,11 @@ impl<'a> Work<'a> {
                 kept.push(j);
             }
         }
-        let mut out = Miqp::new(p.name.clone());
+        let mut out = Miqp::new(name(&p.name));
         out.vars = kept
             .iter()
             .map(|&j| Variable {
-                name: p.vars[j].name.clone(),
+                name: name(&p.vars[j].name),
                 lb: self.lb[j],
                 ub: self.ub[j],
                 binary: self.binary[j],
@@ -1452,7 +1464,7 @@ impl<'a> Work<'a> {
                 }
             }
             out.rows.push(Row {
-                name: p.rows[r].name.clone(),
+                name: name(&p.rows[r].name),
                 coeffs,
                 lo: self.rlo[r] - cst,
                 hi: self.rhi[r] - cst,
