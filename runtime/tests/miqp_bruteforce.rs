@@ -243,6 +243,21 @@ fn miqp_random_vs_brute_force() {
         } else {
             infeasible += 1;
         }
+        // the node bound without and with more proximal re-centering rounds
+        if case % 4 == 1 {
+            for rounds in [0, 3] {
+                let sr = MiqpSettings {
+                    bound_rounds: rounds,
+                    ..tight_settings()
+                };
+                check(
+                    &p,
+                    &sr,
+                    reference,
+                    &format!("case {case} (bound_rounds {rounds})"),
+                );
+            }
+        }
         // variants: other branching, no propagation, a (random) warm-start hint
         if case % 4 == 0 {
             let s2 = MiqpSettings {

@@ -9,6 +9,10 @@
 //! * **Node bound:** the relaxation's optimum, raised by a Lagrangian bound of the relaxation
 //!   with `x^2 = x` on decoupled binaries (`ActiveSetSolver::linearized_binary_bound`), which
 //!   undoes the weakening by a `c/2 (d^2 - d)` regularization at binaries no active row holds.
+//!   Once an incumbent exists, `bound_rounds` proximal re-centerings per node
+//!   (`ActiveSetSolver::recenter_binaries`, a warm re-solve, the Lagrangian bound again) take
+//!   the bound to about the relaxation of the MIQP's own objective; the costs stay re-centered
+//!   for the following nodes, which then solve without cutoff and are bounded by the Lagrangian.
 //! * **Node selection:** depth first (near child first, hot-started from the parent's final
 //!   factors) until an incumbent exists, then best bound, each pick followed by a plunge down
 //!   its near children. A (partial) warm-start assignment (e.g. the shifted previous MPC

@@ -946,10 +946,8 @@ impl ActiveSetSolver {
         for (p, &i) in cidx.iter().enumerate() {
             pos[i] = p;
         }
-        for v in [&mut gr.grp] {
-            v.clear();
-            v.resize(nrow, NONE);
-        }
+        gr.grp.clear();
+        gr.grp.resize(nrow, NONE);
         for v in [&mut gr.sx, &mut gr.sm] {
             v.clear();
             v.resize(nrow, 0.0);
