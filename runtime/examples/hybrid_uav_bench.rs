@@ -144,7 +144,8 @@ fn main() {
         Some("most-fractional") => cfg.solver.branching = runtime::miqp::Branching::MostFractional,
         Some("pseudocost") => cfg.solver.branching = runtime::miqp::Branching::Pseudocost,
         Some("earliest") => cfg.solver.branching = runtime::miqp::Branching::EarliestIndex,
-        _ => {}
+        Some(other) => panic!("--branching: earliest, most-fractional or pseudocost, not {other}"),
+        None => {}
     }
     if let Some(g) = arg("--rel-gap") {
         cfg.solver.rel_gap = g.parse().expect("--rel-gap G");
