@@ -1,6 +1,7 @@
 //! The Lagrangian bounds of `ActiveSetSolver` for QPs whose decoupled [0, 1] variables
 //! ("binaries") carry `h/2 (x^2 - x)` (the regularization of a big-M MIQP): both the plain
-//! `linearized_binary_bound` and the proximally refined `refined_binary_bound` must stay below
+//! `linearized_binary_bound` and the bounds after proximal steps (`recenter_binaries`, then a
+//! re-solve) must stay below
 //! the relaxation of the linearized objective (`x^2 -> x`, i.e. the term removed), computed
 //! independently by clarabel; the refinement must close most of the gap the regularization
 //! leaves.
@@ -9,7 +10,7 @@
 use nalgebra::{DMatrix, DVector};
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
-use runtime::qp::{ActiveSetSolver, ClarabelQp, DenseQp, QpSolver, QpStatus};
+use runtime::qp::{ActiveSetSolver, ClarabelQp, DenseQp, LdpStatus, QpSolver, QpStatus};
 
 const INF: f64 = f64::INFINITY;
 
@@ -116,9 +117,22 @@ fn binary_bounds_below_linearized_relaxation_and_refinement_closes_the_gap() {
         let a = ours.solve(&reg);
         assert_eq!(a.status, QpStatus::Optimal, "case {case}");
         let plain = ours.linearized_binary_bound(&is_bin).expect("definite H");
-        let refined = ours
-            .refined_binary_bound(&is_bin, 30, INF)
-            .expect("definite H");
+        // proximal steps as the branch-and-bound takes them: re-center, re-solve, bound
+        let mut refined = plain;
+        for _ in 0..30 {
+            ours.recenter_binaries(&is_bin);
+            assert!(ours.is_centered());
+            assert_eq!(ours.solve_rows(INF), LdpStatus::Optimal, "case {case}");
+            let b = ours.linearized_binary_bound(&is_bin).expect("definite H");
+            let t = truth.objective;
+            assert!(
+                b <= t + 1e-6 * (1.0 + t.abs()),
+                "case {case}: step bound {b} above {t}"
+            );
+            refined = refined.max(b);
+        }
+        ours.uncenter();
+        assert!(!ours.is_centered());
         let t = truth.objective;
         let tol = 1e-6 * (1.0 + t.abs());
         assert!(plain <= t + tol, "case {case}: plain {plain} above {t}");

@@ -85,7 +85,7 @@ pub struct MiqpSettings {
     /// `c/2 (d^2 - d)` regularization at fractional binaries that no active row holds.
     pub linearized_bound: bool,
     /// Once an incumbent exists, rounds of proximal re-centering of the binaries'
-    /// `c/2 (d^2 - d)` term for the node bound (`ActiveSetSolver::refined_binary_bound`; each
+    /// `c/2 (d^2 - d)` term for the node bound (`ActiveSetSolver::recenter_binaries`; each
     /// round one warm QP re-solve): the bound then approaches the relaxation of the MIQP's own
     /// objective instead of the regularized one. 0: the plain Lagrangian bound only.
     pub bound_rounds: usize,

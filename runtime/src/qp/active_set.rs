@@ -23,6 +23,13 @@
 //! * Variables whose row of `H` is zero off the diagonal are factored alone, so `M` keeps the
 //!   sparsity of `A`; such variables with equal bounds (fixed binaries) are substituted out of
 //!   the LDP (their column leaves every row, whose bounds absorb the fixed part).
+//! * Rows whose coefficients on the coupled variables are parallel share one direction
+//!   (`RowGrouping`): pricing, new-row products (by the directions' Gram matrix) and
+//!   `u = -M_W' lam` cost one product per direction plus each row's decoupled entries; rows
+//!   that the whole variable box satisfies are left out of pricing.
+//! * Decoupled binaries with `h/2 (x^2 - x)` in the objective: `linearized_binary_bound` is a
+//!   Lagrangian bound of the relaxation with `x^2 -> x`; `recenter_binaries` turns the next
+//!   solves into proximal steps on that relaxation, whose bounds converge to its optimum.
 //! * The factorization of `H` and `M` is cached and reused while `H` and `A` are unchanged
 //!   (compared entry by entry); all workspaces are allocated once per problem size.
 #![allow(non_snake_case)]
@@ -62,13 +69,13 @@ pub struct ActiveSetSettings {
 /// an `AD` item, and condition rows of several obstacles over the same predicted position.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum RowGrouping {
-    /// Group when it saves work: fewer than half as many directions as rows with a coupled part,
-    /// and one product per direction cheaper than the rows' coupled entries.
+    /// Group when the rows with a coupled part are at least twice as many as their distinct
+    /// directions, unless `M` is dense enough to be kept as dense rows.
     #[default]
     Auto,
     /// Never group (every row by its own entries).
     Never,
-    /// Always group (up to 4,096 directions), e.g. to test the grouped path.
+    /// Always group (up to 1,024 directions), e.g. to test the grouped path.
     Always,
 }
 
@@ -312,11 +319,8 @@ pub struct ActiveSetSolver {
     last_refactor: usize,
     /// Rows sharing directions on the coupled variables.
     grp: Groups,
-    /// The loaded `f` while the binaries are re-centered (`recenter_binaries`; else empty),
-    /// and scratch.
+    /// The loaded `f` while the binaries are re-centered (`recenter_binaries`; else empty).
     bound_f: Vec<f64>,
-    f_save: Vec<f64>,
-    lin_save: Vec<f64>,
 }
 
 #[inline]
@@ -421,8 +425,6 @@ impl ActiveSetSolver {
             mv_valid: false,
             grp: Groups::default(),
             bound_f: Vec::new(),
-            f_save: Vec::new(),
-            lin_save: Vec::new(),
         }
     }
 
@@ -960,11 +962,11 @@ impl ActiveSetSolver {
         gr.dx.clear();
         gr.xp.push(0);
         gr.dp.push(0);
-        let max_groups = 4096;
+        // the Gram matrix is G x G: at most 8 MB
+        let max_groups = 1024;
         let mut map: std::collections::HashMap<u64, Vec<u32>> = Default::default();
         let mut ent: Vec<(usize, f64)> = Vec::new();
         let mut coupled_rows = 0usize;
-        let mut coupled_nnz = 0usize;
         for r in 0..nrow {
             ent.clear();
             if r < n {
@@ -1001,7 +1003,6 @@ impl ActiveSetSolver {
                 continue;
             }
             coupled_rows += 1;
-            coupled_nnz += ent.len();
             ent.sort_unstable_by_key(|e| e.0);
             let nrm = ent.iter().map(|e| e.1 * e.1).sum::<f64>().sqrt();
             let sc = if ent[0].1 < 0.0 { -nrm } else { nrm };
@@ -1049,7 +1050,6 @@ impl ActiveSetSolver {
             self.grp = gr;
             return;
         }
-        let _ = coupled_nnz;
         gr.gap.clear();
         gr.gai.clear();
         gr.gax.clear();
@@ -1739,7 +1739,6 @@ impl ActiveSetSolver {
     /// `most_violated_x` on grouped rows: one product per direction, then per row its scale
     /// times that product plus its decoupled entries.
     fn most_violated_grouped(&mut self, tol: f64) -> (f64, usize, bool) {
-        let n = self.n;
         let gr = &mut self.grp;
         for g in 0..gr.g {
             let mut s = 0.0;
@@ -1775,7 +1774,6 @@ impl ActiveSetSolver {
                 bup = false;
             }
         }
-        let _ = n;
         (best, br, bup)
     }
 
@@ -2157,74 +2155,6 @@ impl ActiveSetSolver {
     /// True between `recenter_binaries` and `uncenter`.
     pub fn is_centered(&self) -> bool {
         self.have_data && self.bound_f.len() == self.n
-    }
-
-    /// A tighter `linearized_binary_bound` by proximal re-centering, after an optimal solve.
-    ///
-    /// The loaded QP's relaxation sits below the relaxation of the linearized objective by up
-    /// to `h/8` per fractional binary (see `recenter_binaries`), and branch-and-bound would
-    /// have to branch on every one of them to close that gap. Here, up to `rounds` times, the
-    /// binaries are re-centered at the last solution, the QP is solved again warm, and the
-    /// Lagrangian bound of the linearized problem is taken at the new multipliers, stopping
-    /// once the bound reaches `cutoff` or stalls. Each step is a valid bound (any multipliers
-    /// give one); the steps converge to the relaxation of the linearized objective. Afterwards
-    /// the costs are as before the call (re-centered only if they were), `x()` is the last
-    /// re-centered solution (feasible for the same rows), `linearized_costs` belong to the best
-    /// bound and `iterations()` counts the re-solves' iterations. Returns the best bound (at
-    /// least the plain `linearized_binary_bound`), `None` when no bound is available
-    /// (semidefinite `H`, wrong `binary` length).
-    pub fn refined_binary_bound(
-        &mut self,
-        binary: &[bool],
-        rounds: usize,
-        cutoff: f64,
-    ) -> Option<f64> {
-        let n = self.n;
-        self.iterations = 0;
-        let mut best = self.linearized_binary_bound(binary)?;
-        if rounds == 0 || best >= cutoff {
-            return Some(best);
-        }
-        let was = self.is_centered();
-        let mut fsave = std::mem::take(&mut self.f_save);
-        fsave.clear();
-        fsave.extend_from_slice(&self.f);
-        let mut cbest = std::mem::take(&mut self.lin_save);
-        cbest.clear();
-        cbest.extend_from_slice(&self.lin_cost);
-        let any = (0..n).any(|j| binary[j] && !self.coupled[j] && self.lo[j] != self.hi[j]);
-        let mut total = 0usize;
-        if any {
-            for _ in 0..rounds {
-                self.recenter_binaries(binary);
-                let st = self.solve_rows(f64::INFINITY);
-                total += self.iterations;
-                if st != LdpStatus::Optimal {
-                    break;
-                }
-                let Some(b) = self.linearized_binary_bound(binary) else {
-                    break;
-                };
-                let gain = b - best;
-                if b > best {
-                    best = b;
-                    cbest.clear();
-                    cbest.extend_from_slice(&self.lin_cost);
-                }
-                if best >= cutoff || gain <= 1e-9 * (1.0 + best.abs()) {
-                    break;
-                }
-            }
-        }
-        self.iterations = total;
-        if !was {
-            self.uncenter();
-        }
-        self.f.copy_from_slice(&fsave);
-        std::mem::swap(&mut self.lin_cost, &mut cbest);
-        self.lin_save = cbest;
-        self.f_save = fsave;
-        Some(best)
     }
 
     /// After `linearized_binary_bound`: per variable, the linear coefficient (times the box
