@@ -7,7 +7,8 @@
 //! every step. Prints time, nodes and QP iterations per solve: median / p95 / max.
 //!
 //! Run: `cargo run --release -p runtime --example hybrid_uav_bench -- [--steps K] [--dump DIR]
-//! [--time-limit S] [--csv FILE] [--verbose] [--repeat-step K --repeat R]`; `--repeat-step K`
+//! [--time-limit S] [--csv FILE] [--verbose] [--branching B] [--breg C] [--rel-gap G]
+//! [--bound-rounds K] [--no-presolve] [--repeat-step K --repeat R]`; `--repeat-step K`
 //! solves step K R more times on copies of the controller and prints their median time (to
 //! profile one solve).
 #![allow(non_snake_case)]
@@ -149,6 +150,12 @@ fn main() {
     }
     if let Some(g) = arg("--rel-gap") {
         cfg.solver.rel_gap = g.parse().expect("--rel-gap G");
+    }
+    if let Some(k) = arg("--bound-rounds") {
+        cfg.solver.bound_rounds = k.parse().expect("--bound-rounds K");
+    }
+    if args.iter().any(|a| a == "--no-presolve") {
+        cfg.solver.presolve = false;
     }
     let t_build = std::time::Instant::now();
     let mut mpc = HybridMpc::new(&m, cfg).expect("hybrid MPC");
