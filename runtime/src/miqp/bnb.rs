@@ -9,7 +9,7 @@
 //! * **Node bound:** the relaxation's optimum, raised by a Lagrangian bound of the relaxation
 //!   with `x^2 = x` on decoupled binaries (`ActiveSetSolver::linearized_binary_bound`), which
 //!   undoes the weakening by a `c/2 (d^2 - d)` regularization at binaries no active row holds.
-//!   Once an incumbent exists, `bound_rounds` proximal re-centerings per node
+//!   At every node not pruned, `bound_rounds` proximal re-centerings
 //!   (`ActiveSetSolver::recenter_binaries`, a warm re-solve, the Lagrangian bound again) take
 //!   the bound to about the relaxation of the MIQP's own objective; the costs stay re-centered
 //!   for the following nodes, which then solve without cutoff and are bounded by the Lagrangian.
@@ -84,7 +84,7 @@ pub struct MiqpSettings {
     /// binaries (`ActiveSetSolver::linearized_binary_bound`): removes the weakening by a
     /// `c/2 (d^2 - d)` regularization at fractional binaries that no active row holds.
     pub linearized_bound: bool,
-    /// Once an incumbent exists, rounds of proximal re-centering of the binaries'
+    /// Per node (not pruned by its bound), rounds of proximal re-centering of the binaries'
     /// `c/2 (d^2 - d)` term for the node bound (`ActiveSetSolver::recenter_binaries`; each
     /// round one warm QP re-solve): the bound then approaches the relaxation of the MIQP's own
     /// objective instead of the regularized one. 0: the plain Lagrangian bound only.
@@ -718,13 +718,15 @@ impl MiqpSolver {
                         relax = relax.max(lb + p.c);
                         lin_bound = Some(lb + p.c);
                     }
-                    // With an incumbent and the node not pruned: proximal re-centering of the
-                    // binaries' c/2 (d^2 - d) term at this node's point, a warm re-solve, the
-                    // Lagrangian bound at its multipliers: the bound approaches the relaxation
-                    // of the MIQP's own objective (on the UAV MPC one round takes median
-                    // nodes from 267 to about 20). The costs stay re-centered for the next
-                    // nodes, whose solves are then proximal steps from their parent's point.
-                    if level.is_finite() && lin_bound.is_some() {
+                    // The node not pruned: proximal re-centering of the binaries'
+                    // c/2 (d^2 - d) term at this node's point, a warm re-solve, the Lagrangian
+                    // bound at its multipliers: the bound approaches the relaxation of the
+                    // MIQP's own objective (on the UAV MPC one round takes median nodes from
+                    // 267 to 10). The costs stay re-centered for the next nodes, whose solves
+                    // are then proximal steps from their parent's point (also before an
+                    // incumbent exists: measured, median QP iterations 465 -> 160 against
+                    // re-centering only once there is one).
+                    if lin_bound.is_some() {
                         for _ in 0..s.bound_rounds {
                             if relax >= level {
                                 break;
