@@ -1833,21 +1833,8 @@ impl Ctx {
     }
 }
 
-/// `coeffs` merged into `out`: sorted by variable (stable), repeated indices summed in their
-/// order, zeros dropped.
+/// `coeffs` merged into `out` (`merge_coeffs`), zeros dropped.
 fn merge_into(coeffs: &[(usize, f64)], out: &mut Vec<(usize, f64)>) {
-    out.clear();
-    out.extend_from_slice(coeffs);
-    out.sort_by_key(|e| e.0);
-    let mut w = 0;
-    for i in 0..out.len() {
-        if w > 0 && out[w - 1].0 == out[i].0 {
-            out[w - 1].1 += out[i].1;
-        } else {
-            out[w] = out[i];
-            w += 1;
-        }
-    }
-    out.truncate(w);
+    super::merge_coeffs(coeffs, out);
     out.retain(|e| e.1 != 0.0);
 }

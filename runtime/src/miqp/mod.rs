@@ -417,3 +417,21 @@ impl Miqp {
         }
     }
 }
+
+/// `coeffs` into `out` sorted by variable (stable), repeated indices summed in their order
+/// (zeros kept).
+pub(crate) fn merge_coeffs(coeffs: &[(usize, f64)], out: &mut Vec<(usize, f64)>) {
+    out.clear();
+    out.extend_from_slice(coeffs);
+    out.sort_by_key(|e| e.0);
+    let mut w = 0;
+    for i in 0..out.len() {
+        if w > 0 && out[w - 1].0 == out[i].0 {
+            out[w - 1].1 += out[i].1;
+        } else {
+            out[w] = out[i];
+            w += 1;
+        }
+    }
+    out.truncate(w);
+}

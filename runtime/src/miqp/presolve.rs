@@ -400,19 +400,7 @@ impl<'a> Work<'a> {
             let c: &[(usize, f64)] = if sorted {
                 &row.coeffs
             } else {
-                tmp.clear();
-                tmp.extend_from_slice(&row.coeffs);
-                tmp.sort_by_key(|e| e.0);
-                let mut out = 0;
-                for i in 0..tmp.len() {
-                    if out > 0 && tmp[out - 1].0 == tmp[i].0 {
-                        tmp[out - 1].1 += tmp[i].1;
-                    } else {
-                        tmp[out] = tmp[i];
-                        out += 1;
-                    }
-                }
-                tmp.truncate(out);
+                super::merge_coeffs(&row.coeffs, &mut tmp);
                 &tmp
             };
             for &(j, v) in c {

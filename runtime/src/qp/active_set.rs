@@ -1185,32 +1185,23 @@ impl ActiveSetSolver {
                 }
             }
             let g = gr.grp[row];
-            if g != NONE {
-                let sr = gr.sm[row];
-                let grow = &gr.gram[g as usize * gr.g..(g as usize + 1) * gr.g];
+            // the new row's Gram row (none without a coupled part)
+            let grow = (g != NONE).then(|| &gr.gram[g as usize * gr.g..(g as usize + 1) * gr.g]);
+            let sr = gr.sm[row];
+            if let Some(grow) = grow {
                 dk += sr * sr * grow[g as usize];
-                for i in 0..k {
-                    let wi = self.ws[i];
-                    let gi = gr.grp[wi];
-                    let mut s = if gi != NONE {
-                        sr * gr.sm[wi] * grow[gi as usize]
-                    } else {
-                        0.0
-                    };
-                    for t in gr.dp[wi]..gr.dp[wi + 1] {
-                        s += gr.dx[t] * self.w[gr.di[t]];
-                    }
-                    self.t1[i] = s;
+            }
+            for i in 0..k {
+                let wi = self.ws[i];
+                let gi = gr.grp[wi];
+                let mut s = match grow {
+                    Some(grow) if gi != NONE => sr * gr.sm[wi] * grow[gi as usize],
+                    _ => 0.0,
+                };
+                for t in gr.dp[wi]..gr.dp[wi + 1] {
+                    s += gr.dx[t] * self.w[gr.di[t]];
                 }
-            } else {
-                for i in 0..k {
-                    let wi = self.ws[i];
-                    let mut s = 0.0;
-                    for t in gr.dp[wi]..gr.dp[wi + 1] {
-                        s += gr.dx[t] * self.w[gr.di[t]];
-                    }
-                    self.t1[i] = s;
-                }
+                self.t1[i] = s;
             }
             for t in s0..s1 {
                 self.w[gr.di[t]] = 0.0;
@@ -1667,10 +1658,6 @@ impl ActiveSetSolver {
         (best, br, bup)
     }
 
-    /// Lazy mask update before a solve: a masked variable whose bounds differ now forces a new
-    /// mask; newly fixed variables join the mask only once there are more than a few of them
-    /// (until then they enter the working set as equality rows, which keeps the factors of a
-    /// hot start). True when the mask changed (the factors must be rebuilt).
     /// The packed pricing candidates for the current bounds (grouped rows only).
     fn pack_candidates(&mut self) {
         let n = self.n;
@@ -1777,6 +1764,10 @@ impl ActiveSetSolver {
         (best, br, bup)
     }
 
+    /// Lazy mask update before a solve: a masked variable whose bounds differ now forces a new
+    /// mask; newly fixed variables join the mask only once there are more than a few of them
+    /// (until then they enter the working set as equality rows, which keeps the factors of a
+    /// hot start). True when the mask changed (the factors must be rebuilt).
     fn update_mask_lazy(&mut self) -> bool {
         let mut pending = 0usize;
         for j in 0..self.n {
