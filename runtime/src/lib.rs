@@ -7,5 +7,6 @@ pub mod miqp;
 pub mod mission;
 pub mod mpc;
 pub mod plant;
+pub mod planner;
 pub mod qp;
 pub mod report;

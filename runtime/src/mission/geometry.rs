@@ -1,0 +1,1 @@
+//! Distances and penetration depths against convex polytopes. Written by a helper.

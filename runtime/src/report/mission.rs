@@ -1,0 +1,1 @@
+//! Mission figures. Written by a helper.
