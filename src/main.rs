@@ -39,6 +39,10 @@ enum Command {
     Solve(cmd::solve::Args),
     /// Receding-horizon hybrid MPC on a compiled model (the MLD as the plant); trajectory CSV.
     Mpc(cmd::mpc::Args),
+    /// Fly the reference mission closed loop; write summary.json, trajectories.csv, figures.
+    Simulate(cmd::simulate::Args),
+    /// Fly the mission under every planner; print the paper's Table 3 beside ours.
+    Compare(cmd::compare::Args),
 }
 
 /// Stack for the command thread: the AST and IR walkers recurse once per expression level, and
@@ -69,6 +73,8 @@ fn run(cli: Cli) -> ExitCode {
         Command::Mpc(a) => cmd::mpc::run(a),
         Command::Compile(a) => cmd::compile::run(a),
         Command::Check(a) => cmd::check::run(a),
+        Command::Simulate(a) => cmd::simulate::run(a),
+        Command::Compare(a) => cmd::compare::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

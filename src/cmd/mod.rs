@@ -1,11 +1,13 @@
 //! One module per subcommand.
 
 pub mod check;
+pub mod compare;
 pub mod compile;
 pub mod fmt;
 pub mod identify;
 pub mod mpc;
 pub mod parse;
+pub mod simulate;
 pub mod solve;
 pub mod step;
 

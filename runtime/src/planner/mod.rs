@@ -1,4 +1,197 @@
-//! Planners of the upper layer: every `Thyb` they turn the measured positions of the vehicles
-//! and obstacles into a position setpoint per vehicle for the linear MPCs.
+//! Planners of the upper layer: every `Thyb` a planner turns the measured positions of the
+//! vehicles and obstacles into one position setpoint per vehicle, which the vehicles' linear
+//! MPCs track until the next hybrid step.
+//!
+//! Three schemes sit behind the one [`Planner`] trait:
+//! - [`decentralized::Decentralized`]: one hybrid MPC per vehicle, compiled from the per-vehicle
+//!   `.hys` model (models/uav_vehicle.hys), the other vehicles seen as obstacles at their
+//!   measured positions. Each vehicle's planner ([`decentralized::VehiclePlanner`]) reads only
+//!   its own state, its neighbours' positions and (for a follower) the leader's position, so it
+//!   can run in the vehicle's own process.
+//! - [`centralized::Centralized`]: one hybrid MPC for the whole formation, compiled from
+//!   models/uav_formation.hys, with vehicle-vehicle avoidance and the formation inside the model.
+//! - [`fields::PotentialFields`]: the paper's potential-field comparison planner
+//!   ([`potential`] holds the field itself).
+//!
+//! A hybrid step that fails (infeasible, numerical failure, no incumbent within the time limit,
+//! a state outside the model's bounds) keeps the previous plan shifted one step; it is counted
+//! and reported in [`SolveReport`], never an error of the mission.
 
+pub mod centralized;
+pub mod decentralized;
+pub mod fields;
+pub mod model;
 pub mod potential;
+
+use crate::miqp::Miqp;
+use crate::mission::scenario::Vec3;
+use std::fmt;
+
+pub use centralized::Centralized;
+pub use decentralized::{Decentralized, VehiclePlanner};
+pub use fields::PotentialFields;
+
+/// The planning schemes of the mission.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum PlannerKind {
+    /// One hybrid MPC per vehicle, neighbours as obstacles.
+    Decentralized,
+    /// One hybrid MPC for all vehicles.
+    Centralized,
+    /// Potential fields (paper section 3).
+    Potential,
+}
+
+impl PlannerKind {
+    /// Every scheme, in the order `hysc compare` runs them.
+    pub const ALL: [PlannerKind; 3] = [
+        PlannerKind::Decentralized,
+        PlannerKind::Centralized,
+        PlannerKind::Potential,
+    ];
+
+    /// The name used on the command line and in `summary.json`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            PlannerKind::Decentralized => "decentralized",
+            PlannerKind::Centralized => "centralized",
+            PlannerKind::Potential => "potential",
+        }
+    }
+
+    /// True for the schemes that solve MIQPs.
+    pub fn is_hybrid(self) -> bool {
+        self != PlannerKind::Potential
+    }
+}
+
+impl fmt::Display for PlannerKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl std::str::FromStr for PlannerKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        PlannerKind::ALL
+            .into_iter()
+            .find(|k| k.as_str() == s)
+            .ok_or_else(|| {
+                format!("unknown planner `{s}` (decentralized, centralized or potential)")
+            })
+    }
+}
+
+/// What a planner sees at a hybrid step: measurements, nothing predicted.
+#[derive(Debug, Clone, Copy)]
+pub struct PlanInput<'a> {
+    /// Hybrid step index (0, 1, ...).
+    pub step: usize,
+    /// Time of the step (s).
+    pub time_s: f64,
+    /// Measured position of every vehicle (leader first).
+    pub positions: &'a [Vec3],
+    /// Measured velocity of every vehicle.
+    pub velocities: &'a [Vec3],
+    /// Whether each vehicle has taken off (a vehicle on the ground keeps its start setpoint).
+    pub active: &'a [bool],
+    /// Measured reference point `p_i` of every real obstacle.
+    pub obstacles: &'a [Vec3],
+}
+
+/// The outcome of one MIQP solve (or of one planner evaluation) at a hybrid step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SolveReport {
+    /// The vehicle planned (`None`: all vehicles, the centralized scheme).
+    pub vehicle: Option<usize>,
+    /// Solver status (`optimal`, `time_limit`, `infeasible`, ...; `potential` for fields).
+    pub status: String,
+    /// Branch-and-bound nodes.
+    pub nodes: usize,
+    /// Solve time (s), posing included.
+    pub solve_time_s: f64,
+    /// True when the step's plan was not used and the previous plan, shifted, was applied.
+    pub fallback: bool,
+    /// Why the step fell back, when it did.
+    pub note: Option<String>,
+}
+
+/// One hybrid step's result: a setpoint per vehicle and what the solves did.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Plan {
+    /// The position setpoint of every vehicle until the next hybrid step.
+    pub setpoints: Vec<Vec3>,
+    /// One report per solve of this step (none for vehicles on the ground).
+    pub solves: Vec<SolveReport>,
+}
+
+/// Receives every MIQP as posed (`--dump-miqp`): a file stem and the problem.
+pub type MiqpSink<'a> = &'a mut (dyn FnMut(&str, &Miqp) + 'a);
+
+/// An upper-layer planner.
+pub trait Planner {
+    /// Which scheme this is.
+    fn kind(&self) -> PlannerKind;
+    /// Plan one hybrid step from measurements; `sink` receives every MIQP posed.
+    fn plan(&mut self, input: &PlanInput, sink: Option<MiqpSink>) -> Plan;
+}
+
+/// Why a planner could not be built (a bad model or scenario; never a solver outcome).
+#[derive(Debug, Clone)]
+pub enum PlannerError {
+    /// The `.hys` model did not compile: its diagnostics, with the source to render them.
+    Model {
+        /// The model's file name (as given or `built-in ...`).
+        file: String,
+        /// Its text.
+        source: String,
+        /// Every diagnostic of the compilation.
+        diagnostics: Vec<dsl::diagnostic::Diagnostic>,
+    },
+    /// The model could not be read.
+    Read(String),
+    /// The compiled model lacks a variable the planner needs, or the scenario does not fit it.
+    Mismatch(String),
+    /// The hybrid MPC refused the model or configuration.
+    Hybrid(String),
+}
+
+impl fmt::Display for PlannerError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            PlannerError::Model {
+                file, diagnostics, ..
+            } => {
+                let n = diagnostics.iter().filter(|d| d.is_error()).count();
+                write!(f, "{file}: the model does not compile ({n} errors)")
+            }
+            PlannerError::Read(s) | PlannerError::Mismatch(s) | PlannerError::Hybrid(s) => {
+                f.write_str(s)
+            }
+        }
+    }
+}
+
+impl std::error::Error for PlannerError {}
+
+impl PlannerError {
+    /// The message with the model's diagnostics rendered against its source.
+    pub fn render(&self, color: bool) -> String {
+        match self {
+            PlannerError::Model {
+                file,
+                source,
+                diagnostics,
+            } => dsl::diagnostic::render(diagnostics, file, source, color),
+            other => other.to_string(),
+        }
+    }
+}
+
+/// Statuses a hybrid planner may use: optimal, or a time or node limit with an incumbent (a
+/// feasible plan for the posed problem).
+pub(crate) fn usable(status: crate::miqp::MiqpStatus) -> bool {
+    use crate::miqp::MiqpStatus as S;
+    matches!(status, S::Optimal | S::TimeLimit | S::NodeLimit)
+}

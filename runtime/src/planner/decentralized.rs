@@ -1,0 +1,320 @@
+//! The decentralized scheme: one hybrid MPC per vehicle, compiled from the per-vehicle model,
+//! each vehicle planning alone from its own measured position, the real obstacles and its
+//! neighbours' measured positions (as obstacles, `T0 / k_v` around each).
+
+use super::model::{self, compile_model, ModelSource};
+use super::{usable, MiqpSink, Plan, PlanInput, Planner, PlannerError, PlannerKind, SolveReport};
+use crate::mission::scenario::{Scenario, Vec3};
+use crate::mpc::hybrid::{HybridConfig, HybridMpc, Reference, References, Weight, Weights};
+use compiler::mld::Mld;
+
+/// Where the planner's quantities sit in the per-vehicle MLD (found by name).
+#[derive(Debug, Clone)]
+struct Layout {
+    p: [usize; 3],
+    pd: [usize; 3],
+    /// `C(i, j)` per body `i` (real obstacles, then neighbours) and face `j`.
+    c: Vec<Vec<usize>>,
+    /// `dprev(i, j)`, when the model keeps the previous binaries.
+    dprev: Option<Vec<Vec<usize>>>,
+    dp: [usize; 3],
+    y: [usize; 3],
+}
+
+impl Layout {
+    fn of(m: &Mld, bodies: usize, faces: usize) -> Result<Layout, PlannerError> {
+        let x = |n: String| model::find(&m.names.x, &n, "state");
+        let ax = |base: &str| -> Result<[usize; 3], PlannerError> {
+            Ok([x(format!("{base}(1)"))?, x(format!("{base}(2)"))?, x(format!("{base}(3)"))?])
+        };
+        let grid = |base: &str| -> Result<Vec<Vec<usize>>, PlannerError> {
+            (1..=bodies)
+                .map(|i| (1..=faces).map(|j| x(format!("{base}({i},{j})"))).collect())
+                .collect()
+        };
+        let dprev = if m.names.x.iter().any(|n| n.starts_with("dprev(")) {
+            Some(grid("dprev")?)
+        } else {
+            None
+        };
+        let u = |n: &str| model::find(&m.names.u, n, "input");
+        let y = |n: &str| model::find(&m.names.y, n, "output");
+        Ok(Layout {
+            p: ax("p")?,
+            pd: ax("pd")?,
+            c: grid("C")?,
+            dprev,
+            dp: [u("dp(1)")?, u("dp(2)")?, u("dp(3)")?],
+            y: [y("y(1)")?, y("y(2)")?, y("y(3)")?],
+        })
+    }
+}
+
+/// The hybrid MPC settings of the scenario for a model whose real auxiliaries are the safety
+/// indicators and whose outputs and inputs are the positions and increments.
+pub(crate) fn hybrid_config(sc: &Scenario, m: &Mld) -> HybridConfig {
+    let h = &sc.hybrid;
+    let mut cfg = HybridConfig {
+        horizon: h.horizon,
+        weights: Weights {
+            qy: Some(Weight::Diag(vec![h.q_y; m.ny])),
+            qu: Some(Weight::Diag(vec![h.r; m.nu])),
+            qz: (m.nz > 0).then(|| Weight::Diag(vec![h.q_gamma; m.nz])),
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    cfg.solver.time_limit_s = h.time_limit.unwrap_or(h.thyb);
+    cfg
+}
+
+/// One vehicle's upper layer: its hybrid MPC and the plan it is following.
+#[derive(Debug, Clone)]
+pub struct VehiclePlanner {
+    me: usize,
+    sc: Scenario,
+    mpc: HybridMpc,
+    lay: Layout,
+    x0: Vec<f64>,
+    u_prev: Vec<f64>,
+    refs: References,
+    setpoint: Vec3,
+    /// Setpoints of the last usable plan for the following hybrid steps.
+    plan: Vec<Vec3>,
+    next: usize,
+}
+
+impl VehiclePlanner {
+    /// The planner of vehicle `me` (0 = leader) among `vehicles`, starting at rest at `start`
+    /// (its first setpoint), compiled from `src` with the scenario's values.
+    pub fn new(
+        sc: &Scenario,
+        src: &ModelSource,
+        me: usize,
+        vehicles: usize,
+        start: Vec3,
+    ) -> Result<VehiclePlanner, PlannerError> {
+        let neighbours = vehicles.saturating_sub(1);
+        let mld = compile_model(src, model::vehicle_params(sc, neighbours)?)?;
+        let bodies = sc.obstacles.len() + neighbours;
+        let lay = Layout::of(&mld, bodies, sc.tetrahedron.a.len())?;
+        let cfg = hybrid_config(sc, &mld);
+        let mpc = HybridMpc::new(&mld, cfg).map_err(|e| PlannerError::Hybrid(e.to_string()))?;
+        Ok(VehiclePlanner {
+            me,
+            sc: sc.clone(),
+            x0: vec![0.0; mld.nx],
+            u_prev: vec![0.0; mld.nu],
+            refs: References {
+                y: Some(Reference::Constant(vec![0.0; mld.ny])),
+                ..Default::default()
+            },
+            mpc,
+            lay,
+            setpoint: start,
+            plan: Vec::new(),
+            next: 0,
+        })
+    }
+
+    /// The hybrid MPC (its MLD and last posed MIQP).
+    pub fn mpc(&self) -> &HybridMpc {
+        &self.mpc
+    }
+
+    /// The setpoint being tracked now.
+    pub fn setpoint(&self) -> Vec3 {
+        self.setpoint
+    }
+
+    /// Hold `p` as the setpoint without planning (a vehicle on the ground); forgets the plan.
+    pub fn hold(&mut self, p: Vec3) {
+        self.setpoint = p;
+        self.plan.clear();
+        self.next = 0;
+        self.u_prev.iter_mut().for_each(|v| *v = 0.0);
+        self.mpc.reset_hint();
+    }
+
+    /// Write the measured state: position, setpoint, obstacle and neighbour right-hand sides,
+    /// previous face binaries from the measured position.
+    fn measure(&mut self, input: &PlanInput) {
+        let sc = &self.sc;
+        let p = input.positions[self.me];
+        for a in 0..3 {
+            self.x0[self.lay.p[a]] = p[a];
+            self.x0[self.lay.pd[a]] = self.setpoint[a];
+        }
+        let g0 = sc.reference_centroid();
+        let kv = sc.hybrid.vehicle_scale;
+        let mut bodies: Vec<(f64, Vec3)> = sc
+            .obstacles
+            .iter()
+            .zip(input.obstacles)
+            .map(|(o, q)| (o.scale, *q))
+            .collect();
+        for (v, pos) in input.positions.iter().enumerate() {
+            if v != self.me {
+                bodies.push((kv, [0, 1, 2].map(|a| pos[a] - g0[a] / kv)));
+            }
+        }
+        for (i, (k, q)) in bodies.iter().enumerate() {
+            let c = model::rhs(sc, *k, q);
+            for (j, cj) in c.iter().enumerate() {
+                self.x0[self.lay.c[i][j]] = *cj;
+            }
+            if let Some(dp) = &self.lay.dprev {
+                for (j, f) in model::faces_of(sc, *k, &c, &p).into_iter().enumerate() {
+                    self.x0[dp[i][j]] = f;
+                }
+            }
+        }
+    }
+
+    /// Plan one hybrid step toward `target`: the new setpoint and the solve's report.
+    pub fn step(
+        &mut self,
+        input: &PlanInput,
+        target: Vec3,
+        sink: Option<MiqpSink>,
+    ) -> (Vec3, SolveReport) {
+        self.measure(input);
+        if let Some(Reference::Constant(r)) = &mut self.refs.y {
+            for a in 0..3 {
+                r[self.lay.y[a]] = target[a];
+            }
+        }
+        let res = self.mpc.solve(&self.x0, &self.u_prev, &self.refs);
+        if let Some(sink) = sink {
+            sink(&format!("step{:04}_vehicle{}", input.step, self.me + 1), self.mpc.miqp());
+        }
+        let mut rep = SolveReport {
+            vehicle: Some(self.me),
+            status: String::new(),
+            nodes: 0,
+            solve_time_s: 0.0,
+            fallback: false,
+            note: None,
+        };
+        match res {
+            Ok(sol) if usable(sol.status) && sol.has_plan() => {
+                rep.status = sol.status.as_str().into();
+                rep.nodes = sol.nodes();
+                rep.solve_time_s = sol.solve_time_s;
+                let mut s = self.setpoint;
+                self.plan.clear();
+                for u in &sol.u {
+                    for a in 0..3 {
+                        s[a] += u[self.lay.dp[a]];
+                    }
+                    self.plan.push(s);
+                }
+                self.u_prev.copy_from_slice(&sol.u[0]);
+                self.next = 1;
+                self.setpoint = self.plan[0];
+            }
+            other => {
+                rep.fallback = true;
+                match other {
+                    Ok(sol) => {
+                        rep.status = sol.status.as_str().into();
+                        rep.nodes = sol.nodes();
+                        rep.solve_time_s = sol.solve_time_s;
+                        rep.note = Some(match sol.presolve_infeasible {
+                            Some(w) => format!("infeasible at the measured state: {w}"),
+                            None => format!("no usable plan ({})", sol.status.as_str()),
+                        });
+                    }
+                    Err(e) => {
+                        rep.status = "error".into();
+                        rep.note = Some(e.to_string());
+                    }
+                }
+                self.fall_back();
+            }
+        }
+        (self.setpoint, rep)
+    }
+
+    /// Follow the previous plan one more step; hold the setpoint when it is used up.
+    fn fall_back(&mut self) {
+        let old = self.setpoint;
+        if self.next < self.plan.len() {
+            self.setpoint = self.plan[self.next];
+            self.next += 1;
+        }
+        for a in 0..3 {
+            self.u_prev[self.lay.dp[a]] = self.setpoint[a] - old[a];
+        }
+    }
+}
+
+/// The decentralized scheme: one [`VehiclePlanner`] per vehicle.
+#[derive(Debug, Clone)]
+pub struct Decentralized {
+    vehicles: Vec<VehiclePlanner>,
+    starts: Vec<Vec3>,
+    target: Vec3,
+    offsets: Vec<Vec3>,
+}
+
+impl Decentralized {
+    /// Compile the per-vehicle model once per vehicle (each has the same number of
+    /// neighbours, so the MLDs are equal; each vehicle owns its controller).
+    pub fn new(sc: &Scenario, src: &ModelSource) -> Result<Decentralized, PlannerError> {
+        let starts = sc.starts();
+        let first = VehiclePlanner::new(sc, src, 0, starts.len(), starts[0])?;
+        let mut vehicles = vec![first.clone()];
+        for (i, s) in starts.iter().enumerate().skip(1) {
+            let mut v = first.clone();
+            v.me = i;
+            v.hold(*s);
+            vehicles.push(v);
+        }
+        Ok(Decentralized {
+            vehicles,
+            starts,
+            target: sc.mission.target,
+            offsets: sc.mission.follower_offsets.clone(),
+        })
+    }
+
+    /// The per-vehicle planners.
+    pub fn vehicles(&self) -> &[VehiclePlanner] {
+        &self.vehicles
+    }
+}
+
+/// The target of vehicle `i`: the mission target for the leader, the leader's measured
+/// position minus the formation offset for a follower (held over the horizon).
+pub(crate) fn vehicle_target(i: usize, target: Vec3, offsets: &[Vec3], leader: Vec3) -> Vec3 {
+    if i == 0 {
+        target
+    } else {
+        let o = offsets[i - 1];
+        [leader[0] - o[0], leader[1] - o[1], leader[2] - o[2]]
+    }
+}
+
+impl Planner for Decentralized {
+    fn kind(&self) -> PlannerKind {
+        PlannerKind::Decentralized
+    }
+
+    fn plan(&mut self, input: &PlanInput, mut sink: Option<MiqpSink>) -> Plan {
+        let mut out = Plan::default();
+        let leader = input.positions[0];
+        for (i, v) in self.vehicles.iter_mut().enumerate() {
+            if !input.active[i] {
+                v.hold(self.starts[i]);
+                out.setpoints.push(self.starts[i]);
+                continue;
+            }
+            let t = vehicle_target(i, self.target, &self.offsets, leader);
+            let (s, rep) = v.step(input, t, sink.as_mut().map(|f| &mut **f as MiqpSink));
+            out.setpoints.push(s);
+            out.solves.push(rep);
+        }
+        out
+    }
+}

@@ -1,0 +1,271 @@
+//! The hybrid planners' models: `.hys` text compiled at run time with the scenario's numbers as
+//! parameter values (the `--param` semantics of `hysc compile`), and the map from the compiled
+//! MLD's variable names to the indices a planner writes.
+//!
+//! Nothing numeric about the models lives here: the abstraction, the obstacle shapes and
+//! scales, the safety areas, the flight band and the between-samples switch are parameters of
+//! the `.hys` files, and this module only computes their values from the scenario (the number
+//! of obstacles and neighbours, the centroid of the reference shape, and the exact range of the
+//! obstacle right-hand sides `C` over the mission area, which the big-M constants need).
+
+use super::PlannerError;
+use crate::mission::scenario::{Scenario, Vec3};
+use compiler::mld::Mld;
+use compiler::params::ParamValue;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// The per-vehicle model shipped with hysc (models/uav_vehicle.hys), used when the scenario
+/// names none.
+pub const BUILTIN_VEHICLE_MODEL: &str = include_str!("../../../models/uav_vehicle.hys");
+/// The centralized formation model shipped with hysc (models/uav_formation.hys).
+pub const BUILTIN_FORMATION_MODEL: &str = include_str!("../../../models/uav_formation.hys");
+
+/// A model's text and the name its diagnostics are reported under.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelSource {
+    /// File name for messages.
+    pub file: String,
+    /// The `.hys` text.
+    pub text: String,
+}
+
+impl ModelSource {
+    /// The model a scenario names (`hybrid.vehicle_model` or `hybrid.formation_model`), read
+    /// relative to `base` (the scenario file's folder), or the built-in copy when it names none.
+    pub fn resolve(
+        named: Option<&str>,
+        base: Option<&Path>,
+        builtin_name: &str,
+        builtin: &str,
+    ) -> Result<ModelSource, PlannerError> {
+        match named {
+            None => Ok(ModelSource {
+                file: format!("(built-in) models/{builtin_name}"),
+                text: builtin.to_string(),
+            }),
+            Some(name) => {
+                let path = match base {
+                    Some(b) if Path::new(name).is_relative() => b.join(name),
+                    _ => Path::new(name).to_path_buf(),
+                };
+                let text = std::fs::read_to_string(&path).map_err(|e| {
+                    PlannerError::Read(format!("cannot read model {}: {e}", path.display()))
+                })?;
+                Ok(ModelSource {
+                    file: path.display().to_string(),
+                    text,
+                })
+            }
+        }
+    }
+}
+
+/// Compile a model with the given parameter values (the model's own values are overridden
+/// quietly: the scenario supplies them on purpose). Errors carry every diagnostic.
+pub fn compile_model(
+    src: &ModelSource,
+    params: BTreeMap<String, ParamValue>,
+) -> Result<Mld, PlannerError> {
+    let out = dsl::parse(&src.text, &src.file);
+    let fail = |diagnostics| PlannerError::Model {
+        file: src.file.clone(),
+        source: src.text.clone(),
+        diagnostics,
+    };
+    let Some(ast) = out.ast else {
+        return Err(fail(out.diagnostics));
+    };
+    if out.diagnostics.iter().any(|d| d.is_error()) {
+        return Err(fail(out.diagnostics));
+    }
+    let opts = compiler::Options {
+        params,
+        quiet_overrides: true,
+        source: Some(src.text.clone()),
+        ..Default::default()
+    };
+    compiler::compile(&ast, &opts).map(|c| c.mld).map_err(fail)
+}
+
+/// The rectangular mission area `[lo, hi]` the models declare for positions.
+pub fn mission_area(sc: &Scenario) -> (Vec3, Vec3) {
+    (sc.mission.area_min, sc.mission.area_max)
+}
+
+/// Range of `a . q` over the box `lo <= q <= hi`.
+fn row_range(a: &Vec3, lo: &Vec3, hi: &Vec3) -> (f64, f64) {
+    let (mut mn, mut mx) = (0.0, 0.0);
+    for c in 0..3 {
+        let (u, v) = (a[c] * lo[c], a[c] * hi[c]);
+        mn += u.min(v);
+        mx += u.max(v);
+    }
+    (mn, mx)
+}
+
+/// The range `[Cmin, Cmax]` of every right-hand side `C_ij = b_j + k_i a_j q_i` for bodies
+/// whose reference points `q_i` lie in their boxes: the real obstacles' reference points in the
+/// mission area, a neighbour's `q = pos - g0 / kv` for a position in the mission area. Widened
+/// by 1 % and 0.1 so that a body on the area's edge is strictly inside.
+fn c_range(sc: &Scenario, with_vehicles: bool) -> (f64, f64) {
+    let (lo, hi) = mission_area(sc);
+    let t = &sc.tetrahedron;
+    let g0 = sc.reference_centroid();
+    let mut bodies: Vec<(f64, Vec3, Vec3)> = sc
+        .obstacles
+        .iter()
+        .map(|o| (o.scale, lo, hi))
+        .collect();
+    if with_vehicles {
+        let kv = sc.hybrid.vehicle_scale;
+        let sh = |p: &Vec3| [0, 1, 2].map(|a| p[a] - g0[a] / kv);
+        bodies.push((kv, sh(&lo), sh(&hi)));
+    }
+    let (mut cmin, mut cmax) = (f64::INFINITY, f64::NEG_INFINITY);
+    for (k, blo, bhi) in &bodies {
+        for (a, b) in t.a.iter().zip(&t.b) {
+            let (mn, mx) = row_range(a, blo, bhi);
+            cmin = cmin.min(b + k * mn);
+            cmax = cmax.max(b + k * mx);
+        }
+    }
+    if !cmin.is_finite() {
+        // no bodies at all: any range will do
+        return (-1.0, 1.0);
+    }
+    let pad = 0.01 * (cmax - cmin) + 0.1;
+    (cmin - pad, cmax + pad)
+}
+
+fn col(v: &[f64]) -> ParamValue {
+    ParamValue::column(v.to_vec())
+}
+
+fn shape_params(sc: &Scenario, out: &mut BTreeMap<String, ParamValue>) -> Result<(), PlannerError> {
+    let (alpha, beta) = sc
+        .abstraction()
+        .map_err(|e| PlannerError::Mismatch(e.to_string()))?;
+    let h = &sc.hybrid;
+    let t = &sc.tetrahedron;
+    if t.a.len() != 4 {
+        return Err(PlannerError::Mismatch(format!(
+            "tetrahedron: the hybrid models are written for 4-face shapes, this one has {} faces",
+            t.a.len()
+        )));
+    }
+    let (lo, hi) = mission_area(sc);
+    let a_rows: Vec<Vec<f64>> = t.a.iter().map(|r| r.to_vec()).collect();
+    out.insert("alpha".into(), col(&alpha));
+    out.insert("beta".into(), col(&beta));
+    out.insert("Thyb".into(), h.thyb.into());
+    out.insert("Delta".into(), h.delta_max.into());
+    out.insert(
+        "A_obs".into(),
+        ParamValue::matrix(a_rows).map_err(PlannerError::Mismatch)?,
+    );
+    out.insert("B_obs".into(), col(&t.b));
+    out.insert("NF".into(), (t.a.len() as f64).into());
+    out.insert("sf".into(), h.safety_factor.into());
+    out.insert("g0".into(), col(&sc.reference_centroid()));
+    out.insert("pmin".into(), lo[0].min(lo[1]).into());
+    out.insert("pmax".into(), hi[0].max(hi[1]).into());
+    out.insert("zmin".into(), lo[2].into());
+    out.insert("zmax".into(), hi[2].into());
+    out.insert("zlow".into(), h.z_min.into());
+    out.insert("zhigh".into(), h.z_max.into());
+    out.insert(
+        "between".into(),
+        f64::from(u8::from(h.between_samples)).into(),
+    );
+    Ok(())
+}
+
+/// Parameter values of the per-vehicle model for a vehicle with `neighbours` other vehicles:
+/// `M` obstacles (the real ones first, then one per neighbour), `S` safety areas (one per real
+/// obstacle), scales `k`, and the rest of [`shape_params`].
+pub fn vehicle_params(
+    sc: &Scenario,
+    neighbours: usize,
+) -> Result<BTreeMap<String, ParamValue>, PlannerError> {
+    let mut out = BTreeMap::new();
+    shape_params(sc, &mut out)?;
+    let kv = sc.hybrid.vehicle_scale;
+    let mut k: Vec<f64> = sc.obstacles.iter().map(|o| o.scale).collect();
+    k.extend(std::iter::repeat_n(kv, neighbours));
+    if k.is_empty() {
+        return Err(PlannerError::Mismatch(
+            "the per-vehicle model needs at least one obstacle or neighbour".into(),
+        ));
+    }
+    let kmax = k.iter().copied().fold(0.0, f64::max);
+    let (cmin, cmax) = c_range(sc, neighbours > 0);
+    out.insert("M".into(), (k.len() as f64).into());
+    out.insert("S".into(), (sc.obstacles.len() as f64).into());
+    out.insert("k".into(), col(&k));
+    out.insert("kmax".into(), kmax.into());
+    out.insert("Cmin".into(), cmin.into());
+    out.insert("Cmax".into(), cmax.into());
+    Ok(out)
+}
+
+/// Parameter values of the centralized model for `vehicles` vehicles and the real obstacles.
+pub fn formation_params(
+    sc: &Scenario,
+    vehicles: usize,
+) -> Result<BTreeMap<String, ParamValue>, PlannerError> {
+    let mut out = BTreeMap::new();
+    shape_params(sc, &mut out)?;
+    if sc.obstacles.is_empty() {
+        return Err(PlannerError::Mismatch(
+            "the centralized model needs at least one real obstacle ([[obstacles]])".into(),
+        ));
+    }
+    let k: Vec<f64> = sc.obstacles.iter().map(|o| o.scale).collect();
+    let kv = sc.hybrid.vehicle_scale;
+    let kmax = k.iter().copied().fold(kv, f64::max);
+    let (cmin, cmax) = c_range(sc, false);
+    out.insert("NV".into(), (vehicles as f64).into());
+    out.insert("M".into(), (k.len() as f64).into());
+    out.insert("k".into(), col(&k));
+    out.insert("kv".into(), kv.into());
+    out.insert("kmax".into(), kmax.into());
+    out.insert("Cmin".into(), cmin.into());
+    out.insert("Cmax".into(), cmax.into());
+    Ok(out)
+}
+
+/// Index of a named entry in a list of names, or a mismatch error naming the model.
+pub(crate) fn find(names: &[String], name: &str, what: &str) -> Result<usize, PlannerError> {
+    names.iter().position(|n| n == name).ok_or_else(|| {
+        PlannerError::Mismatch(format!(
+            "the compiled model has no {what} `{name}` (the planner needs it)"
+        ))
+    })
+}
+
+/// `C_i = b + k a q`: the right-hand sides of the body `q + T0 / k`.
+pub(crate) fn rhs(sc: &Scenario, k: f64, q: &Vec3) -> Vec<f64> {
+    let t = &sc.tetrahedron;
+    t.a.iter()
+        .zip(&t.b)
+        .map(|(a, b)| b + k * (a[0] * q[0] + a[1] * q[1] + a[2] * q[2]))
+        .collect()
+}
+
+/// Face indicators `[k a_j p <= C_j]` of a position against one body's right-hand sides; all
+/// zero when `p` is inside the body (the measured position cannot be changed, and the
+/// between-samples rows must not make the step infeasible: only the next position is then
+/// required outside).
+pub(crate) fn faces_of(sc: &Scenario, k: f64, c: &[f64], p: &Vec3) -> Vec<f64> {
+    let t = &sc.tetrahedron;
+    let on: Vec<bool> =
+        t.a.iter()
+            .zip(c)
+            .map(|(a, cj)| k * (a[0] * p[0] + a[1] * p[1] + a[2] * p[2]) <= *cj)
+            .collect();
+    if on.iter().all(|b| *b) {
+        return vec![0.0; on.len()];
+    }
+    on.into_iter().map(|b| f64::from(u8::from(b))).collect()
+}
