@@ -2,7 +2,7 @@
 //! model (models/uav_formation.hys: the number of vehicles a parameter, FOR loops over them),
 //! with vehicle-vehicle avoidance and the formation offsets inside the one MIQP.
 
-use super::decentralized::hybrid_config;
+use super::decentralized::{hybrid_config, vehicle_target};
 use super::model::{self, compile_model, ModelSource};
 use super::{usable, MiqpSink, Plan, PlanInput, Planner, PlannerError, PlannerKind, SolveReport};
 use crate::mission::scenario::{Scenario, Vec3};
@@ -79,15 +79,7 @@ impl Centralized {
         let lay = Layout::of(&mld, nv, sc.obstacles.len(), sc.tetrahedron.a.len())?;
         let cfg = hybrid_config(sc, &mld);
         let mpc = HybridMpc::new(&mld, cfg).map_err(|e| PlannerError::Hybrid(e.to_string()))?;
-        // references: the target for the leader's position, the offsets for the formation
-        // vectors p_1 - p_v
-        let mut r = vec![0.0; mld.ny];
-        for a in 0..3 {
-            r[lay.y[0][a]] = sc.mission.target[a];
-            for v in 1..nv {
-                r[lay.y[v][a]] = sc.mission.follower_offsets[v - 1][a];
-            }
-        }
+        let r = vec![0.0; mld.ny];
         Ok(Centralized {
             sc: sc.clone(),
             x0: vec![0.0; mld.nx],
@@ -176,11 +168,21 @@ impl Planner for Centralized {
 
     fn plan(&mut self, input: &PlanInput, sink: Option<MiqpSink>) -> Plan {
         self.measure(input);
+        // references as in the decentralized scheme: the target for the leader, the leader's
+        // measured position minus the offset for a follower
+        let nv = self.starts.len();
+        if let Some(Reference::Constant(r)) = &mut self.refs.y {
+            for v in 0..nv {
+                let t = vehicle_target(v, self.sc.mission.target, &self.sc.mission.follower_offsets, input.positions[0]);
+                for a in 0..3 {
+                    r[self.lay.y[v][a]] = t[a];
+                }
+            }
+        }
         let res = self.mpc.solve(&self.x0, &self.u_prev, &self.refs);
         if let Some(sink) = sink {
             sink(&format!("step{:04}_formation", input.step), self.mpc.miqp());
         }
-        let nv = self.starts.len();
         let mut rep = SolveReport {
             vehicle: None,
             status: String::new(),
