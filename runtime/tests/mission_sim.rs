@@ -140,7 +140,12 @@ fn mission_sim_every_posed_miqp_is_dumped_and_reads_back() {
     let (_, p) = &c.0[3];
     let back = read_lp(&write_lp(p)).unwrap().miqp;
     assert_eq!(back.vars.len(), p.vars.len());
-    assert_eq!(back.rows.len(), p.rows.len());
+    let set = runtime::miqp::MiqpSettings::default();
+    let a = runtime::miqp::solve(p, &set).unwrap();
+    let b = runtime::miqp::solve(&back, &set).unwrap();
+    assert_eq!(a.status, runtime::miqp::MiqpStatus::Optimal);
+    assert_eq!(b.status, a.status);
+    assert!((a.objective - b.objective).abs() <= 1e-6 * (1.0 + a.objective.abs()));
 }
 
 #[test]
