@@ -1,0 +1,170 @@
+//! `hysc simulate` and `hysc compare` end to end on a shortened reference mission: the files
+//! and keys of ../shared/spec/cli.md, the summary's outcome, exit codes on bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn hysc() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_hysc"))
+}
+
+fn tmpdir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("hysc-mission-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn scenario() -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/models/formation.toml"))
+}
+
+fn json(p: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+}
+
+const SUMMARY_KEYS: [&str; 17] = [
+    "planner",
+    "duration_s",
+    "J_tt",
+    "J_fpt",
+    "J_u",
+    "collisions",
+    "min_obstacle_distance_m",
+    "min_vehicle_distance_m",
+    "leader_final_error_m",
+    "time_to_target_s",
+    "hybrid_solve_ms",
+    "lmpc_solve_us",
+    "hybrid_fallbacks",
+    "wall_time_s",
+    "between_samples",
+    "max_penetration_m",
+    "faults",
+];
+
+#[test]
+fn mission_cli_simulate_writes_the_contract() {
+    let dir = tmpdir("sim");
+    let out = dir.join("run");
+    let dump = dir.join("lp");
+    let o = hysc()
+        .args(["simulate"])
+        .arg(scenario())
+        .args(["--duration", "30", "--out"])
+        .arg(&out)
+        .arg("--dump-miqp")
+        .arg(&dump)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&o.stderr));
+    let s = json(&out.join("summary.json"));
+    for k in SUMMARY_KEYS {
+        assert!(s.get(k).is_some(), "summary.json lacks {k}: {s}");
+    }
+    for k in ["median", "p95", "max"] {
+        assert!(s["hybrid_solve_ms"][k].as_f64().unwrap() > 0.0);
+        assert!(s["lmpc_solve_us"][k].as_f64().unwrap() > 0.0);
+    }
+    assert_eq!(s["planner"], "decentralized");
+    assert_eq!(s["duration_s"].as_f64().unwrap().round(), 30.0);
+    assert_eq!(s["collisions"], 0);
+    assert_eq!(s["max_penetration_m"].as_f64().unwrap(), 0.0);
+    assert_eq!(s["between_samples"], true);
+    assert!(s["min_obstacle_distance_m"].as_f64().unwrap() > 0.0);
+    assert!(s["faults"].as_object().unwrap().is_empty(), "{}", s["faults"]);
+    // the leader is on its way: closer to the target than at the start (about 50.8 m)
+    assert!(s["leader_final_error_m"].as_f64().unwrap() < 30.0, "{s}");
+    // trajectories: a header and one row per sample 0..=420
+    let csv = std::fs::read_to_string(out.join("trajectories.csv")).unwrap();
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(head[0], "t");
+    for c in ["v1_x", "v3_z", "v2_x_ref", "v3_V4", "v1_hyb_status", "v2_hyb_nodes", "v3_hyb_ms"] {
+        assert!(head.contains(&c), "column {c} missing");
+    }
+    assert_eq!(head.len(), 1 + 3 * (12 + 3 + 4 + 3));
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), 421);
+    assert!(rows[0].contains(",optimal,"), "{}", rows[0]);
+    for f in ["trajectories_3d.svg", "top_view.svg", "positions.svg", "voltages.svg"] {
+        let svg = std::fs::read_to_string(out.join(f)).unwrap();
+        assert!(svg.contains("<svg"), "{f}");
+    }
+    // one LP file per posed MIQP: 20 hybrid steps, followers from 3 s and 6 s
+    let n = std::fs::read_dir(&dump).unwrap().count();
+    assert_eq!(n, 20 + 18 + 16);
+    // no temporary files left behind
+    for d in [&out, &dump] {
+        for e in std::fs::read_dir(d).unwrap() {
+            let name = e.unwrap().file_name().to_string_lossy().into_owned();
+            assert!(!name.starts_with('.'), "{name}");
+        }
+    }
+}
+
+#[test]
+fn mission_cli_compare_lists_three_planners_and_the_table() {
+    let dir = tmpdir("cmp");
+    let o = hysc()
+        .arg("compare")
+        .arg(scenario())
+        .args(["--duration", "6", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&o.stderr));
+    let list = json(&dir.join("compare.json"));
+    let planners: Vec<&str> = list
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["planner"].as_str().unwrap())
+        .collect();
+    assert_eq!(planners, ["decentralized", "centralized", "potential"]);
+    let between = json(&dir.join("between_samples.json"));
+    let flags: Vec<bool> = between
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["between_samples"].as_bool().unwrap())
+        .collect();
+    assert_eq!(flags, [false, true]);
+    assert!(stdout.contains("Table 3"), "{stdout}");
+    assert!(stdout.contains("+210.00"), "the paper's figures are printed: {stdout}");
+    assert!(stdout.contains("deepest penetration"), "{stdout}");
+}
+
+#[test]
+fn mission_cli_bad_scenarios_and_arguments() {
+    let dir = tmpdir("bad");
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, "[mission]\ntarget = []\n").unwrap();
+    let o = hysc().arg("simulate").arg(&bad).arg("--out").arg(dir.join("o")).output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("mission.target"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(!dir.join("o").join("summary.json").exists());
+    std::fs::write(&bad, "[mission]\nleader_start = [7.0, 5.0, 0.5]\n").unwrap();
+    let o = hysc().arg("simulate").arg(&bad).output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("leader_start") && err.contains("obstacles[0]"), "{err}");
+    let o = hysc()
+        .arg("simulate")
+        .arg(scenario())
+        .args(["--planner", "magic"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let o = hysc()
+        .arg("simulate")
+        .arg(scenario())
+        .args(["--duration", "-3"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+}
