@@ -3,4 +3,7 @@
 pub mod mission;
 pub mod step;
 
+pub use mission::{
+    positions_svg, top_view_svg, trajectories_3d_svg, voltages_svg, MissionPlot, VehicleSeries,
+};
 pub use step::{step_response_svg, StepPlotLimits};
