@@ -295,3 +295,89 @@ fn compound_cast_passes_check() {
     assert!(stdout.contains("check: PASS"), "{stdout}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `nd`, `nxr`, `nxb` and `nx` of a JSON export.
+fn dims(json: &str) -> [u64; 4] {
+    let v: serde_json::Value = serde_json::from_str(json).unwrap();
+    ["nd", "nxr", "nxb", "nx"].map(|k| v[k].as_u64().unwrap())
+}
+
+#[test]
+fn vector_parameters_from_args_and_toml() {
+    let uav = model("uav_vehicle.hys");
+    let k6 = "[0.5; 0.4545; 0.3125; 0.4074; 0.5; 0.5]";
+    let k7 = "[0.5; 0.4545; 0.3125; 0.4074; 0.5; 0.5; 0.5]";
+    let (code, out6, stderr) = run(hysc()
+        .arg("compile")
+        .arg(&uav)
+        .args(["--param", "M=6", "--param", &format!("k={k6}")])
+        .args(["--format", "json"]));
+    assert_eq!(code, 0, "{stderr}");
+    let (code, out7, stderr) = run(hysc()
+        .arg("compile")
+        .arg(&uav)
+        .args(["--param", "M=7", "--param", &format!("k={k7}")])
+        .args(["--format", "json"]));
+    assert_eq!(code, 0, "{stderr}");
+    assert!(
+        stderr.contains("--param k=[0.5; 0.4545; 0.3125; 0.4074; 0.5; 0.5; 0.5] overrides"),
+        "{stderr}"
+    );
+    // One more obstacle: NF = 4 more of d(M, NF), of the states C(M, NF) and dprev(M, NF).
+    let [nd6, nxr6, nxb6, nx6] = dims(&out6);
+    assert_eq!(dims(&out7), [nd6 + 4, nxr6 + 4, nxb6 + 4, nx6 + 8]);
+    // The same from a scenario file: a TOML array is a column.
+    let dir = tmpdir("vec");
+    let toml = dir.join("scenario.toml");
+    std::fs::write(
+        &toml,
+        "name = \"seven\"\nobstacles = [1, 2]\n[params]\nM = 7\nk = [0.5, 0.4545, 0.3125, 0.4074, 0.5, 0.5, 0.5]\n",
+    )
+    .unwrap();
+    let (code, out, stderr) = run(hysc().arg("compile").arg(&uav).arg("--params").arg(&toml));
+    assert_eq!(code, 0, "{stderr}");
+    assert_eq!(out, out7);
+    // A matrix literal; a ragged one is a bad argument.
+    let (code, _, stderr) = run(hysc()
+        .arg("compile")
+        .arg(&uav)
+        .args(["--param", "A_obs=[0,0,-1; 0,-3,1; -3,0,1; 1 1 0.5]"]));
+    assert_eq!(code, 0, "{stderr}");
+    assert!(
+        stderr.contains("--param A_obs=[0, 0, -1; 0, -3, 1; -3, 0, 1; 1, 1, 0.5] overrides"),
+        "{stderr}"
+    );
+    let (code, _, stderr) = run(hysc()
+        .arg("compile")
+        .arg(&uav)
+        .args(["--param", "A_obs=[0,0,-1; 0,-3,1; -3,0]"]));
+    assert_eq!(code, 2, "{stderr}");
+    assert!(
+        stderr.contains("the value of `A_obs`: row 3 has 2 entries but row 1 has 3"),
+        "{stderr}"
+    );
+    let (code, _, stderr) = run(hysc()
+        .arg("compile")
+        .arg(&uav)
+        .args(["--param", "k=[0.5; x]"]));
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("`x` is not a number"), "{stderr}");
+    // A BOOL parameter is a scalar.
+    let (code, _, stderr) = run(hysc()
+        .arg("compile")
+        .arg(&uav)
+        .args(["--param", "between=[1 0]"]));
+    assert_eq!(code, 1, "{stderr}");
+    assert!(
+        stderr.contains("BOOL parameter `between` is given a value of 1x2"),
+        "{stderr}"
+    );
+    // The check runs on the larger model too.
+    let (code, stdout, stderr) = run(hysc()
+        .arg("check")
+        .arg(&uav)
+        .arg("--params")
+        .arg(&toml)
+        .args(["--samples", "20"]));
+    assert_eq!(code, 0, "{stdout}{stderr}");
+}

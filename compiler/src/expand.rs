@@ -9,6 +9,7 @@
 use crate::ir::{
     self, Affine, BoolExpr, BoundsOverride, ItemKind, Rel, Source, VarId, VarKind, VarType,
 };
+use crate::params::ParamValue;
 use crate::resolve::{self, SymbolKind, Symbols};
 use dsl::ast::{
     Ast, BinaryOp, DeclVar, Expr, ExprKind, Item, LValue, LegacyBounds, ScalarType, SectionBody,
@@ -20,8 +21,11 @@ use std::collections::{BTreeMap, HashSet};
 /// What expansion needs besides the AST.
 #[derive(Debug, Clone)]
 pub struct ExpandOptions<'a> {
-    /// Values of symbolic parameters.
-    pub params: &'a BTreeMap<String, f64>,
+    /// Values of parameters given at compile time (they replace the model's values, shape
+    /// included).
+    pub params: &'a BTreeMap<String, ParamValue>,
+    /// No warning when a given value overrides a value written in the model.
+    pub quiet_overrides: bool,
     /// The source text, for the line numbers of the source map (lines are 0 without it).
     pub source: Option<&'a str>,
 }
@@ -198,6 +202,23 @@ fn iff(a: BoolExpr, b: BoolExpr) -> BoolExpr {
 
 // ---------------------------------------------------------------------------------------------
 // Readable text
+
+/// A value given at compile time, for messages: the number of a scalar, `[1, 2; 3, 4]` for a
+/// small matrix, its shape for a larger one.
+fn fmt_given(x: &ParamValue) -> String {
+    if let Some(v) = x.as_scalar() {
+        return fmt_num(v);
+    }
+    if x.data.len() > 16 || x.data.len() != x.rows * x.cols {
+        return format!("[...] ({}x{})", x.rows, x.cols);
+    }
+    let rows: Vec<String> = x
+        .data
+        .chunks(x.cols.max(1))
+        .map(|r| r.iter().map(|&v| fmt_num(v)).collect::<Vec<_>>().join(", "))
+        .collect();
+    format!("[{}]", rows.join("; "))
+}
 
 /// A number as short as it reads exactly.
 pub fn fmt_num(x: f64) -> String {
@@ -627,8 +648,13 @@ impl<'a> Expander<'a> {
         }
         if let Some(i) = self.syms.get("MLD_epsilon") {
             if let PState::Done(v) = &self.pstate[i] {
-                if let Some(S::R(a)) = v.d.first() {
-                    self.mld_epsilon = a.constant;
+                match v.d.first() {
+                    Some(S::R(a)) if v.is_scalar() => self.mld_epsilon = a.constant,
+                    Some(S::R(_)) => {
+                        let span = self.syms.list[i].span;
+                        self.err(Diagnostic::error("MLD_epsilon must be a scalar", span));
+                    }
+                    _ => {}
                 }
             }
             if self.mld_epsilon.is_nan() || self.mld_epsilon <= 0.0 {
@@ -785,34 +811,32 @@ impl<'a> Expander<'a> {
                 .with_label("bounds belong to variables"),
             );
         }
+        let given = self.opts.params.get(&symbol.name);
         let val = match &decl.value {
-            None => match self.opts.params.get(&symbol.name) {
-                Some(&x) => Val::scalar(match symbol.ty {
-                    ScalarType::Real => S::R(Affine::constant(x)),
-                    ScalarType::Bool => S::B(BoolExpr::Const(x != 0.0)),
-                }),
+            None => match given {
+                Some(x) => self.given_value(sym, x)?,
                 None => {
                     self.missing.push((symbol.name.clone(), symbol.span));
                     return Err(());
                 }
             },
             Some(e) => {
-                if let Some(&x) = self.opts.params.get(&symbol.name) {
-                    self.err(
-                        Diagnostic::warning(
-                            format!(
-                                "--param {}={} overrides the value given in the model",
-                                symbol.name,
-                                fmt_num(x)
-                            ),
-                            e.span,
-                        )
-                        .with_label("this value is not used"),
-                    );
-                    Val::scalar(match symbol.ty {
-                        ScalarType::Real => S::R(Affine::constant(x)),
-                        ScalarType::Bool => S::B(BoolExpr::Const(x != 0.0)),
-                    })
+                if let Some(x) = given {
+                    let v = self.given_value(sym, x)?;
+                    if !self.opts.quiet_overrides {
+                        self.err(
+                            Diagnostic::warning(
+                                format!(
+                                    "--param {}={} overrides the value given in the model",
+                                    symbol.name,
+                                    fmt_given(x)
+                                ),
+                                e.span,
+                            )
+                            .with_label("this value is not used"),
+                        );
+                    }
+                    v
                 } else {
                     let v = self.eval(e)?;
                     match symbol.ty {
@@ -851,22 +875,82 @@ impl<'a> Expander<'a> {
             if (r, c) != (val.r, val.c)
                 && !(val.len() == r * c && (val.r == 1 || val.c == 1) && (r == 1 || c == 1))
             {
-                self.err(
-                    Diagnostic::error(
-                        format!(
-                            "parameter `{}` is declared {} but its value is {}",
-                            symbol.name,
-                            shape_text(r, c),
-                            val.shape()
-                        ),
-                        decl.span,
-                    )
-                    .with_label("dimension mismatch"),
-                );
+                let mut d = Diagnostic::error(
+                    format!(
+                        "parameter `{}` is declared {} but its value is {}",
+                        symbol.name,
+                        shape_text(r, c),
+                        val.shape()
+                    ),
+                    decl.span,
+                )
+                .with_label("dimension mismatch");
+                if given.is_some() {
+                    d = d.with_note(
+                        "its value is the one given at compile time (--param, --params)",
+                    );
+                }
+                self.err(d);
                 return Err(());
             }
         }
         Ok(val)
+    }
+
+    /// The value of parameter `sym` given at compile time, with its shape.
+    fn given_value(&mut self, sym: usize, x: &ParamValue) -> R<Val> {
+        let symbol = &self.syms.list[sym];
+        let (name, span, ty) = (symbol.name.clone(), symbol.span, symbol.ty);
+        if x.data.is_empty() || x.data.len() != x.rows * x.cols {
+            self.err(
+                Diagnostic::error(
+                    format!(
+                        "the value given for parameter `{name}` has {} entries for {}x{}",
+                        x.data.len(),
+                        x.rows,
+                        x.cols
+                    ),
+                    span,
+                )
+                .with_label("given at compile time")
+                .with_note("a value is a scalar, a vector or a matrix with at least one entry"),
+            );
+            return Err(());
+        }
+        if x.data.iter().any(|v| !v.is_finite()) {
+            self.err(
+                Diagnostic::error(
+                    format!("the value given for parameter `{name}` is not finite"),
+                    span,
+                )
+                .with_label("given at compile time"),
+            );
+            return Err(());
+        }
+        match ty {
+            ScalarType::Real => Ok(Val {
+                r: x.rows,
+                c: x.cols,
+                d: x.data.iter().map(|&v| S::R(Affine::constant(v))).collect(),
+            }),
+            ScalarType::Bool => match x.as_scalar() {
+                Some(v) => Ok(Val::scalar(S::B(BoolExpr::Const(v != 0.0)))),
+                None => {
+                    self.err(
+                        Diagnostic::error(
+                            format!(
+                                "BOOL parameter `{name}` is given a value of {}",
+                                shape_text(x.rows, x.cols)
+                            ),
+                            span,
+                        )
+                        .with_label("a BOOL parameter is a scalar")
+                        .with_note("give TRUE, FALSE (or 1, 0)"),
+                    );
+                    Err(())
+                }
+            },
+        }
     }
 
     // ----- variables ----------------------------------------------------------------------

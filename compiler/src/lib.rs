@@ -23,8 +23,14 @@ use std::collections::BTreeMap;
 /// Settings of [`compile`].
 #[derive(Debug, Clone, Default)]
 pub struct Options {
-    /// Values of symbolic parameters (`--param NAME=VALUE`, `--params FILE.toml`).
-    pub params: BTreeMap<String, f64>,
+    /// Values of parameters (`--param NAME=VALUE`, `--params FILE.toml`): scalars, vectors or
+    /// matrices. A value replaces the model's one, shape included, and gives a symbolic
+    /// parameter (declared without a value) its value.
+    pub params: BTreeMap<String, params::ParamValue>,
+    /// No warning when a value of [`Options::params`] overrides a value written in the model
+    /// (a scenario file supplies them on purpose). Names that are not parameters of the model
+    /// are still warned about. Default `false`: every override is a warning.
+    pub quiet_overrides: bool,
     /// Tighten big-M constants by LP over the model's own constraints (`--tighten`).
     pub tighten: bool,
     /// The source text the AST was parsed from, for line numbers in the source map (line 0
@@ -54,6 +60,7 @@ pub fn compile(ast: &dsl::ast::Ast, opts: &Options) -> Result<Compiled, Vec<Diag
         ast,
         &expand::ExpandOptions {
             params: &opts.params,
+            quiet_overrides: opts.quiet_overrides,
             source: opts.source.as_deref(),
         },
     );

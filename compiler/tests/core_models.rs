@@ -8,7 +8,7 @@ fn models_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models")
 }
 
-fn params_for(stem: &str) -> BTreeMap<String, f64> {
+fn params_for(stem: &str) -> BTreeMap<String, compiler::params::ParamValue> {
     let p = models_dir().join("params").join(format!("{stem}.toml"));
     match std::fs::read_to_string(p) {
         Ok(t) => compiler::params::parse_toml(&t).expect("valid params file"),

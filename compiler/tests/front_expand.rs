@@ -19,6 +19,7 @@ fn model_of(body: &str) -> (Model, Vec<String>) {
         &ast,
         &ExpandOptions {
             params: &params,
+            quiet_overrides: false,
             source: Some(&src),
         },
     );

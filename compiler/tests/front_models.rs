@@ -9,7 +9,7 @@ fn models_dir() -> PathBuf {
 }
 
 /// Parameter values for a model from models/params/NAME.toml, if present.
-fn params_for(stem: &str) -> BTreeMap<String, f64> {
+fn params_for(stem: &str) -> BTreeMap<String, compiler::params::ParamValue> {
     let p = models_dir().join("params").join(format!("{stem}.toml"));
     match std::fs::read_to_string(p) {
         Ok(t) => compiler::params::parse_toml(&t).expect("valid params file"),
@@ -40,6 +40,7 @@ fn every_model_expands_without_errors() {
             &ast,
             &ExpandOptions {
                 params: &params,
+                quiet_overrides: false,
                 source: Some(&src),
             },
         );

@@ -52,7 +52,7 @@ fn random_edits_never_panic() {
                         ("rL", 0.1),
                     ]
                     .into_iter()
-                    .map(|(k, v)| (k.to_string(), v))
+                    .map(|(k, v)| (k.to_string(), v.into()))
                     .collect(),
                     source: Some(s.clone()),
                     ..Default::default()

@@ -3,28 +3,31 @@
 
 use super::parse::{load, stderr_color};
 use super::{read_file, write_atomic, Failure};
+use compiler::params::ParamValue;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// Values of symbolic parameters on the command line (shared by `compile` and `check`).
 #[derive(clap::Args, Debug, Clone, Default)]
 pub struct ParamArgs {
-    /// A symbolic parameter's value, `NAME=VALUE` (repeatable).
+    /// A parameter's value, `NAME=VALUE` (repeatable): a number, TRUE/FALSE, or a matrix
+    /// literal `[0.5; 0.45]` (column), `[1 2 3]` (row), `[1, 2; 3, 4]`.
     #[arg(long = "param", value_name = "NAME=VALUE", value_parser = parse_param)]
-    pub param: Vec<(String, f64)>,
-    /// A TOML file of parameter values (`NAME = number`, top level or in `[params]`);
-    /// `--param` wins over it.
+    pub param: Vec<(String, ParamValue)>,
+    /// A TOML file of parameter values (`NAME = number`, `NAME = [1, 2]` for a column,
+    /// `NAME = [[1, 2], [3, 4]]` for a matrix; top level or in `[params]`); `--param` wins over
+    /// it.
     #[arg(long = "params", value_name = "FILE")]
     pub params: Option<PathBuf>,
 }
 
-fn parse_param(s: &str) -> Result<(String, f64), String> {
+fn parse_param(s: &str) -> Result<(String, ParamValue), String> {
     compiler::params::parse_assignment(s)
 }
 
 impl ParamArgs {
     /// The merged parameter values.
-    pub fn values(&self) -> Result<BTreeMap<String, f64>, Failure> {
+    pub fn values(&self) -> Result<BTreeMap<String, ParamValue>, Failure> {
         let mut out = BTreeMap::new();
         if let Some(p) = &self.params {
             let bytes = read_file(p)?;
@@ -33,7 +36,7 @@ impl ParamArgs {
                 .map_err(|e| Failure::user(format!("{}: {e}", p.display())))?;
         }
         for (k, v) in &self.param {
-            out.insert(k.clone(), *v);
+            out.insert(k.clone(), v.clone());
         }
         Ok(out)
     }
@@ -79,6 +82,7 @@ pub fn compile_file(
     let name = file.display().to_string();
     let opts = compiler::Options {
         params: values,
+        quiet_overrides: false,
         tighten,
         source: Some(source.clone()),
     };
