@@ -99,6 +99,17 @@ pub struct HybridSettings {
     pub vehicle_scale: f64,
     /// Safety areas: `ks = k / (1 + safety_factor k)`.
     pub safety_factor: f64,
+    /// The per-vehicle hybrid model (`.hys`), a path relative to the scenario file's folder;
+    /// `None`: the built-in copy of `models/uav_vehicle.hys`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub vehicle_model: Option<String>,
+    /// The centralized hybrid model of the whole formation (`.hys`), relative to the scenario
+    /// file's folder; `None`: the built-in copy of `models/uav_formation.hys`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub formation_model: Option<String>,
+    /// Time limit of one hybrid solve (s, positive); `None`: `thyb` (a real-time step).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub time_limit: Option<f64>,
 }
 
 impl Default for HybridSettings {
@@ -118,6 +129,9 @@ impl Default for HybridSettings {
             between_samples: true,
             vehicle_scale: 0.5,
             safety_factor: 15.0 / 20.0,
+            vehicle_model: None,
+            formation_model: None,
+            time_limit: None,
         }
     }
 }
@@ -332,6 +346,12 @@ pub struct Mission {
     pub takeoff_delays: Vec<f64>,
     /// Simulated time (s).
     pub duration: f64,
+    /// Lower corner of the mission area (m): the bounds the hybrid models declare for positions
+    /// (`uav_vehicle.hys`: `pmin`, `pmin`, `zmin`; the obstacles' right-hand-side bounds are
+    /// derived for reference points in the same box). Starts, target and obstacles must lie in it.
+    pub area_min: Vec3,
+    /// Upper corner of the mission area (m; `pmax`, `pmax`, `zmax` of the models).
+    pub area_max: Vec3,
 }
 
 impl Default for Mission {
@@ -343,6 +363,8 @@ impl Default for Mission {
             follower_offsets: vec![[6.0, 1.0, 0.0], [1.0, 6.0, 0.0]],
             takeoff_delays: vec![2.5, 5.0],
             duration: 300.0,
+            area_min: [-10.0, -10.0, -1.0],
+            area_max: [45.0, 45.0, 10.0],
         }
     }
 }
@@ -388,6 +410,9 @@ pub struct MetricsSettings {
     pub last_sample: usize,
     /// Distance to the target that counts as reached (m).
     pub target_tolerance: f64,
+    /// Two vehicles whose centres are closer than this collide (m; our choice: two rotor spans,
+    /// 0.5 m). Starts closer than this are rejected by the validation.
+    pub vehicle_collision_distance: f64,
 }
 
 impl Default for MetricsSettings {
@@ -396,6 +421,7 @@ impl Default for MetricsSettings {
             first_sample: 350,
             last_sample: 4200,
             target_tolerance: 0.5,
+            vehicle_collision_distance: 0.5,
         }
     }
 }
@@ -489,13 +515,186 @@ impl ScenarioError {
     }
 }
 
+/// Tolerance of "inside an obstacle / a vehicle's shape" in the validation: a point on the
+/// boundary counts as inside (the runtime's face binaries `a p <= C` all hold there).
+const INSIDE_TOL: f64 = 1e-9;
+
+fn toml_key(k: &str) -> String {
+    if !k.is_empty()
+        && k.chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+    {
+        k.to_string()
+    } else {
+        format!("{k:?}")
+    }
+}
+
+fn join_key(prefix: &str, k: &str) -> String {
+    if prefix.is_empty() {
+        toml_key(k)
+    } else {
+        format!("{prefix}.{}", toml_key(k))
+    }
+}
+
+/// The dotted key path (array elements as `[i]`, e.g. `obstacles[2].position` or
+/// `mission.follower_starts[1]`) of the smallest key or value of the TOML `text` whose byte span
+/// holds `span`; for a span inside no key or value, the key on the span's line under the last
+/// table header before it. `None` when nothing matches (an empty document, say).
+pub fn key_path_at(text: &str, span: &Range<usize>) -> Option<String> {
+    use toml::de::{DeTable, DeValue};
+    // (span length, depth, path) of the best candidate
+    type Best = Option<(usize, usize, String)>;
+    fn consider(
+        best: &mut Best,
+        node: Range<usize>,
+        target: &Range<usize>,
+        path: &str,
+        depth: usize,
+    ) {
+        if node.start <= target.start && target.end <= node.end && !path.is_empty() {
+            let len = node.end - node.start;
+            let better = match best {
+                None => true,
+                Some((l, d, _)) => len < *l || (len == *l && depth > *d),
+            };
+            if better {
+                *best = Some((len, depth, path.to_string()));
+            }
+        }
+    }
+    fn walk(v: &DeValue<'_>, path: &str, depth: usize, target: &Range<usize>, best: &mut Best) {
+        match v {
+            DeValue::Table(t) => {
+                for (k, val) in t.iter() {
+                    let p = join_key(path, k.get_ref());
+                    consider(best, k.span(), target, &p, depth + 1);
+                    consider(best, val.span(), target, &p, depth + 1);
+                    walk(val.get_ref(), &p, depth + 1, target, best);
+                }
+            }
+            DeValue::Array(a) => {
+                for (i, val) in a.iter().enumerate() {
+                    let p = format!("{path}[{i}]");
+                    consider(best, val.span(), target, &p, depth + 1);
+                    walk(val.get_ref(), &p, depth + 1, target, best);
+                }
+            }
+            _ => {}
+        }
+    }
+    let (root, _errors) = DeTable::parse_recoverable(text);
+    let mut best: Best = None;
+    walk(&DeValue::Table(root.into_inner()), "", 0, span, &mut best);
+    best.map(|b| b.2)
+        .or_else(|| key_path_by_lines(text, span.start))
+}
+
+/// The fallback of [`key_path_at`]: the last table header before byte `at` (`[a.b]`, or
+/// `[[a]]` with its index) and the key of `at`'s line, if it has one.
+fn key_path_by_lines(text: &str, at: usize) -> Option<String> {
+    let mut header = String::new();
+    let mut counts: std::collections::HashMap<String, usize> = Default::default();
+    let mut offset = 0;
+    for line in text.split_inclusive('\n') {
+        let end = offset + line.len();
+        let t = line.trim();
+        if let Some(rest) = t.strip_prefix("[[") {
+            let name = rest.split("]]").next().unwrap_or("").trim().to_string();
+            let n = counts.entry(name.clone()).or_insert(0);
+            header = format!("{name}[{n}]");
+            *n += 1;
+        } else if let Some(rest) = t.strip_prefix('[') {
+            header = rest.split(']').next().unwrap_or("").trim().to_string();
+        }
+        if at < end || end == text.len() {
+            let key = if t.starts_with('[') {
+                None
+            } else {
+                t.split_once('=')
+                    .map(|(k, _)| k.trim())
+                    .filter(|k| !k.is_empty() && !k.starts_with('#'))
+            };
+            return match key {
+                Some(k) if header.is_empty() => Some(k.to_string()),
+                Some(k) => Some(format!("{header}.{k}")),
+                None if header.is_empty() => None,
+                None => Some(header),
+            };
+        }
+        offset = end;
+    }
+    None
+}
+
+/// Arrays of the source longer than the field they fill (serde fills a fixed-size array such
+/// as a position from the first elements and ignores the rest): compare the length of every
+/// array of `text` with the same value of the parsed scenario written back.
+fn check_array_lengths(text: &str, sc: &Scenario) -> Result<(), ScenarioError> {
+    use toml::de::{DeTable, DeValue};
+    fn walk(
+        src: &DeValue<'_>,
+        span: Range<usize>,
+        ser: &toml::Value,
+        path: &str,
+    ) -> Result<(), ScenarioError> {
+        match (src, ser) {
+            (DeValue::Array(a), toml::Value::Array(b)) => {
+                if a.len() != b.len() {
+                    return Err(ScenarioError::Parse {
+                        message: format!(
+                            "{path}: invalid length {}, expected an array of length {}",
+                            a.len(),
+                            b.len()
+                        ),
+                        span: Some(span),
+                    });
+                }
+                for (i, (x, y)) in a.iter().zip(b).enumerate() {
+                    walk(x.get_ref(), x.span(), y, &format!("{path}[{i}]"))?;
+                }
+            }
+            (DeValue::Table(t), toml::Value::Table(u)) => {
+                for (k, v) in t.iter() {
+                    if let Some(w) = u.get(k.get_ref().as_ref()) {
+                        walk(v.get_ref(), v.span(), w, &join_key(path, k.get_ref()))?;
+                    }
+                }
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+    let (Ok(src), Ok(ser)) = (DeTable::parse(text), toml::Value::try_from(sc)) else {
+        return Ok(());
+    };
+    let span = src.span();
+    walk(&DeValue::Table(src.into_inner()), span, &ser, "")
+}
+
+fn fmt3(v: &Vec3) -> String {
+    format!("[{}, {}, {}]", v[0], v[1], v[2])
+}
+
 impl Scenario {
     /// Parse and validate a scenario from TOML text.
+    ///
+    /// A parse error's message starts with the dotted key path of the offending key or value
+    /// (`mission.target: invalid length 0, expected an array of length 3`,
+    /// `obstacles[2].position: ...`, `vehicle.mas: unknown field ...`); arrays longer than the
+    /// field's fixed length (`target = [1, 2, 3, 4]`) are errors too.
     pub fn from_toml(text: &str) -> Result<Scenario, ScenarioError> {
-        let sc: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Parse {
-            message: e.message().to_string(),
-            span: e.span(),
+        let sc: Scenario = toml::from_str(text).map_err(|e| {
+            let span = e.span();
+            let message = e.message().trim_end();
+            let message = match span.as_ref().and_then(|sp| key_path_at(text, sp)) {
+                Some(path) => format!("{path}: {message}"),
+                None => message.to_string(),
+            };
+            ScenarioError::Parse { message, span }
         })?;
+        check_array_lengths(text, &sc)?;
         sc.validate()?;
         Ok(sc)
     }
@@ -503,6 +702,23 @@ impl Scenario {
     /// The scenario as TOML text (every field, defaults included).
     pub fn to_toml(&self) -> String {
         toml::to_string(self).unwrap_or_default()
+    }
+
+    /// The starts of all vehicles: the leader's, then the followers' in order.
+    pub fn starts(&self) -> Vec<Vec3> {
+        std::iter::once(self.mission.leader_start)
+            .chain(self.mission.follower_starts.iter().copied())
+            .collect()
+    }
+
+    /// The key of vehicle `v`'s start (`mission.leader_start` for 0,
+    /// `mission.follower_starts[v - 1]` for the others), for messages.
+    pub fn start_key(v: usize) -> String {
+        if v == 0 {
+            "mission.leader_start".into()
+        } else {
+            format!("mission.follower_starts[{}]", v - 1)
+        }
     }
 
     /// Samples of the lower layer per hybrid step (`thyb / ts`, validated to be whole).
@@ -585,6 +801,19 @@ impl Scenario {
         }
         pos("hybrid.vehicle_scale", h.vehicle_scale)?;
         nonneg("hybrid.safety_factor", h.safety_factor)?;
+        if let Some(t) = h.time_limit {
+            pos("hybrid.time_limit", t)?;
+        }
+        for (name, path) in [
+            ("hybrid.vehicle_model", &h.vehicle_model),
+            ("hybrid.formation_model", &h.formation_model),
+        ] {
+            if path.as_deref().is_some_and(|p| p.trim().is_empty()) {
+                return Err(inv(format!(
+                    "{name} must not be empty (leave it out for the built-in model)"
+                )));
+            }
+        }
         let t = &self.tetrahedron;
         if t.a.len() != t.b.len() || t.a.is_empty() {
             return Err(inv(format!(
@@ -631,6 +860,15 @@ impl Scenario {
             nonneg(&format!("mission.takeoff_delays[{j}]"), m.takeoff_delays[j])?;
         }
         pos("mission.duration", m.duration)?;
+        fin3("mission.area_min", &m.area_min)?;
+        fin3("mission.area_max", &m.area_max)?;
+        if !(0..3).all(|a| m.area_min[a] < m.area_max[a]) {
+            return Err(inv(format!(
+                "mission.area_min = {} must be below mission.area_max = {} on every axis",
+                fmt3(&m.area_min),
+                fmt3(&m.area_max)
+            )));
+        }
         if m.duration / self.lower.ts > 1e8 {
             return Err(inv("mission.duration is too long (over 1e8 samples)".into()));
         }
@@ -648,6 +886,10 @@ impl Scenario {
             ));
         }
         pos("metrics.target_tolerance", mt.target_tolerance)?;
+        pos(
+            "metrics.vehicle_collision_distance",
+            mt.vehicle_collision_distance,
+        )?;
         let id = &self.identify;
         if id.steps < 3 || id.steps > 1_000_000 {
             return Err(inv(format!(
@@ -664,6 +906,94 @@ impl Scenario {
             }
         }
         self.abstraction()?;
+        self.validate_placement()
+    }
+
+    /// The geometric rules of [`validate`](Self::validate), after the ranges: starts, target
+    /// and obstacles in the mission box, no start or target inside an obstacle, no two starts
+    /// overlapping.
+    fn validate_placement(&self) -> Result<(), ScenarioError> {
+        let inv = ScenarioError::Invalid;
+        let (lo, hi) = (self.mission.area_min, self.mission.area_max);
+        let in_box = |p: &Vec3| (0..3).all(|a| lo[a] <= p[a] && p[a] <= hi[a]);
+        let box_text = format!(
+            "the mission area [{}, {}] x [{}, {}] x [{}, {}] (mission.area_min, mission.area_max)",
+            lo[0], hi[0], lo[1], hi[1], lo[2], hi[2]
+        );
+        let m = &self.mission;
+        let starts: Vec<(String, Vec3)> = self
+            .starts()
+            .into_iter()
+            .enumerate()
+            .map(|(v, p)| (Self::start_key(v), p))
+            .collect();
+        let mut points = starts.clone();
+        points.push(("mission.target".into(), m.target));
+        for (name, p) in &points {
+            if !in_box(p) {
+                return Err(inv(format!("{name} = {} is outside {box_text}", fmt3(p))));
+            }
+        }
+        for (i, o) in self.obstacles.iter().enumerate() {
+            if !in_box(&o.position) {
+                return Err(inv(format!(
+                    "obstacles[{i}].position = {} is outside {box_text}",
+                    fmt3(&o.position)
+                )));
+            }
+            let end = [0, 1, 2].map(|a| o.position[a] + o.velocity[a] * m.duration);
+            if !in_box(&end) {
+                return Err(inv(format!(
+                    "obstacles[{i}].velocity = {} takes obstacles[{i}] outside {box_text} (its \
+                     position at the end of the mission, t = {} s, is {})",
+                    fmt3(&o.velocity),
+                    m.duration,
+                    fmt3(&end)
+                )));
+            }
+        }
+        for (i, o) in self.obstacles.iter().enumerate() {
+            let Some(poly) = self.obstacle_polytope(i, &o.position) else {
+                continue;
+            };
+            for (name, p) in &points {
+                if poly.contains(p, INSIDE_TOL) {
+                    return Err(inv(format!(
+                        "{name} = {} is inside obstacles[{i}] (position {}, scale {})",
+                        fmt3(p),
+                        fmt3(&o.position),
+                        o.scale
+                    )));
+                }
+            }
+        }
+        let dmin = self.metrics.vehicle_collision_distance;
+        for a in 0..starts.len() {
+            for b in a + 1..starts.len() {
+                let (na, pa) = &starts[a];
+                let (nb, pb) = &starts[b];
+                let d = (0..3).map(|k| (pa[k] - pb[k]).powi(2)).sum::<f64>().sqrt();
+                if d < dmin {
+                    return Err(inv(format!(
+                        "{na} = {} and {nb} = {} overlap: {d} m apart, closer than \
+                         metrics.vehicle_collision_distance = {dmin} m",
+                        fmt3(pa),
+                        fmt3(pb)
+                    )));
+                }
+                for ((n1, p1), (n2, p2)) in [((na, pa), (nb, pb)), ((nb, pb), (na, pa))] {
+                    if self.vehicle_polytope(p2).contains(p1, INSIDE_TOL) {
+                        return Err(inv(format!(
+                            "{n1} = {} is inside the shape of the vehicle at {n2} = {} (T0 / \
+                             hybrid.vehicle_scale around it): the hybrid planners keep vehicles \
+                             outside each other's shape, so every hybrid step would be infeasible",
+                            fmt3(p1),
+                            fmt3(p2)
+                        )));
+                    }
+                }
+            }
+        }
         Ok(())
     }
 }
