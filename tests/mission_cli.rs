@@ -16,7 +16,10 @@ fn tmpdir(name: &str) -> PathBuf {
 }
 
 fn scenario() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/models/formation.toml"))
+    PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/models/formation.toml"
+    ))
 }
 
 fn json(p: &Path) -> serde_json::Value {
@@ -58,7 +61,11 @@ fn mission_cli_simulate_writes_the_contract() {
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&o.stdout);
-    assert!(o.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let s = json(&out.join("summary.json"));
     for k in SUMMARY_KEYS {
         assert!(s.get(k).is_some(), "summary.json lacks {k}: {s}");
@@ -73,7 +80,11 @@ fn mission_cli_simulate_writes_the_contract() {
     assert_eq!(s["max_penetration_m"].as_f64().unwrap(), 0.0);
     assert_eq!(s["between_samples"], true);
     assert!(s["min_obstacle_distance_m"].as_f64().unwrap() > 0.0);
-    assert!(s["faults"].as_object().unwrap().is_empty(), "{}", s["faults"]);
+    assert!(
+        s["faults"].as_object().unwrap().is_empty(),
+        "{}",
+        s["faults"]
+    );
     // the leader is on its way: closer to the target than at the start (about 50.8 m)
     assert!(s["leader_final_error_m"].as_f64().unwrap() < 30.0, "{s}");
     // trajectories: a header and one row per sample 0..=420
@@ -81,14 +92,27 @@ fn mission_cli_simulate_writes_the_contract() {
     let mut lines = csv.lines();
     let head: Vec<&str> = lines.next().unwrap().split(',').collect();
     assert_eq!(head[0], "t");
-    for c in ["v1_x", "v3_z", "v2_x_ref", "v3_V4", "v1_hyb_status", "v2_hyb_nodes", "v3_hyb_ms"] {
+    for c in [
+        "v1_x",
+        "v3_z",
+        "v2_x_ref",
+        "v3_V4",
+        "v1_hyb_status",
+        "v2_hyb_nodes",
+        "v3_hyb_ms",
+    ] {
         assert!(head.contains(&c), "column {c} missing");
     }
     assert_eq!(head.len(), 1 + 3 * (12 + 3 + 4 + 3));
     let rows: Vec<&str> = lines.collect();
     assert_eq!(rows.len(), 421);
     assert!(rows[0].contains(",optimal,"), "{}", rows[0]);
-    for f in ["trajectories_3d.svg", "top_view.svg", "positions.svg", "voltages.svg"] {
+    for f in [
+        "trajectories_3d.svg",
+        "top_view.svg",
+        "positions.svg",
+        "voltages.svg",
+    ] {
         let svg = std::fs::read_to_string(out.join(f)).unwrap();
         assert!(svg.contains("<svg"), "{f}");
     }
@@ -115,7 +139,11 @@ fn mission_cli_compare_lists_three_planners_and_the_table() {
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&o.stdout);
-    assert!(o.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let list = json(&dir.join("compare.json"));
     let planners: Vec<&str> = list
         .as_array()
@@ -133,7 +161,10 @@ fn mission_cli_compare_lists_three_planners_and_the_table() {
         .collect();
     assert_eq!(flags, [false, true]);
     assert!(stdout.contains("Table 3"), "{stdout}");
-    assert!(stdout.contains("+210.00"), "the paper's figures are printed: {stdout}");
+    assert!(
+        stdout.contains("+210.00"),
+        "the paper's figures are printed: {stdout}"
+    );
     assert!(stdout.contains("deepest penetration"), "{stdout}");
 }
 
@@ -142,7 +173,13 @@ fn mission_cli_bad_scenarios_and_arguments() {
     let dir = tmpdir("bad");
     let bad = dir.join("bad.toml");
     std::fs::write(&bad, "[mission]\ntarget = []\n").unwrap();
-    let o = hysc().arg("simulate").arg(&bad).arg("--out").arg(dir.join("o")).output().unwrap();
+    let o = hysc()
+        .arg("simulate")
+        .arg(&bad)
+        .arg("--out")
+        .arg(dir.join("o"))
+        .output()
+        .unwrap();
     assert_eq!(o.status.code(), Some(1));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("mission.target"), "{err}");
@@ -152,7 +189,10 @@ fn mission_cli_bad_scenarios_and_arguments() {
     let o = hysc().arg("simulate").arg(&bad).output().unwrap();
     assert_eq!(o.status.code(), Some(1));
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("leader_start") && err.contains("obstacles[0]"), "{err}");
+    assert!(
+        err.contains("leader_start") && err.contains("obstacles[0]"),
+        "{err}"
+    );
     let o = hysc()
         .arg("simulate")
         .arg(scenario())

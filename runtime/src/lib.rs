@@ -6,7 +6,7 @@ pub mod identify;
 pub mod miqp;
 pub mod mission;
 pub mod mpc;
-pub mod plant;
 pub mod planner;
+pub mod plant;
 pub mod qp;
 pub mod report;

@@ -89,7 +89,12 @@ fn mission_sim_model_follows_the_scenario_file() {
     assert_eq!(m7.nz, 5);
     // the abstraction's alpha per axis is the state matrix's diagonal on p
     for (a, alpha) in sc.hybrid.alpha.iter().enumerate() {
-        let i = m7.names.x.iter().position(|n| *n == format!("p({})", a + 1)).unwrap();
+        let i = m7
+            .names
+            .x
+            .iter()
+            .position(|n| *n == format!("p({})", a + 1))
+            .unwrap();
         assert!((m7.A.get(i, i) - alpha).abs() < 1e-12);
     }
     // and the mission flies with it
@@ -107,7 +112,10 @@ fn mission_sim_failing_hybrid_steps_fall_back_and_the_run_completes() {
     assert_eq!(r.states[0].len(), 127);
     let solves: Vec<_> = r.hybrid.iter().flat_map(|h| &h.solves).collect();
     assert!(!solves.is_empty());
-    assert!(solves.iter().all(|s| s.fallback && s.note.is_some()), "{solves:?}");
+    assert!(
+        solves.iter().all(|s| s.fallback && s.note.is_some()),
+        "{solves:?}"
+    );
     assert_eq!(r.metrics.hybrid_fallbacks, solves.len());
     // with no plan ever found every vehicle holds its start
     for v in 0..3 {
@@ -135,7 +143,12 @@ fn mission_sim_every_posed_miqp_is_dumped_and_reads_back() {
     // follower 1 takes off at 2.5 s: its first hybrid step is the one at 3 s
     assert_eq!(
         names,
-        ["step0000_vehicle1", "step0001_vehicle1", "step0002_vehicle1", "step0002_vehicle2"]
+        [
+            "step0000_vehicle1",
+            "step0001_vehicle1",
+            "step0002_vehicle1",
+            "step0002_vehicle2"
+        ]
     );
     let (_, p) = &c.0[3];
     let back = read_lp(&write_lp(p)).unwrap().miqp;
@@ -158,9 +171,15 @@ fn mission_sim_bad_models_are_errors_not_panics() {
     assert!(e.to_string().contains("no_such_model.hys"), "{e}");
     let dir = std::env::temp_dir().join(format!("hysc-mission-sim-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    std::fs::write(dir.join("broken.hys"), "SYSTEM broken { INTERFACE { STATE { REAL x } } }").unwrap();
+    std::fs::write(
+        dir.join("broken.hys"),
+        "SYSTEM broken { INTERFACE { STATE { REAL x } } }",
+    )
+    .unwrap();
     sc.hybrid.vehicle_model = Some("broken.hys".into());
-    let e = build_planner(&sc, PlannerKind::Decentralized, Some(&dir)).err().unwrap();
+    let e = build_planner(&sc, PlannerKind::Decentralized, Some(&dir))
+        .err()
+        .unwrap();
     let text = e.to_string();
     assert!(text.contains("broken.hys"), "{text}");
     // a model without the variables the planner needs
@@ -170,6 +189,8 @@ fn mission_sim_bad_models_are_errors_not_panics() {
     )
     .unwrap();
     sc.hybrid.vehicle_model = Some("other.hys".into());
-    let e = build_planner(&sc, PlannerKind::Decentralized, Some(&dir)).err().unwrap();
+    let e = build_planner(&sc, PlannerKind::Decentralized, Some(&dir))
+        .err()
+        .unwrap();
     assert!(e.to_string().contains("no state `p(1)`"), "{e}");
 }

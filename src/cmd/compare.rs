@@ -3,7 +3,9 @@
 //! condition off and on.
 
 use super::identify::load_scenario;
-use super::simulate::{check_duration, make_dir, print_summary, run_mission, write_run, CliObserver};
+use super::simulate::{
+    check_duration, make_dir, print_summary, run_mission, write_run, CliObserver,
+};
 use super::{write_atomic, Failure};
 use runtime::mission::report::{compare_table, summary_json};
 use runtime::mission::simulate::SimOptions;
@@ -63,7 +65,9 @@ pub fn run(a: Args) -> Result<(), Failure> {
     let list: Vec<_> = main.iter().map(|r| summary_json(r)).collect();
     write_atomic(
         &a.out.join("compare.json"),
-        serde_json::to_string_pretty(&list).unwrap_or_default().as_bytes(),
+        serde_json::to_string_pretty(&list)
+            .unwrap_or_default()
+            .as_bytes(),
     )?;
     // deepest penetration with the between-samples condition off and on
     let (on, off) = if sc.hybrid.between_samples {
@@ -74,7 +78,9 @@ pub fn run(a: Args) -> Result<(), Failure> {
     let between = serde_json::json!([summary_json(off), summary_json(on)]);
     write_atomic(
         &a.out.join("between_samples.json"),
-        serde_json::to_string_pretty(&between).unwrap_or_default().as_bytes(),
+        serde_json::to_string_pretty(&between)
+            .unwrap_or_default()
+            .as_bytes(),
     )?;
     let mut text = table;
     text.push_str(&format!(

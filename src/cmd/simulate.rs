@@ -160,7 +160,10 @@ pub fn write_run(dir: &Path, sc: &Scenario, r: &MissionResult) -> Result<(), Fai
     make_dir(dir)?;
     let summary = serde_json::to_string_pretty(&summary_json(r)).unwrap_or_default();
     write_atomic(&dir.join("summary.json"), summary.as_bytes())?;
-    write_atomic(&dir.join("trajectories.csv"), trajectories_csv(r).as_bytes())?;
+    write_atomic(
+        &dir.join("trajectories.csv"),
+        trajectories_csv(r).as_bytes(),
+    )?;
     let plot = plot_data(r, sc.mission.target, (sc.lower.v_min, sc.lower.v_max));
     type Figure = fn(&runtime::report::mission::MissionPlot) -> Result<String, String>;
     let figures: [(&str, Figure); 4] = [

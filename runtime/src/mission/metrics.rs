@@ -1,5 +1,6 @@
 //! Figures of merit of a flown mission (paper Table 3, over samples `first..=last` of the
 //! scenario's `[metrics]`), distances, and solve-time statistics.
+#![allow(clippy::needless_range_loop)] // per-axis and per-vehicle index loops read as the maths
 
 use super::scenario::{Scenario, Vec3};
 use super::simulate::MissionResult;

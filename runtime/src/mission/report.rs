@@ -22,7 +22,8 @@ pub fn faults(r: &MissionResult) -> BTreeMap<String, usize> {
     let mut f = BTreeMap::new();
     for s in r.hybrid.iter().flat_map(|h| &h.solves) {
         if s.fallback {
-            *f.entry(format!("hybrid_fallback_{}", s.status)).or_insert(0) += 1;
+            *f.entry(format!("hybrid_fallback_{}", s.status))
+                .or_insert(0) += 1;
         }
     }
     if r.lmpc_fallbacks > 0 {
@@ -107,7 +108,7 @@ pub fn trajectories_csv(r: &MissionResult) -> String {
     let nv = r.states.len();
     let n = r.voltages.first().map_or(0, |v| v.len());
     let mut out = String::with_capacity((n + 2) * nv * 200);
-    out.push_str("t");
+    out.push('t');
     for v in 1..=nv {
         for s in STATE_NAMES {
             let _ = write!(out, ",v{v}_{s}");
@@ -254,7 +255,11 @@ pub fn compare_table(runs: &[&MissionResult]) -> String {
             format!("{o:>8} | {p:>7}")
         };
         let (a, b, c) = match base {
-            Some(bm) => (rel(m.j_tt, bm.j_tt), rel(m.j_fpt, bm.j_fpt), rel(m.j_u, bm.j_u)),
+            Some(bm) => (
+                rel(m.j_tt, bm.j_tt),
+                rel(m.j_fpt, bm.j_fpt),
+                rel(m.j_u, bm.j_u),
+            ),
             None => (f64::NAN, f64::NAN, f64::NAN),
         };
         // time per hybrid step: the sum of the step's solves (all vehicles for decentralized)

@@ -11,12 +11,12 @@ use super::metrics::{self, Metrics};
 use super::scenario::{Polytope, Scenario, Vec3};
 use crate::miqp::Miqp;
 use crate::mpc::linear::{LinearMpc, LmpcSettings};
-use crate::plant::quadcopter::{idx, rk4, QuadInput, QuadState};
 use crate::planner::model::{ModelSource, BUILTIN_FORMATION_MODEL, BUILTIN_VEHICLE_MODEL};
 use crate::planner::{
     Centralized, Decentralized, PlanInput, Planner, PlannerError, PlannerKind, PotentialFields,
     SolveReport,
 };
+use crate::plant::quadcopter::{idx, rk4, QuadInput, QuadState};
 use std::path::PathBuf;
 use std::time::Instant;
 

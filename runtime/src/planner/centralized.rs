@@ -1,6 +1,7 @@
 //! The centralized scheme: one hybrid MPC for the whole formation, compiled from the formation
 //! model (models/uav_formation.hys: the number of vehicles a parameter, FOR loops over them),
 //! with vehicle-vehicle avoidance and the formation offsets inside the one MIQP.
+#![allow(clippy::needless_range_loop)] // per-axis and per-vehicle index loops read as the maths
 
 use super::decentralized::{hybrid_config, vehicle_target};
 use super::model::{self, compile_model, ModelSource};
@@ -29,14 +30,16 @@ const AX: [&str; 3] = ["x", "y", "z"];
 impl Layout {
     fn of(m: &Mld, nv: usize, nobs: usize, faces: usize) -> Result<Layout, PlannerError> {
         let x = |n: String| model::find(&m.names.x, &n, "state");
-        let per = |names: &[String], base: &str, what: &str| -> Result<Vec<[usize; 3]>, PlannerError> {
-            (1..=nv)
-                .map(|v| {
-                    let f = |a: usize| model::find(names, &format!("{base}{}({v})", AX[a]), what);
-                    Ok([f(0)?, f(1)?, f(2)?])
-                })
-                .collect()
-        };
+        let per =
+            |names: &[String], base: &str, what: &str| -> Result<Vec<[usize; 3]>, PlannerError> {
+                (1..=nv)
+                    .map(|v| {
+                        let f =
+                            |a: usize| model::find(names, &format!("{base}{}({v})", AX[a]), what);
+                        Ok([f(0)?, f(1)?, f(2)?])
+                    })
+                    .collect()
+            };
         let grid = |base: &str, rows: usize| -> Result<Vec<Vec<usize>>, PlannerError> {
             (1..=rows)
                 .map(|i| (1..=faces).map(|j| x(format!("{base}({i},{j})"))).collect())
@@ -49,8 +52,16 @@ impl Layout {
             du: per(&m.names.u, "d", "input")?,
             y: per(&m.names.y, "y", "output")?,
             c: grid("C", nobs)?,
-            dprev: if has("dprev(") { Some(grid("dprev", nv * nobs)?) } else { None },
-            eprev: if has("eprev(") { Some(grid("eprev", nv * (nv - 1))?) } else { None },
+            dprev: if has("dprev(") {
+                Some(grid("dprev", nv * nobs)?)
+            } else {
+                None
+            },
+            eprev: if has("eprev(") {
+                Some(grid("eprev", nv * (nv - 1))?)
+            } else {
+                None
+            },
         })
     }
 }
@@ -173,7 +184,12 @@ impl Planner for Centralized {
         let nv = self.starts.len();
         if let Some(Reference::Constant(r)) = &mut self.refs.y {
             for v in 0..nv {
-                let t = vehicle_target(v, self.sc.mission.target, &self.sc.mission.follower_offsets, input.positions[0]);
+                let t = vehicle_target(
+                    v,
+                    self.sc.mission.target,
+                    &self.sc.mission.follower_offsets,
+                    input.positions[0],
+                );
                 for a in 0..3 {
                     r[self.lay.y[v][a]] = t[a];
                 }

@@ -1,6 +1,7 @@
 //! The decentralized scheme: one hybrid MPC per vehicle, compiled from the per-vehicle model,
 //! each vehicle planning alone from its own measured position, the real obstacles and its
 //! neighbours' measured positions (as obstacles, `T0 / k_v` around each).
+#![allow(clippy::needless_range_loop)] // per-axis and per-vehicle index loops read as the maths
 
 use super::model::{self, compile_model, ModelSource};
 use super::{usable, MiqpSink, Plan, PlanInput, Planner, PlannerError, PlannerKind, SolveReport};
@@ -25,7 +26,11 @@ impl Layout {
     fn of(m: &Mld, bodies: usize, faces: usize) -> Result<Layout, PlannerError> {
         let x = |n: String| model::find(&m.names.x, &n, "state");
         let ax = |base: &str| -> Result<[usize; 3], PlannerError> {
-            Ok([x(format!("{base}(1)"))?, x(format!("{base}(2)"))?, x(format!("{base}(3)"))?])
+            Ok([
+                x(format!("{base}(1)"))?,
+                x(format!("{base}(2)"))?,
+                x(format!("{base}(3)"))?,
+            ])
         };
         let grid = |base: &str| -> Result<Vec<Vec<usize>>, PlannerError> {
             (1..=bodies)
@@ -186,7 +191,10 @@ impl VehiclePlanner {
         }
         let res = self.mpc.solve(&self.x0, &self.u_prev, &self.refs);
         if let Some(sink) = sink {
-            sink(&format!("step{:04}_vehicle{}", input.step, self.me + 1), self.mpc.miqp());
+            sink(
+                &format!("step{:04}_vehicle{}", input.step, self.me + 1),
+                self.mpc.miqp(),
+            );
         }
         let mut rep = SolveReport {
             vehicle: Some(self.me),

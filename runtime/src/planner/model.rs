@@ -112,11 +112,8 @@ fn c_range(sc: &Scenario, with_vehicles: bool) -> (f64, f64) {
     let (lo, hi) = mission_area(sc);
     let t = &sc.tetrahedron;
     let g0 = sc.reference_centroid();
-    let mut bodies: Vec<(f64, Vec3, Vec3)> = sc
-        .obstacles
-        .iter()
-        .map(|o| (o.scale, lo, hi))
-        .collect();
+    let mut bodies: Vec<(f64, Vec3, Vec3)> =
+        sc.obstacles.iter().map(|o| (o.scale, lo, hi)).collect();
     if with_vehicles {
         let kv = sc.hybrid.vehicle_scale;
         let sh = |p: &Vec3| [0, 1, 2].map(|a| p[a] - g0[a] / kv);
