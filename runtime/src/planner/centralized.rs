@@ -5,7 +5,7 @@
 
 use super::decentralized::{hybrid_config, vehicle_target};
 use super::model::{self, compile_model, ModelSource};
-use super::{usable, MiqpSink, Plan, PlanInput, Planner, PlannerError, PlannerKind, SolveReport};
+use super::{outcome, MiqpSink, Plan, PlanInput, Planner, PlannerError, PlannerKind};
 use crate::mission::scenario::{Scenario, Vec3};
 use crate::mpc::hybrid::{HybridMpc, Reference, References};
 use compiler::mld::Mld;
@@ -199,19 +199,9 @@ impl Planner for Centralized {
         if let Some(sink) = sink {
             sink(&format!("step{:04}_formation", input.step), self.mpc.miqp());
         }
-        let mut rep = SolveReport {
-            vehicle: None,
-            status: String::new(),
-            nodes: 0,
-            solve_time_s: 0.0,
-            fallback: false,
-            note: None,
-        };
-        match res {
-            Ok(sol) if usable(sol.status) && sol.has_plan() => {
-                rep.status = sol.status.as_str().into();
-                rep.nodes = sol.nodes();
-                rep.solve_time_s = sol.solve_time_s;
+        let (rep, sol) = outcome(res, None);
+        match sol {
+            Some(sol) => {
                 let mut s = self.setpoints.clone();
                 self.plan.clear();
                 for u in &sol.u {
@@ -226,25 +216,7 @@ impl Planner for Centralized {
                 self.next = 1;
                 self.setpoints = self.plan[0].clone();
             }
-            other => {
-                rep.fallback = true;
-                match other {
-                    Ok(sol) => {
-                        rep.status = sol.status.as_str().into();
-                        rep.nodes = sol.nodes();
-                        rep.solve_time_s = sol.solve_time_s;
-                        rep.note = Some(match sol.presolve_infeasible {
-                            Some(w) => format!("infeasible at the measured state: {w}"),
-                            None => format!("no usable plan ({})", sol.status.as_str()),
-                        });
-                    }
-                    Err(e) => {
-                        rep.status = "error".into();
-                        rep.note = Some(e.to_string());
-                    }
-                }
-                self.fall_back();
-            }
+            None => self.fall_back(),
         }
         // vehicles on the ground keep their start
         let mut setpoints = self.setpoints.clone();

@@ -4,7 +4,7 @@
 #![allow(clippy::needless_range_loop)] // per-axis and per-vehicle index loops read as the maths
 
 use super::model::{self, compile_model, ModelSource};
-use super::{usable, MiqpSink, Plan, PlanInput, Planner, PlannerError, PlannerKind, SolveReport};
+use super::{outcome, MiqpSink, Plan, PlanInput, Planner, PlannerError, PlannerKind, SolveReport};
 use crate::mission::scenario::{Scenario, Vec3};
 use crate::mpc::hybrid::{HybridConfig, HybridMpc, Reference, References, Weight, Weights};
 use compiler::mld::Mld;
@@ -196,19 +196,9 @@ impl VehiclePlanner {
                 self.mpc.miqp(),
             );
         }
-        let mut rep = SolveReport {
-            vehicle: Some(self.me),
-            status: String::new(),
-            nodes: 0,
-            solve_time_s: 0.0,
-            fallback: false,
-            note: None,
-        };
-        match res {
-            Ok(sol) if usable(sol.status) && sol.has_plan() => {
-                rep.status = sol.status.as_str().into();
-                rep.nodes = sol.nodes();
-                rep.solve_time_s = sol.solve_time_s;
+        let (rep, sol) = outcome(res, Some(self.me));
+        match sol {
+            Some(sol) => {
                 let mut s = self.setpoint;
                 self.plan.clear();
                 for u in &sol.u {
@@ -221,25 +211,7 @@ impl VehiclePlanner {
                 self.next = 1;
                 self.setpoint = self.plan[0];
             }
-            other => {
-                rep.fallback = true;
-                match other {
-                    Ok(sol) => {
-                        rep.status = sol.status.as_str().into();
-                        rep.nodes = sol.nodes();
-                        rep.solve_time_s = sol.solve_time_s;
-                        rep.note = Some(match sol.presolve_infeasible {
-                            Some(w) => format!("infeasible at the measured state: {w}"),
-                            None => format!("no usable plan ({})", sol.status.as_str()),
-                        });
-                    }
-                    Err(e) => {
-                        rep.status = "error".into();
-                        rep.note = Some(e.to_string());
-                    }
-                }
-                self.fall_back();
-            }
+            None => self.fall_back(),
         }
         (self.setpoint, rep)
     }

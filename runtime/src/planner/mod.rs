@@ -25,6 +25,7 @@ pub mod potential;
 
 use crate::miqp::Miqp;
 use crate::mission::scenario::Vec3;
+use crate::mpc::hybrid::{HybridError, HybridSolution};
 use std::fmt;
 
 pub use centralized::Centralized;
@@ -189,9 +190,41 @@ impl PlannerError {
     }
 }
 
-/// Statuses a hybrid planner may use: optimal, or a time or node limit with an incumbent (a
-/// feasible plan for the posed problem).
-pub(crate) fn usable(status: crate::miqp::MiqpStatus) -> bool {
+/// Sort a hybrid solve's outcome: the report, and the solution when its plan may be used
+/// (optimal, or a time or node limit with an incumbent: a feasible plan for the posed problem).
+/// Without a usable plan the report is a fallback with its reason.
+pub(crate) fn outcome(
+    res: Result<HybridSolution, HybridError>,
+    vehicle: Option<usize>,
+) -> (SolveReport, Option<HybridSolution>) {
     use crate::miqp::MiqpStatus as S;
-    matches!(status, S::Optimal | S::TimeLimit | S::NodeLimit)
+    let mut rep = SolveReport {
+        vehicle,
+        status: String::new(),
+        nodes: 0,
+        solve_time_s: 0.0,
+        fallback: true,
+        note: None,
+    };
+    match res {
+        Ok(sol) => {
+            rep.status = sol.status.as_str().into();
+            rep.nodes = sol.nodes();
+            rep.solve_time_s = sol.solve_time_s;
+            let usable = matches!(sol.status, S::Optimal | S::TimeLimit | S::NodeLimit);
+            if usable && sol.has_plan() {
+                rep.fallback = false;
+                return (rep, Some(sol));
+            }
+            rep.note = Some(match &sol.presolve_infeasible {
+                Some(w) => format!("infeasible at the measured state: {w}"),
+                None => format!("no usable plan ({})", sol.status.as_str()),
+            });
+        }
+        Err(e) => {
+            rep.status = "error".into();
+            rep.note = Some(e.to_string());
+        }
+    }
+    (rep, None)
 }
