@@ -180,7 +180,7 @@ fn shape_params(sc: &Scenario, out: &mut BTreeMap<String, ParamValue>) -> Result
 
 /// Parameter values of the per-vehicle model for a vehicle with `neighbours` other vehicles:
 /// `M` obstacles (the real ones first, then one per neighbour), `S` safety areas (one per real
-/// obstacle), scales `k`, and the rest of [`shape_params`].
+/// obstacle), scales `k`, and the rest of `shape_params`.
 pub fn vehicle_params(
     sc: &Scenario,
     neighbours: usize,

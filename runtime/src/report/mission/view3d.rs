@@ -236,7 +236,7 @@ fn extent(view: &View, bx: &SceneBox) -> (f64, f64, f64, f64) {
 
 /// The flown paths in a perspective 3-D view: each vehicle's path with its start (hollow circle)
 /// and end (filled circle) and its shadow on the floor, the target, and the obstacles with
-/// translucent shaded faces and dark edges (hidden edges dashed), in a box with x, y, z [m] ticks.
+/// translucent shaded faces and dark edges (hidden edges dashed), in a box with x, y, z ticks in metres.
 /// x and y share one scale; z is stretched (at most 1.5 times, noted under the legend) only when
 /// the scene is very flat.
 pub fn trajectories_3d_svg(p: &MissionPlot) -> Result<String, String> {
