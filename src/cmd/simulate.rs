@@ -183,11 +183,7 @@ pub fn write_run(dir: &Path, sc: &Scenario, r: &MissionResult) -> Result<(), Fai
 pub fn print_summary(r: &MissionResult) {
     let m = &r.metrics;
     let c = &r.contacts;
-    let min_obs = c
-        .min_obstacle_distance
-        .iter()
-        .copied()
-        .fold(f64::INFINITY, f64::min);
+    let min_obs = c.nearest_obstacle();
     println!(
         "{}: {:.0} s simulated in {:.1} s wall{}",
         r.planner,

@@ -39,11 +39,7 @@ pub fn faults(r: &MissionResult) -> BTreeMap<String, usize> {
 pub fn summary_json(r: &MissionResult) -> Value {
     let m = &r.metrics;
     let c = &r.contacts;
-    let min_obs = c
-        .min_obstacle_distance
-        .iter()
-        .copied()
-        .fold(f64::INFINITY, f64::min);
+    let min_obs = c.nearest_obstacle();
     let events: Vec<Value> = c
         .events
         .iter()
@@ -300,12 +296,7 @@ pub fn compare_table(runs: &[&MissionResult]) -> String {
     );
     for r in runs {
         let m = &r.metrics;
-        let min_obs = r
-            .contacts
-            .min_obstacle_distance
-            .iter()
-            .copied()
-            .fold(f64::INFINITY, f64::min);
+        let min_obs = r.contacts.nearest_obstacle();
         let _ = writeln!(
             s,
             "{:<14} {:>10.1} {:>10.1} {:>10.2} {:>11.3} {:>11.3} {:>10} {:>9} {:>10.2} {:>9.2}",

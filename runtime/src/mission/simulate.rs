@@ -171,6 +171,16 @@ pub struct Contacts {
     pub events: Vec<(f64, usize, String)>,
 }
 
+impl Contacts {
+    /// The smallest distance of any vehicle to any obstacle (infinite without obstacles).
+    pub fn nearest_obstacle(&self) -> f64 {
+        self.min_obstacle_distance
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min)
+    }
+}
+
 /// The plants and obstacles, and the referee that measures contacts on the continuous path.
 #[derive(Debug, Clone)]
 pub struct World {

@@ -1,6 +1,7 @@
 //! The step-response figure of one vehicle: positions with their setpoints, attitude angles and
 //! motor voltages against time, each panel with labelled axes and units and its limits dashed.
 
+use super::mission::ticks::range;
 use crate::mpc::linear::Trace;
 use crate::plant::quadcopter::idx;
 use plotters::prelude::*;
@@ -22,22 +23,6 @@ const COLORS: [RGBColor; 4] = [
     RGBColor(0x1f, 0x77, 0xb4),
     RGBColor(0xff, 0x7f, 0x0e),
 ];
-
-fn range(values: impl Iterator<Item = f64>, extra: &[f64]) -> (f64, f64) {
-    let mut lo = f64::INFINITY;
-    let mut hi = f64::NEG_INFINITY;
-    for v in values.chain(extra.iter().copied()) {
-        if v.is_finite() {
-            lo = lo.min(v);
-            hi = hi.max(v);
-        }
-    }
-    if !lo.is_finite() {
-        return (-1.0, 1.0);
-    }
-    let pad = ((hi - lo) * 0.06).max(1e-3);
-    (lo - pad, hi + pad)
-}
 
 /// One panel: `series` are (label, points, colour index, dashed).
 type Series = (String, Vec<(f64, f64)>, usize, bool);

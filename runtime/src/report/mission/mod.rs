@@ -12,7 +12,7 @@ mod geometry;
 mod legend;
 mod series;
 mod style;
-mod ticks;
+pub(crate) mod ticks;
 mod top;
 mod view3d;
 

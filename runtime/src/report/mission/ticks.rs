@@ -57,7 +57,7 @@ pub(super) fn ticks(lo: f64, hi: f64, step: f64) -> Vec<f64> {
 }
 
 /// `(lo, hi)` of the finite values and `extra`, padded by 6 %.
-pub(super) fn range(values: impl Iterator<Item = f64>, extra: &[f64]) -> (f64, f64) {
+pub(crate) fn range(values: impl Iterator<Item = f64>, extra: &[f64]) -> (f64, f64) {
     let mut lo = f64::INFINITY;
     let mut hi = f64::NEG_INFINITY;
     for v in values.chain(extra.iter().copied()) {
