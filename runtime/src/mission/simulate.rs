@@ -190,7 +190,11 @@ pub struct World {
     /// Plant states, leader first.
     pub states: Vec<QuadState>,
     time: f64,
-    velocities: Vec<Vec3>,
+    /// Velocity of every obstacle.
+    obstacle_velocities: Vec<Vec3>,
+    /// Positions at the last and the current sub-step (reused buffers).
+    prev: Vec<Vec3>,
+    now: Vec<Vec3>,
     shapes: Vec<PolytopeGeometry>,
     inside: Vec<Vec<bool>>,
     close: Vec<Vec<bool>>,
@@ -241,7 +245,9 @@ impl World {
             ts: sc.lower.ts,
             states,
             time: 0.0,
-            velocities: sc.obstacles.iter().map(|o| o.velocity).collect(),
+            obstacle_velocities: sc.obstacles.iter().map(|o| o.velocity).collect(),
+            prev: Vec::with_capacity(nv),
+            now: Vec::with_capacity(nv),
             inside: vec![vec![false; shapes.len()]; nv],
             close: vec![vec![false; nv]; nv],
             shapes,
@@ -276,17 +282,24 @@ impl World {
     /// the segments between.
     pub fn advance(&mut self, voltages: &[QuadInput]) {
         let h = self.ts / self.substeps as f64;
-        let mut prev: Vec<Vec3> = self.states.iter().map(pos).collect();
+        let (mut prev, mut now) = (
+            std::mem::take(&mut self.prev),
+            std::mem::take(&mut self.now),
+        );
+        prev.clear();
+        prev.extend(self.states.iter().map(pos));
         let start = self.time;
         for s in 0..self.substeps {
             for (st, v) in self.states.iter_mut().zip(voltages) {
                 *st = rk4(&self.params, st, v, h, 1);
             }
             self.time = start + (s + 1) as f64 * h;
-            let now: Vec<Vec3> = self.states.iter().map(pos).collect();
+            now.clear();
+            now.extend(self.states.iter().map(pos));
             self.referee(&prev, &now);
-            prev = now;
+            std::mem::swap(&mut prev, &mut now);
         }
+        (self.prev, self.now) = (prev, now);
     }
 
     /// Contacts on the segment `from -> to` of every vehicle (obstacles at the current time;
@@ -295,7 +308,7 @@ impl World {
         let t = self.time;
         for (v, (a, b)) in from.iter().zip(to).enumerate() {
             for (i, g) in self.shapes.iter().enumerate() {
-                let off = [0, 1, 2].map(|c| self.velocities[i][c] * t);
+                let off = [0, 1, 2].map(|c| self.obstacle_velocities[i][c] * t);
                 let a0 = [0, 1, 2].map(|c| a[c] - off[c]);
                 let b0 = [0, 1, 2].map(|c| b[c] - off[c]);
                 let pen = g.segment_penetration(&a0, &b0);

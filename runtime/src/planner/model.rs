@@ -266,3 +266,48 @@ pub(crate) fn faces_of(sc: &Scenario, k: f64, c: &[f64], p: &Vec3) -> Vec<f64> {
     }
     on.into_iter().map(|b| f64::from(u8::from(b))).collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn faces_of_a_position_and_the_inside_reset() {
+        let sc = Scenario::default();
+        let (k, q) = (sc.obstacles[0].scale, sc.obstacles[0].position);
+        let c = rhs(&sc, k, &q);
+        // C_i = B + k A p_i: zero on the first three faces for p_i at the origin's image
+        let inside = sc
+            .obstacle_polytope(0, &q)
+            .unwrap()
+            .vertex_centroid()
+            .unwrap();
+        assert_eq!(
+            faces_of(&sc, k, &c, &inside),
+            vec![0.0; 4],
+            "inside: all reset to 0"
+        );
+        // below the obstacle: only the floor face (z >= q_z) is violated
+        let below = [inside[0], inside[1], q[2] - 1.0];
+        assert_eq!(faces_of(&sc, k, &c, &below), vec![0.0, 1.0, 1.0, 1.0]);
+    }
+
+    #[test]
+    fn c_range_covers_every_body_in_the_area() {
+        let sc = Scenario::default();
+        let (cmin, cmax) = c_range(&sc, true);
+        let (lo, hi) = mission_area(&sc);
+        let g0 = sc.reference_centroid();
+        let kv = sc.hybrid.vehicle_scale;
+        for corner in 0..8 {
+            let p = [0, 1, 2].map(|a| if corner >> a & 1 == 1 { hi[a] } else { lo[a] });
+            for o in &sc.obstacles {
+                assert!(rhs(&sc, o.scale, &p)
+                    .iter()
+                    .all(|c| (cmin..=cmax).contains(c)));
+            }
+            let q = [0, 1, 2].map(|a| p[a] - g0[a] / kv);
+            assert!(rhs(&sc, kv, &q).iter().all(|c| (cmin..=cmax).contains(c)));
+        }
+    }
+}
