@@ -194,3 +194,60 @@ fn mission_sim_bad_models_are_errors_not_panics() {
         .unwrap();
     assert!(e.to_string().contains("no state `p(1)`"), "{e}");
 }
+
+/// A vehicle still on the ground starts from rest when it takes off, under both hybrid schemes:
+/// what a solve planned for it while grounded is not carried over (its first setpoint is at most
+/// Delta per axis from its start, and equal under both schemes).
+#[test]
+fn mission_sim_take_off_starts_from_rest_in_both_schemes() {
+    let sc = reference();
+    let starts = sc.starts();
+    let obstacles: Vec<_> = sc.obstacles.iter().map(|o| o.position).collect();
+    let velocities = vec![[0.0; 3]; starts.len()];
+    let mut first = Vec::new();
+    for kind in [PlannerKind::Decentralized, PlannerKind::Centralized] {
+        let mut planner = build_planner(&sc, kind, Some(&models_dir())).unwrap();
+        let mut positions = starts.clone();
+        // the leader flies alone for two steps, then the last vehicle takes off as well
+        let mut active = vec![false; starts.len()];
+        active[0] = true;
+        for step in 0..2 {
+            let input = runtime::planner::PlanInput {
+                step,
+                time_s: step as f64 * sc.hybrid.thyb,
+                positions: &positions,
+                velocities: &velocities,
+                active: &active,
+                obstacles: &obstacles,
+            };
+            let plan = planner.plan(&input, None);
+            assert_eq!(
+                plan.setpoints[2], starts[2],
+                "{kind}: grounded vehicle moved"
+            );
+            positions[0] = plan.setpoints[0];
+        }
+        active[2] = true;
+        let input = runtime::planner::PlanInput {
+            step: 2,
+            time_s: 2.0 * sc.hybrid.thyb,
+            positions: &positions,
+            velocities: &velocities,
+            active: &active,
+            obstacles: &obstacles,
+        };
+        let s = planner.plan(&input, None).setpoints[2];
+        for a in 0..3 {
+            let d = (s[a] - starts[2][a]).abs();
+            assert!(
+                d <= sc.hybrid.delta_max + 1e-9,
+                "{kind}: axis {a} moved {d}"
+            );
+        }
+        assert_ne!(s, starts[2], "{kind}: did not take off");
+        first.push(s);
+    }
+    for a in 0..3 {
+        assert!((first[0][a] - first[1][a]).abs() < 0.5, "{first:?}");
+    }
+}

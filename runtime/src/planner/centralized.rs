@@ -204,8 +204,10 @@ impl Planner for Centralized {
             Some(sol) => {
                 let mut s = self.setpoints.clone();
                 self.plan.clear();
+                // a vehicle on the ground keeps its start and no input, as the decentralized
+                // scheme holds it: what the solve planned for it is not carried into the next step
                 for u in &sol.u {
-                    for v in 0..nv {
+                    for v in (0..nv).filter(|&v| input.active[v]) {
                         for a in 0..3 {
                             s[v][a] += u[self.lay.du[v][a]];
                         }
@@ -213,20 +215,18 @@ impl Planner for Centralized {
                     self.plan.push(s.clone());
                 }
                 self.u_prev.copy_from_slice(&sol.u[0]);
+                for v in (0..nv).filter(|&v| !input.active[v]) {
+                    for a in 0..3 {
+                        self.u_prev[self.lay.du[v][a]] = 0.0;
+                    }
+                }
                 self.next = 1;
                 self.setpoints = self.plan[0].clone();
             }
             None => self.fall_back(),
         }
-        // vehicles on the ground keep their start
-        let mut setpoints = self.setpoints.clone();
-        for v in 0..nv {
-            if !input.active[v] {
-                setpoints[v] = self.starts[v];
-            }
-        }
         Plan {
-            setpoints,
+            setpoints: self.setpoints.clone(),
             solves: vec![rep],
         }
     }
