@@ -1,0 +1,157 @@
+//! Bounds for decoupled binaries with `h/2 (x^2 - x)` in the objective: the Lagrangian bound of
+//! the relaxation with `x^2 -> x`, and the re-centering that turns the next solves into proximal
+//! steps on it.
+
+use super::*;
+
+impl ActiveSetSolver {
+    /// A Lagrangian lower bound, from the multipliers of the last optimal solve, on the minimum
+    /// over the current bounds of the problem in which every decoupled binary's square is
+    /// replaced by itself (`x_j^2 = x_j` on {0, 1}: the same objective at every integer point,
+    /// and on [0, 1] never below the loaded one). `binary[j]` marks the binaries. The
+    /// decoupled binaries keep their box (a linear term is minimized at one end); every other
+    /// variable is minimized freely with all working-set rows dualized. Used by
+    /// branch-and-bound: where the loaded objective carries `c/2 (x^2 - x)` on binaries (zero
+    /// at 0 and 1, `-c/8` at 1/2), this bound recovers what that term takes away at fractional
+    /// binaries that no active row holds. `None` for a regularized (semidefinite) `H`.
+    pub fn linearized_binary_bound(&mut self, binary: &[bool]) -> Option<f64> {
+        let n = self.n;
+        if self.prox != 0.0 || binary.len() != n {
+            return None;
+        }
+        self.lin_cost.clear();
+        self.lin_cost.resize(n, 0.0);
+        let lin = |j: usize| binary[j] && !self.coupled[j];
+        // g = f + sum mu_r a_r, constant -sum mu_r b_r
+        let mut g = std::mem::take(&mut self.t2);
+        g.clear();
+        g.extend_from_slice(&self.f);
+        if self.bound_f.len() == n {
+            // re-centered (`recenter_binaries`): the loaded costs
+            for j in 0..n {
+                if lin(j) {
+                    g[j] = self.bound_f[j];
+                }
+            }
+        }
+        let mut cst = 0.0;
+        for (i, &r) in self.ws.iter().enumerate() {
+            let mut lam = self.lam[i];
+            if !self.immut[i] {
+                // rounding noise of the wrong sign is no multiplier
+                lam = if self.up[i] {
+                    lam.max(0.0)
+                } else {
+                    lam.min(0.0)
+                };
+            }
+            let nr = self.norm[r];
+            if lam == 0.0 || nr == 0.0 {
+                continue;
+            }
+            let mu = lam / nr;
+            let b = if self.up[i] { self.hi[r] } else { self.lo[r] };
+            if r < n {
+                if lin(r) {
+                    continue; // the box of a linearized binary stays a box
+                }
+                g[r] += mu;
+            } else {
+                for t in self.ap[r - n]..self.ap[r - n + 1] {
+                    g[self.ai[t]] += mu * self.ax[t];
+                }
+            }
+            cst -= mu * b;
+        }
+        let mut lb = cst;
+        let mut wq = std::mem::take(&mut self.w);
+        for j in 0..n {
+            if lin(j) {
+                let hjj = self.h[j * n + j];
+                let (lo, hi) = (self.lo[j], self.hi[j]);
+                if lo == hi {
+                    lb += 0.5 * hjj * lo * lo + g[j] * lo;
+                } else {
+                    let c = 0.5 * hjj + g[j];
+                    lb += if c > 0.0 { c * lo } else { c * hi };
+                    // flipping this binary to its other end adds |c| (hi - lo) to the bound
+                    self.lin_cost[j] = c * (hi - lo);
+                }
+            } else {
+                // -1/2 g_Q' H_QQ^{-1} g_Q = -1/2 ||R^{-T} g_Q||^2
+                let gj = g[j];
+                if gj != 0.0 {
+                    for t in self.rp[j]..self.rp[j + 1] {
+                        wq[self.ri[t]] += self.rx[t] * gj;
+                    }
+                }
+            }
+        }
+        let mut q2 = 0.0;
+        for v in wq.iter_mut() {
+            q2 += *v * *v;
+            *v = 0.0;
+        }
+        self.w = wq;
+        g.resize(n + 1, 0.0);
+        self.t2 = g;
+        lb -= 0.5 * q2;
+        lb.is_finite().then(|| lb - 1e-9 * (1.0 + lb.abs()))
+    }
+
+    /// Re-center the decoupled binaries' curvature at the current point (after an optimal
+    /// solve): a decoupled binary with `h = H_jj` carries `h/2 (x^2 - x)` in the loaded
+    /// objective (zero at 0 and 1, e.g. the regularization that makes `H` definite); its linear
+    /// cost becomes that of `h/2 (x - x_k)^2` plus the cost of the linearized objective
+    /// (`x^2 -> x`), so the next solve is one proximal-point step on the relaxation of the
+    /// linearized objective. Until `uncenter` (or a new `load`), solves use the re-centered
+    /// costs: their `ldp_objective` and cutoff are not bounds of the loaded problem, while
+    /// `linearized_binary_bound` keeps using the loaded costs and stays a valid bound.
+    pub fn recenter_binaries(&mut self, binary: &[bool]) {
+        let n = self.n;
+        if binary.len() != n {
+            return;
+        }
+        if self.bound_f.len() != n {
+            self.bound_f.clear();
+            self.bound_f.extend_from_slice(&self.f);
+        }
+        for j in 0..n {
+            if binary[j] && !self.coupled[j] {
+                let h = self.h[j * n + j];
+                self.f[j] = self.bound_f[j] + 0.5 * h - h * self.x[j];
+            }
+        }
+    }
+
+    /// Back to the loaded linear costs after `recenter_binaries` (no-op otherwise).
+    pub fn uncenter(&mut self) {
+        if self.bound_f.len() == self.n {
+            self.f.copy_from_slice(&self.bound_f);
+        }
+        self.bound_f.clear();
+    }
+
+    /// True between `recenter_binaries` and `uncenter`.
+    pub fn is_centered(&self) -> bool {
+        self.have_data && self.bound_f.len() == self.n
+    }
+
+    /// After `linearized_binary_bound`: per variable, the linear coefficient (times the box
+    /// width) of a free decoupled binary in that bound's Lagrangian (0 for the others). The
+    /// bound rises by `|c_j|` where binary `j` is forced to the end its sign does not prefer
+    /// (reduced-cost fixing).
+    pub fn linearized_costs(&self) -> &[f64] {
+        &self.lin_cost
+    }
+
+    /// The objective of the last optimal solve from the LDP, `1/2 ||u||^2 - 1/2 ||v||^2`
+    /// (O(n); exact for positive definite `H`, else falls back to `objective`).
+    pub fn ldp_objective(&self) -> f64 {
+        if self.prox == 0.0 {
+            0.5 * (dot(&self.u, &self.u) - dot(&self.v, &self.v))
+        } else {
+            self.objective()
+        }
+    }
+}

@@ -1,0 +1,335 @@
+//! The dual iteration on the least-distance problem: working-set preparation, pricing of the most
+//! violated row, additions and removals until primal feasibility, and the recovery of `x`.
+
+use super::*;
+
+impl ActiveSetSolver {
+    /// Prepare the working set for a solve with the current bounds.
+    pub(super) fn prepare_ws(&mut self) -> bool {
+        // drop members whose active side is now infinite
+        let mut p = 0;
+        while p < self.ws.len() {
+            let r = self.ws[p];
+            let b = if self.up[p] { self.hi[r] } else { self.lo[r] };
+            if !b.is_finite() {
+                self.ldl_remove(p);
+            } else {
+                p += 1;
+            }
+        }
+        for p in 0..self.ws.len() {
+            let r = self.ws[p];
+            self.immut[p] = self.lo[r] == self.hi[r];
+            self.lam[p] = if self.immut[p] {
+                0.0
+            } else if self.up[p] {
+                1.0
+            } else {
+                -1.0
+            };
+        }
+        // cold start: install the equalities first (a warm start adds violated ones as needed;
+        // retrying dependent ones at every solve would cost O(k n) each)
+        if !self.ws.is_empty() {
+            return true;
+        }
+        for r in 0..self.n + self.m {
+            if !self.in_ws[r] && !self.effz[r] && self.norm[r] > 0.0 && self.lo[r] == self.hi[r] {
+                self.try_install(r, true);
+            }
+        }
+        true
+    }
+
+    /// Validate the current bounds; false when they are inconsistent (infeasible).
+    pub(super) fn check_bounds(&self) -> Result<(), LdpStatus> {
+        for r in 0..self.n + self.m {
+            let (lo, hi) = (self.lo[r], self.hi[r]);
+            if lo.is_nan() || hi.is_nan() || lo == f64::INFINITY || hi == f64::NEG_INFINITY {
+                return Err(LdpStatus::NumericalError);
+            }
+            let tol = self.settings.primal_tol * (1.0 + lo.abs().max(hi.abs()).min(1e300));
+            if lo > hi + tol {
+                return Err(LdpStatus::Infeasible);
+            }
+            if self.norm[r] == 0.0 && (lo > tol || hi < -tol) {
+                return Err(LdpStatus::Infeasible);
+            }
+        }
+        Ok(())
+    }
+
+    /// The dual active-set iteration on the LDP. `cutoff` is in LDP units (1/2 ||u||^2).
+    pub(super) fn ldp(&mut self, cutoff: f64, budget: &mut usize) -> LdpStatus {
+        self.y_valid = 0;
+        let n = self.n;
+        let nr = n + self.m;
+        let dual_tol = self.settings.dual_tol;
+        let primal_tol = self.settings.primal_tol;
+        loop {
+            if *budget == 0 {
+                return LdpStatus::IterationLimit;
+            }
+            *budget -= 1;
+            self.iterations += 1;
+            let k = self.ws.len();
+            self.csp();
+            // blocking multipliers
+            let mut jmin = usize::MAX;
+            let mut amin = f64::INFINITY;
+            for i in 0..k {
+                if self.immut[i] {
+                    continue;
+                }
+                let ls = self.lam_star[i];
+                let wrong = if self.up[i] {
+                    ls < -dual_tol
+                } else {
+                    ls > dual_tol
+                };
+                if wrong {
+                    let den = self.lam[i] - ls;
+                    let a = if den != 0.0 { self.lam[i] / den } else { 0.0 };
+                    if a < amin {
+                        amin = a;
+                        jmin = i;
+                    }
+                }
+            }
+            if jmin != usize::MAX {
+                let a = amin.clamp(0.0, 1.0);
+                for i in 0..k {
+                    self.lam[i] += a * (self.lam_star[i] - self.lam[i]);
+                }
+                self.ldl_remove(jmin);
+                continue;
+            }
+            self.lam[..k].copy_from_slice(&self.lam_star[..k]);
+            // u = -M_W' lam
+            self.u.iter_mut().for_each(|v| *v = 0.0);
+            if self.grp.on {
+                let gr = &mut self.grp;
+                gr.tg.iter_mut().for_each(|v| *v = 0.0);
+                for i in 0..k {
+                    let li = self.lam[i];
+                    let r = self.ws[i];
+                    let g = gr.grp[r];
+                    if g != NONE {
+                        gr.tg[g as usize] += li * gr.sm[r];
+                    }
+                    for t in gr.dp[r]..gr.dp[r + 1] {
+                        self.u[gr.di[t]] -= li * gr.dx[t];
+                    }
+                }
+                let c = gr.c;
+                gr.tc.iter_mut().for_each(|v| *v = 0.0);
+                for g in 0..gr.g {
+                    let wg = gr.tg[g];
+                    if wg != 0.0 {
+                        for (t, &v) in gr.tc.iter_mut().zip(&gr.gm[g * c..(g + 1) * c]) {
+                            *t -= wg * v;
+                        }
+                    }
+                }
+                for (q, &j) in gr.cidx.iter().enumerate() {
+                    self.u[j] += gr.tc[q];
+                }
+            } else {
+                for i in 0..k {
+                    let li = self.lam[i];
+                    let r = self.ws[i];
+                    for t in self.mp[r]..self.mp[r + 1] {
+                        self.u[self.mi[t]] -= li * self.mx[t];
+                    }
+                }
+            }
+            for &j in &self.masked_list {
+                self.u[j] = 0.0;
+            }
+            if !self.u.iter().all(|v| v.is_finite()) {
+                return LdpStatus::NumericalError;
+            }
+            if cutoff.is_finite() && 0.5 * (dot(&self.u, &self.u) + self.fix_energy) > cutoff {
+                return LdpStatus::Cutoff;
+            }
+            // most violated inactive row
+            let mut best = primal_tol;
+            let mut br = usize::MAX;
+            let mut bup = true;
+            let x_pricing = self.mdense.is_empty() || self.grp.on;
+            if x_pricing {
+                // sparse rows: the slacks in x-space, a_r'x against the bounds divided by the
+                // row's norm (= the LDP slack), cost nnz(A) instead of nnz(M)
+                let (b, r, up) = self.most_violated_x(primal_tol);
+                best = b;
+                br = r;
+                bup = up;
+            }
+            for r in 0..nr {
+                if x_pricing {
+                    break;
+                }
+                if self.in_ws[r] || self.norm[r] == 0.0 || self.effz[r] {
+                    continue;
+                }
+                let (dl, dh) = (self.dlo[r], self.dhi[r]);
+                if dl == f64::NEG_INFINITY && dh == f64::INFINITY {
+                    continue;
+                }
+                let mu = self.mdot(r, &self.u);
+                if mu - dh > best {
+                    best = mu - dh;
+                    br = r;
+                    bup = true;
+                }
+                if dl - mu > best {
+                    best = dl - mu;
+                    br = r;
+                    bup = false;
+                }
+            }
+            if br == usize::MAX {
+                return LdpStatus::Optimal;
+            }
+            let mut dk = self.ldl_candidate(br);
+            if dk < 1e-6 && self.adds[br] >= 2 && self.iterations >= self.last_refactor + 5 {
+                // a row coming back with a small pivot: rounding accumulated by the updates may
+                // make it look independent; refactor, then retest
+                self.refactor();
+                dk = self.ldl_candidate(br);
+            }
+            let k = self.ws.len();
+            self.adds[br] += 1;
+            if self.adds[br] > 50 {
+                // the same row keeps coming back: numerical cycling
+                return LdpStatus::NumericalError;
+            }
+            if dk > self.settings.sing_tol && k < self.dim() {
+                // a correctly signed start (DAQP): with 0, a wrong-signed stationary multiplier
+                // would block at step 0 and drop the row at once, without progress (cycling)
+                self.ldl_append(br, bup, dk, if bup { 1.0 } else { -1.0 });
+                continue;
+            }
+            // Singular: direction p with M_W' p = -M_br (p_k = 1): solve L' p = -Lrow (t2).
+            let ln = n + 1;
+            for i in 0..k {
+                self.t1[i] = -self.t2[i];
+            }
+            for i in (1..k).rev() {
+                let pi = self.t1[i];
+                if pi != 0.0 {
+                    let row = &self.l[i * ln..i * ln + i];
+                    for (t, &lij) in self.t1[..i].iter_mut().zip(row) {
+                        *t -= lij * pi;
+                    }
+                }
+            }
+            let sgn = if bup { 1.0 } else { -1.0 };
+            let mut tmin = f64::INFINITY;
+            let mut jb = usize::MAX;
+            // entries of p below ptol are rounding noise (their rows do not carry the dependence)
+            let pmax = self.t1[..k].iter().fold(1.0f64, |a, v| a.max(v.abs()));
+            let ptol = 1e-9 * pmax;
+            for i in 0..k {
+                if self.immut[i] {
+                    continue;
+                }
+                let di = sgn * self.t1[i];
+                let t = if self.up[i] && di < -ptol {
+                    self.lam[i] / -di
+                } else if !self.up[i] && di > ptol {
+                    -self.lam[i] / di
+                } else {
+                    continue;
+                };
+                if t < tmin {
+                    tmin = t;
+                    jb = i;
+                }
+            }
+            if jb == usize::MAX {
+                return LdpStatus::Infeasible;
+            }
+            let t = tmin.max(0.0);
+            for i in 0..k {
+                self.lam[i] += t * sgn * self.t1[i];
+            }
+            self.ldl_remove(jb);
+            let dk = self.ldl_candidate(br);
+            if dk > self.settings.sing_tol && self.ws.len() < self.dim() {
+                self.ldl_append(br, bup, dk, t * sgn);
+            }
+            // else: still dependent on the reduced set; the next iterations repeat the test
+        }
+    }
+
+    /// The most violated row outside the working set (violation above `tol` in LDP units),
+    /// from `x = R^{-1}(u - v)` and the rows of `A`: `(violation, row, upper side)`.
+    pub(super) fn most_violated_x(&mut self, tol: f64) -> (f64, usize, bool) {
+        let n = self.n;
+        for &j in &self.masked_list {
+            self.u[j] = self.ufix[j];
+        }
+        self.recover_x();
+        for &j in &self.masked_list {
+            self.u[j] = 0.0;
+        }
+        let mut best = tol;
+        let mut br = usize::MAX;
+        let mut bup = true;
+        if self.grp.on {
+            return self.most_violated_grouped(tol);
+        }
+        for r in 0..n + self.m {
+            if self.in_ws[r] || self.effz[r] {
+                continue;
+            }
+            let nr = self.norm[r];
+            if nr == 0.0 {
+                continue;
+            }
+            let (lo, hi) = (self.lo[r], self.hi[r]);
+            if lo == f64::NEG_INFINITY && hi == f64::INFINITY {
+                continue;
+            }
+            let ax = if r < n {
+                self.x[r]
+            } else {
+                let (s0, s1) = (self.ap[r - n], self.ap[r - n + 1]);
+                let x = &self.x;
+                let mut s = 0.0;
+                for (v, &i) in self.ax[s0..s1].iter().zip(&self.ai[s0..s1]) {
+                    s += v * x[i];
+                }
+                s
+            };
+            let axs = ax * self.inv_norm[r];
+            let vh = axs - self.shi[r];
+            if vh > best {
+                best = vh;
+                br = r;
+                bup = true;
+            }
+            let vl = self.slo[r] - axs;
+            if vl > best {
+                best = vl;
+                br = r;
+                bup = false;
+            }
+        }
+        (best, br, bup)
+    }
+
+    /// x = R^{-1} (u - v).
+    pub(super) fn recover_x(&mut self) {
+        let n = self.n;
+        for i in 0..n {
+            let mut s = 0.0;
+            for t in self.rp[i]..self.rp[i + 1] {
+                let j = self.ri[t];
+                s += self.rx[t] * (self.u[j] - self.v[j]);
+            }
+            self.x[i] = s;
+        }
+    }
+}
