@@ -65,19 +65,19 @@ impl ActiveSetSolver {
     /// The grouped representation of the rows (`RowGrouping`), from the rows of `A`, the
     /// scaled rows `M` and `R^{-1}` of the coupled block (`rinv_c`, row-major `c x c`).
     pub(super) fn build_groups(&mut self, cidx: &[usize], rinv_c: &[f64]) {
-        let (n, m) = (self.n, self.m);
+        let (n, m) = (self.prob.n, self.prob.m);
         let nrow = n + m;
         let c = cidx.len();
-        let mut gr = std::mem::take(&mut self.grp);
+        let mut gr = std::mem::take(&mut self.fac.grp);
         gr.on = false;
         gr.g = 0;
         gr.c = c;
         gr.cidx.clear();
         gr.cidx.extend_from_slice(cidx);
         let mode = self.settings.row_grouping;
-        let dense = !self.mdense.is_empty() && mode == RowGrouping::Auto;
+        let dense = !self.fac.mdense.is_empty() && mode == RowGrouping::Auto;
         if mode == RowGrouping::Never || dense || c == 0 {
-            self.grp = gr;
+            self.fac.grp = gr;
             return;
         }
         let mut pos = vec![usize::MAX; n];
@@ -106,19 +106,19 @@ impl ActiveSetSolver {
         for r in 0..nrow {
             ent.clear();
             if r < n {
-                if self.coupled[r] {
+                if self.fac.coupled[r] {
                     ent.push((pos[r], 1.0));
                 } else {
                     gr.xi.push(r);
                     gr.xx.push(1.0);
                 }
             } else {
-                for e in self.ap[r - n]..self.ap[r - n + 1] {
-                    let (j, a) = (self.ai[e], self.ax[e]);
+                for e in self.prob.ap[r - n]..self.prob.ap[r - n + 1] {
+                    let (j, a) = (self.prob.ai[e], self.prob.ax[e]);
                     if a == 0.0 {
                         continue;
                     }
-                    if self.coupled[j] {
+                    if self.fac.coupled[j] {
                         ent.push((pos[j], a));
                     } else {
                         gr.xi.push(j);
@@ -127,15 +127,15 @@ impl ActiveSetSolver {
                 }
             }
             gr.xp.push(gr.xi.len());
-            for t in self.mp[r]..self.mp[r + 1] {
-                let j = self.mi[t];
-                if !self.coupled[j] {
+            for t in self.fac.mp[r]..self.fac.mp[r + 1] {
+                let j = self.fac.mi[t];
+                if !self.fac.coupled[j] {
                     gr.di.push(j);
-                    gr.dx.push(self.mx[t]);
+                    gr.dx.push(self.fac.mx[t]);
                 }
             }
             gr.dp.push(gr.di.len());
-            if ent.is_empty() || self.norm[r] == 0.0 {
+            if ent.is_empty() || self.prob.norm[r] == 0.0 {
                 continue;
             }
             coupled_rows += 1;
@@ -163,7 +163,7 @@ impl ActiveSetSolver {
             }
             if found == NONE {
                 if gr.g >= max_groups {
-                    self.grp = gr;
+                    self.fac.grp = gr;
                     return;
                 }
                 found = gr.g as u32;
@@ -177,13 +177,13 @@ impl ActiveSetSolver {
             }
             gr.grp[r] = found;
             gr.sx[r] = sc;
-            gr.sm[r] = sc / self.norm[r];
+            gr.sm[r] = sc / self.prob.norm[r];
         }
         let g = gr.g;
         // sharing pays when rows outnumber directions (products per direction are by their
         // nonzeros, so never more than the rows' own entries)
         if g == 0 || (mode == RowGrouping::Auto && 2 * g > coupled_rows) {
-            self.grp = gr;
+            self.fac.grp = gr;
             return;
         }
         gr.gap.clear();
@@ -229,7 +229,7 @@ impl ActiveSetSolver {
         gr.tc.resize(c, 0.0);
         gr.xxs.clear();
         for r in 0..nrow {
-            let inv = self.inv_norm[r];
+            let inv = self.fac.inv_norm[r];
             for t in gr.xp[r]..gr.xp[r + 1] {
                 gr.xxs.push(gr.xx[t] * inv);
             }
@@ -239,18 +239,18 @@ impl ActiveSetSolver {
         gr.ghi.clear();
         gr.ghi.resize(g, 0.0);
         gr.on = true;
-        self.grp = gr;
+        self.fac.grp = gr;
     }
 
     /// The packed pricing candidates for the current bounds (grouped rows only).
     pub(super) fn pack_candidates(&mut self) {
-        let n = self.n;
-        let gr = &mut self.grp;
+        let n = self.prob.n;
+        let gr = &mut self.fac.grp;
         for g in 0..gr.g {
             let (mut lo, mut hi) = (0.0, 0.0);
             for t in gr.gap[g]..gr.gap[g + 1] {
                 let (j, a) = (gr.gai[t], gr.gax[t]);
-                let (l, h) = (self.lo[j], self.hi[j]);
+                let (l, h) = (self.prob.lo[j], self.prob.hi[j]);
                 if a > 0.0 {
                     lo += a * l;
                     hi += a * h;
@@ -263,11 +263,11 @@ impl ActiveSetSolver {
             gr.ghi[g] = hi;
         }
         gr.cand.clear();
-        for r in 0..n + self.m {
-            if self.effz[r] || self.norm[r] == 0.0 {
+        for r in 0..n + self.prob.m {
+            if self.mask.effz[r] || self.prob.norm[r] == 0.0 {
                 continue;
             }
-            let (lo, hi) = (self.lo[r], self.hi[r]);
+            let (lo, hi) = (self.prob.lo[r], self.prob.hi[r]);
             if lo == f64::NEG_INFINITY && hi == f64::INFINITY {
                 continue;
             }
@@ -283,7 +283,7 @@ impl ActiveSetSolver {
                 }
                 for t in gr.xp[r]..gr.xp[r + 1] {
                     let (j, a) = (gr.xi[t], gr.xx[t]);
-                    let (l, h) = (a * self.lo[j], a * self.hi[j]);
+                    let (l, h) = (a * self.prob.lo[j], a * self.prob.hi[j]);
                     amin += l.min(h);
                     amax += l.max(h);
                 }
@@ -294,10 +294,10 @@ impl ActiveSetSolver {
                     continue;
                 }
             }
-            let inv = self.inv_norm[r];
+            let inv = self.fac.inv_norm[r];
             gr.cand.push(PRow {
-                slo: self.slo[r],
-                shi: self.shi[r],
+                slo: self.sc.slo[r],
+                shi: self.sc.shi[r],
                 s: if g != NONE { gr.sx[r] * inv } else { 0.0 },
                 g: if g != NONE { g } else { 0 },
                 r: r as u32,
@@ -310,22 +310,22 @@ impl ActiveSetSolver {
     /// `most_violated_x` on grouped rows: one product per direction, then per row its scale
     /// times that product plus its decoupled entries.
     pub(super) fn most_violated_grouped(&mut self, tol: f64) -> (f64, usize, bool) {
-        let gr = &mut self.grp;
+        let gr = &mut self.fac.grp;
         for g in 0..gr.g {
             let mut s = 0.0;
             for t in gr.gap[g]..gr.gap[g + 1] {
-                s += gr.gax[t] * self.x[gr.gai[t]];
+                s += gr.gax[t] * self.sc.x[gr.gai[t]];
             }
             gr.tg[g] = s;
         }
-        let gr = &self.grp;
-        let x = &self.x;
+        let gr = &self.fac.grp;
+        let x = &self.sc.x;
         let mut best = tol;
         let mut br = usize::MAX;
         let mut bup = true;
         for c in &gr.cand {
             let r = c.r as usize;
-            if self.in_ws[r] {
+            if self.work.in_ws[r] {
                 continue;
             }
             let mut axs = c.s * gr.tg[c.g as usize];

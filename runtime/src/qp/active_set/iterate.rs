@@ -8,21 +8,21 @@ impl ActiveSetSolver {
     pub(super) fn prepare_ws(&mut self) -> bool {
         // drop members whose active side is now infinite
         let mut p = 0;
-        while p < self.ws.len() {
-            let r = self.ws[p];
-            let b = if self.up[p] { self.hi[r] } else { self.lo[r] };
+        while p < self.work.ws.len() {
+            let r = self.work.ws[p];
+            let b = if self.work.up[p] { self.prob.hi[r] } else { self.prob.lo[r] };
             if !b.is_finite() {
                 self.ldl_remove(p);
             } else {
                 p += 1;
             }
         }
-        for p in 0..self.ws.len() {
-            let r = self.ws[p];
-            self.immut[p] = self.lo[r] == self.hi[r];
-            self.lam[p] = if self.immut[p] {
+        for p in 0..self.work.ws.len() {
+            let r = self.work.ws[p];
+            self.work.immut[p] = self.prob.lo[r] == self.prob.hi[r];
+            self.work.lam[p] = if self.work.immut[p] {
                 0.0
-            } else if self.up[p] {
+            } else if self.work.up[p] {
                 1.0
             } else {
                 -1.0
@@ -30,11 +30,11 @@ impl ActiveSetSolver {
         }
         // cold start: install the equalities first (a warm start adds violated ones as needed;
         // retrying dependent ones at every solve would cost O(k n) each)
-        if !self.ws.is_empty() {
+        if !self.work.ws.is_empty() {
             return true;
         }
-        for r in 0..self.n + self.m {
-            if !self.in_ws[r] && !self.effz[r] && self.norm[r] > 0.0 && self.lo[r] == self.hi[r] {
+        for r in 0..self.prob.n + self.prob.m {
+            if !self.work.in_ws[r] && !self.mask.effz[r] && self.prob.norm[r] > 0.0 && self.prob.lo[r] == self.prob.hi[r] {
                 self.try_install(r, true);
             }
         }
@@ -43,8 +43,8 @@ impl ActiveSetSolver {
 
     /// Validate the current bounds; false when they are inconsistent (infeasible).
     pub(super) fn check_bounds(&self) -> Result<(), LdpStatus> {
-        for r in 0..self.n + self.m {
-            let (lo, hi) = (self.lo[r], self.hi[r]);
+        for r in 0..self.prob.n + self.prob.m {
+            let (lo, hi) = (self.prob.lo[r], self.prob.hi[r]);
             if lo.is_nan() || hi.is_nan() || lo == f64::INFINITY || hi == f64::NEG_INFINITY {
                 return Err(LdpStatus::NumericalError);
             }
@@ -52,7 +52,7 @@ impl ActiveSetSolver {
             if lo > hi + tol {
                 return Err(LdpStatus::Infeasible);
             }
-            if self.norm[r] == 0.0 && (lo > tol || hi < -tol) {
+            if self.prob.norm[r] == 0.0 && (lo > tol || hi < -tol) {
                 return Err(LdpStatus::Infeasible);
             }
         }
@@ -61,9 +61,9 @@ impl ActiveSetSolver {
 
     /// The dual active-set iteration on the LDP. `cutoff` is in LDP units (1/2 ||u||^2).
     pub(super) fn ldp(&mut self, cutoff: f64, budget: &mut usize) -> LdpStatus {
-        self.y_valid = 0;
-        let n = self.n;
-        let nr = n + self.m;
+        self.work.y_valid = 0;
+        let n = self.prob.n;
+        let nr = n + self.prob.m;
         let dual_tol = self.settings.dual_tol;
         let primal_tol = self.settings.primal_tol;
         loop {
@@ -71,25 +71,25 @@ impl ActiveSetSolver {
                 return LdpStatus::IterationLimit;
             }
             *budget -= 1;
-            self.iterations += 1;
-            let k = self.ws.len();
+            self.sc.iterations += 1;
+            let k = self.work.ws.len();
             self.csp();
             // blocking multipliers
             let mut jmin = usize::MAX;
             let mut amin = f64::INFINITY;
             for i in 0..k {
-                if self.immut[i] {
+                if self.work.immut[i] {
                     continue;
                 }
-                let ls = self.lam_star[i];
-                let wrong = if self.up[i] {
+                let ls = self.sc.lam_star[i];
+                let wrong = if self.work.up[i] {
                     ls < -dual_tol
                 } else {
                     ls > dual_tol
                 };
                 if wrong {
-                    let den = self.lam[i] - ls;
-                    let a = if den != 0.0 { self.lam[i] / den } else { 0.0 };
+                    let den = self.work.lam[i] - ls;
+                    let a = if den != 0.0 { self.work.lam[i] / den } else { 0.0 };
                     if a < amin {
                         amin = a;
                         jmin = i;
@@ -99,26 +99,26 @@ impl ActiveSetSolver {
             if jmin != usize::MAX {
                 let a = amin.clamp(0.0, 1.0);
                 for i in 0..k {
-                    self.lam[i] += a * (self.lam_star[i] - self.lam[i]);
+                    self.work.lam[i] += a * (self.sc.lam_star[i] - self.work.lam[i]);
                 }
                 self.ldl_remove(jmin);
                 continue;
             }
-            self.lam[..k].copy_from_slice(&self.lam_star[..k]);
+            self.work.lam[..k].copy_from_slice(&self.sc.lam_star[..k]);
             // u = -M_W' lam
-            self.u.iter_mut().for_each(|v| *v = 0.0);
-            if self.grp.on {
-                let gr = &mut self.grp;
+            self.sc.u.iter_mut().for_each(|v| *v = 0.0);
+            if self.fac.grp.on {
+                let gr = &mut self.fac.grp;
                 gr.tg.iter_mut().for_each(|v| *v = 0.0);
                 for i in 0..k {
-                    let li = self.lam[i];
-                    let r = self.ws[i];
+                    let li = self.work.lam[i];
+                    let r = self.work.ws[i];
                     let g = gr.grp[r];
                     if g != NONE {
                         gr.tg[g as usize] += li * gr.sm[r];
                     }
                     for t in gr.dp[r]..gr.dp[r + 1] {
-                        self.u[gr.di[t]] -= li * gr.dx[t];
+                        self.sc.u[gr.di[t]] -= li * gr.dx[t];
                     }
                 }
                 let c = gr.c;
@@ -132,31 +132,31 @@ impl ActiveSetSolver {
                     }
                 }
                 for (q, &j) in gr.cidx.iter().enumerate() {
-                    self.u[j] += gr.tc[q];
+                    self.sc.u[j] += gr.tc[q];
                 }
             } else {
                 for i in 0..k {
-                    let li = self.lam[i];
-                    let r = self.ws[i];
-                    for t in self.mp[r]..self.mp[r + 1] {
-                        self.u[self.mi[t]] -= li * self.mx[t];
+                    let li = self.work.lam[i];
+                    let r = self.work.ws[i];
+                    for t in self.fac.mp[r]..self.fac.mp[r + 1] {
+                        self.sc.u[self.fac.mi[t]] -= li * self.fac.mx[t];
                     }
                 }
             }
-            for &j in &self.masked_list {
-                self.u[j] = 0.0;
+            for &j in &self.mask.masked_list {
+                self.sc.u[j] = 0.0;
             }
-            if !self.u.iter().all(|v| v.is_finite()) {
+            if !self.sc.u.iter().all(|v| v.is_finite()) {
                 return LdpStatus::NumericalError;
             }
-            if cutoff.is_finite() && 0.5 * (dot(&self.u, &self.u) + self.fix_energy) > cutoff {
+            if cutoff.is_finite() && 0.5 * (dot(&self.sc.u, &self.sc.u) + self.mask.fix_energy) > cutoff {
                 return LdpStatus::Cutoff;
             }
             // most violated inactive row
             let mut best = primal_tol;
             let mut br = usize::MAX;
             let mut bup = true;
-            let x_pricing = self.mdense.is_empty() || self.grp.on;
+            let x_pricing = self.fac.mdense.is_empty() || self.fac.grp.on;
             if x_pricing {
                 // sparse rows: the slacks in x-space, a_r'x against the bounds divided by the
                 // row's norm (= the LDP slack), cost nnz(A) instead of nnz(M)
@@ -169,14 +169,14 @@ impl ActiveSetSolver {
                 if x_pricing {
                     break;
                 }
-                if self.in_ws[r] || self.norm[r] == 0.0 || self.effz[r] {
+                if self.work.in_ws[r] || self.prob.norm[r] == 0.0 || self.mask.effz[r] {
                     continue;
                 }
-                let (dl, dh) = (self.dlo[r], self.dhi[r]);
+                let (dl, dh) = (self.sc.dlo[r], self.sc.dhi[r]);
                 if dl == f64::NEG_INFINITY && dh == f64::INFINITY {
                     continue;
                 }
-                let mu = self.mdot(r, &self.u);
+                let mu = self.mdot(r, &self.sc.u);
                 if mu - dh > best {
                     best = mu - dh;
                     br = r;
@@ -192,15 +192,15 @@ impl ActiveSetSolver {
                 return LdpStatus::Optimal;
             }
             let mut dk = self.ldl_candidate(br);
-            if dk < 1e-6 && self.adds[br] >= 2 && self.iterations >= self.last_refactor + 5 {
+            if dk < 1e-6 && self.work.adds[br] >= 2 && self.sc.iterations >= self.work.last_refactor + 5 {
                 // a row coming back with a small pivot: rounding accumulated by the updates may
                 // make it look independent; refactor, then retest
                 self.refactor();
                 dk = self.ldl_candidate(br);
             }
-            let k = self.ws.len();
-            self.adds[br] += 1;
-            if self.adds[br] > 50 {
+            let k = self.work.ws.len();
+            self.work.adds[br] += 1;
+            if self.work.adds[br] > 50 {
                 // the same row keeps coming back: numerical cycling
                 return LdpStatus::NumericalError;
             }
@@ -213,13 +213,13 @@ impl ActiveSetSolver {
             // Singular: direction p with M_W' p = -M_br (p_k = 1): solve L' p = -Lrow (t2).
             let ln = n + 1;
             for i in 0..k {
-                self.t1[i] = -self.t2[i];
+                self.sc.t1[i] = -self.sc.t2[i];
             }
             for i in (1..k).rev() {
-                let pi = self.t1[i];
+                let pi = self.sc.t1[i];
                 if pi != 0.0 {
-                    let row = &self.l[i * ln..i * ln + i];
-                    for (t, &lij) in self.t1[..i].iter_mut().zip(row) {
+                    let row = &self.work.l[i * ln..i * ln + i];
+                    for (t, &lij) in self.sc.t1[..i].iter_mut().zip(row) {
                         *t -= lij * pi;
                     }
                 }
@@ -228,17 +228,17 @@ impl ActiveSetSolver {
             let mut tmin = f64::INFINITY;
             let mut jb = usize::MAX;
             // entries of p below ptol are rounding noise (their rows do not carry the dependence)
-            let pmax = self.t1[..k].iter().fold(1.0f64, |a, v| a.max(v.abs()));
+            let pmax = self.sc.t1[..k].iter().fold(1.0f64, |a, v| a.max(v.abs()));
             let ptol = 1e-9 * pmax;
             for i in 0..k {
-                if self.immut[i] {
+                if self.work.immut[i] {
                     continue;
                 }
-                let di = sgn * self.t1[i];
-                let t = if self.up[i] && di < -ptol {
-                    self.lam[i] / -di
-                } else if !self.up[i] && di > ptol {
-                    -self.lam[i] / di
+                let di = sgn * self.sc.t1[i];
+                let t = if self.work.up[i] && di < -ptol {
+                    self.work.lam[i] / -di
+                } else if !self.work.up[i] && di > ptol {
+                    -self.work.lam[i] / di
                 } else {
                     continue;
                 };
@@ -252,11 +252,11 @@ impl ActiveSetSolver {
             }
             let t = tmin.max(0.0);
             for i in 0..k {
-                self.lam[i] += t * sgn * self.t1[i];
+                self.work.lam[i] += t * sgn * self.sc.t1[i];
             }
             self.ldl_remove(jb);
             let dk = self.ldl_candidate(br);
-            if dk > self.settings.sing_tol && self.ws.len() < self.dim() {
+            if dk > self.settings.sing_tol && self.work.ws.len() < self.dim() {
                 self.ldl_append(br, bup, dk, t * sgn);
             }
             // else: still dependent on the reduced set; the next iterations repeat the test
@@ -266,51 +266,51 @@ impl ActiveSetSolver {
     /// The most violated row outside the working set (violation above `tol` in LDP units),
     /// from `x = R^{-1}(u - v)` and the rows of `A`: `(violation, row, upper side)`.
     pub(super) fn most_violated_x(&mut self, tol: f64) -> (f64, usize, bool) {
-        let n = self.n;
-        for &j in &self.masked_list {
-            self.u[j] = self.ufix[j];
+        let n = self.prob.n;
+        for &j in &self.mask.masked_list {
+            self.sc.u[j] = self.mask.ufix[j];
         }
         self.recover_x();
-        for &j in &self.masked_list {
-            self.u[j] = 0.0;
+        for &j in &self.mask.masked_list {
+            self.sc.u[j] = 0.0;
         }
         let mut best = tol;
         let mut br = usize::MAX;
         let mut bup = true;
-        if self.grp.on {
+        if self.fac.grp.on {
             return self.most_violated_grouped(tol);
         }
-        for r in 0..n + self.m {
-            if self.in_ws[r] || self.effz[r] {
+        for r in 0..n + self.prob.m {
+            if self.work.in_ws[r] || self.mask.effz[r] {
                 continue;
             }
-            let nr = self.norm[r];
+            let nr = self.prob.norm[r];
             if nr == 0.0 {
                 continue;
             }
-            let (lo, hi) = (self.lo[r], self.hi[r]);
+            let (lo, hi) = (self.prob.lo[r], self.prob.hi[r]);
             if lo == f64::NEG_INFINITY && hi == f64::INFINITY {
                 continue;
             }
             let ax = if r < n {
-                self.x[r]
+                self.sc.x[r]
             } else {
-                let (s0, s1) = (self.ap[r - n], self.ap[r - n + 1]);
-                let x = &self.x;
+                let (s0, s1) = (self.prob.ap[r - n], self.prob.ap[r - n + 1]);
+                let x = &self.sc.x;
                 let mut s = 0.0;
-                for (v, &i) in self.ax[s0..s1].iter().zip(&self.ai[s0..s1]) {
+                for (v, &i) in self.prob.ax[s0..s1].iter().zip(&self.prob.ai[s0..s1]) {
                     s += v * x[i];
                 }
                 s
             };
-            let axs = ax * self.inv_norm[r];
-            let vh = axs - self.shi[r];
+            let axs = ax * self.fac.inv_norm[r];
+            let vh = axs - self.sc.shi[r];
             if vh > best {
                 best = vh;
                 br = r;
                 bup = true;
             }
-            let vl = self.slo[r] - axs;
+            let vl = self.sc.slo[r] - axs;
             if vl > best {
                 best = vl;
                 br = r;
@@ -322,14 +322,14 @@ impl ActiveSetSolver {
 
     /// x = R^{-1} (u - v).
     pub(super) fn recover_x(&mut self) {
-        let n = self.n;
+        let n = self.prob.n;
         for i in 0..n {
             let mut s = 0.0;
-            for t in self.rp[i]..self.rp[i + 1] {
-                let j = self.ri[t];
-                s += self.rx[t] * (self.u[j] - self.v[j]);
+            for t in self.fac.rp[i]..self.fac.rp[i + 1] {
+                let j = self.fac.ri[t];
+                s += self.fac.rx[t] * (self.sc.u[j] - self.sc.v[j]);
             }
-            self.x[i] = s;
+            self.sc.x[i] = s;
         }
     }
 }

@@ -10,12 +10,12 @@ impl ActiveSetSolver {
     /// hot start). True when the mask changed (the factors must be rebuilt).
     pub(super) fn update_mask_lazy(&mut self) -> bool {
         let mut pending = 0usize;
-        for j in 0..self.n {
-            let fixed = !self.coupled[j] && self.norm[j] > 0.0 && self.lo[j] == self.hi[j];
-            if self.masked[j] && !fixed {
+        for j in 0..self.prob.n {
+            let fixed = !self.fac.coupled[j] && self.prob.norm[j] > 0.0 && self.prob.lo[j] == self.prob.hi[j];
+            if self.mask.masked[j] && !fixed {
                 return self.update_mask();
             }
-            if fixed && !self.masked[j] {
+            if fixed && !self.mask.masked[j] {
                 pending += 1;
             }
         }
@@ -28,15 +28,15 @@ impl ActiveSetSolver {
     /// Recompute the substitution mask from the current bounds; true when it changed.
     pub(super) fn update_mask(&mut self) -> bool {
         let mut changed = false;
-        self.masked_list.clear();
-        for j in 0..self.n {
-            let mk = !self.coupled[j] && self.norm[j] > 0.0 && self.lo[j] == self.hi[j];
-            if mk != self.masked[j] {
+        self.mask.masked_list.clear();
+        for j in 0..self.prob.n {
+            let mk = !self.fac.coupled[j] && self.prob.norm[j] > 0.0 && self.prob.lo[j] == self.prob.hi[j];
+            if mk != self.mask.masked[j] {
                 changed = true;
-                self.masked[j] = mk;
+                self.mask.masked[j] = mk;
             }
             if mk {
-                self.masked_list.push(j);
+                self.mask.masked_list.push(j);
             }
         }
         changed
@@ -46,36 +46,36 @@ impl ActiveSetSolver {
     /// bounds of the rows that contain them, and the rows left without a free coefficient
     /// (a violated one makes the problem infeasible).
     pub(super) fn apply_mask(&mut self) -> Result<(), LdpStatus> {
-        let n = self.n;
-        self.fix_energy = 0.0;
-        for &j in &self.masked_list {
-            self.ufix[j] = self.dlo[j];
-            self.fix_energy += self.ufix[j] * self.ufix[j];
+        let n = self.prob.n;
+        self.mask.fix_energy = 0.0;
+        for &j in &self.mask.masked_list {
+            self.mask.ufix[j] = self.sc.dlo[j];
+            self.mask.fix_energy += self.mask.ufix[j] * self.mask.ufix[j];
         }
-        let nrow = n + self.m;
-        if self.masked_list.is_empty() {
-            self.effz.iter_mut().for_each(|v| *v = false);
+        let nrow = n + self.prob.m;
+        if self.mask.masked_list.is_empty() {
+            self.mask.effz.iter_mut().for_each(|v| *v = false);
             return Ok(());
         }
-        self.free_cnt.copy_from_slice(&self.nnz_row);
-        for &j in &self.masked_list {
-            let uj = self.ufix[j];
-            for t in self.cp[j]..self.cp[j + 1] {
-                let r = self.crow[t];
-                let sh = self.cval[t] * uj;
-                self.dlo[r] -= sh;
-                self.dhi[r] -= sh;
-                self.free_cnt[r] -= 1;
+        self.mask.free_cnt.copy_from_slice(&self.fac.nnz_row);
+        for &j in &self.mask.masked_list {
+            let uj = self.mask.ufix[j];
+            for t in self.fac.cp[j]..self.fac.cp[j + 1] {
+                let r = self.fac.crow[t];
+                let sh = self.fac.cval[t] * uj;
+                self.sc.dlo[r] -= sh;
+                self.sc.dhi[r] -= sh;
+                self.mask.free_cnt[r] -= 1;
             }
         }
         let tol = self.settings.primal_tol;
         for r in 0..nrow {
-            let z = self.free_cnt[r] == 0;
-            self.effz[r] = z;
-            if z && !(r < n && self.masked[r]) && self.norm[r] > 0.0 {
+            let z = self.mask.free_cnt[r] == 0;
+            self.mask.effz[r] = z;
+            if z && !(r < n && self.mask.masked[r]) && self.prob.norm[r] > 0.0 {
                 // every coefficient substituted: a constant row, satisfied or infeasible
-                if self.dlo[r] > tol * (1.0 + self.dlo[r].abs())
-                    || self.dhi[r] < -tol * (1.0 + self.dhi[r].abs())
+                if self.sc.dlo[r] > tol * (1.0 + self.sc.dlo[r].abs())
+                    || self.sc.dhi[r] < -tol * (1.0 + self.sc.dhi[r].abs())
                 {
                     return Err(LdpStatus::Infeasible);
                 }
@@ -86,8 +86,8 @@ impl ActiveSetSolver {
 
     /// Put the fixed coordinates of the masked variables into `u` (after an optimal LDP).
     pub(super) fn unmask_u(&mut self) {
-        for &j in &self.masked_list {
-            self.u[j] = self.ufix[j];
+        for &j in &self.mask.masked_list {
+            self.sc.u[j] = self.mask.ufix[j];
         }
     }
 }

@@ -64,6 +64,16 @@ pub struct ActiveConstraint {
 #[derive(Debug, Clone)]
 pub struct ActiveSetSolver {
     settings: ActiveSetSettings,
+    prob: Problem,
+    fac: Factors,
+    work: WorkingSet,
+    mask: Mask,
+    sc: Scratch,
+}
+
+/// The loaded problem: sizes, `H`, the rows of `A`, `f` and the row bounds in x units.
+#[derive(Debug, Clone, Default)]
+struct Problem {
     n: usize,
     m: usize,
     have_data: bool,
@@ -73,6 +83,21 @@ pub struct ActiveSetSolver {
     ap: Vec<usize>,
     ai: Vec<usize>,
     ax: Vec<f64>,
+    /// The dense `A` of the last `load` (column-major; empty after `load_sparse`), to detect an
+    /// unchanged problem by one comparison.
+    a_dense: Vec<f64>,
+    f: Vec<f64>,
+    /// Row bounds in x units.
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    /// Norm of each unscaled row (0 for a zero row of A).
+    norm: Vec<f64>,
+}
+
+/// The factorization of `H = R'R` and the scaled rows `M = [I; A] R^{-1}`, with their
+/// sparse layouts and the row grouping, reused while `H` and `A` are unchanged.
+#[derive(Debug, Clone, Default)]
+struct Factors {
     /// Proximal weight (0 when H is positive definite).
     prox: f64,
     /// H has a clearly negative eigenvalue (not a convex QP).
@@ -86,8 +111,6 @@ pub struct ActiveSetSolver {
     mp: Vec<usize>,
     mi: Vec<usize>,
     mx: Vec<f64>,
-    /// Dense scratch of length n (kept all-zero between uses).
-    w: Vec<f64>,
     /// M by columns (column pointers, row indices, values), for the substitution of fixed
     /// variables in O(nnz of their columns).
     cp: Vec<usize>,
@@ -95,23 +118,41 @@ pub struct ActiveSetSolver {
     cval: Vec<f64>,
     /// Nonzero coefficients per row of M, and those left after the substitution.
     nnz_row: Vec<u32>,
-    free_cnt: Vec<u32>,
     /// 1 / norm per row (0 for a zero row).
     inv_norm: Vec<f64>,
-    /// Row bounds divided by the row norm (x-space pricing), refreshed per solve.
-    slo: Vec<f64>,
-    shi: Vec<f64>,
     /// M also as dense rows ((n+m) x n, row-major) when it is dense enough that contiguous dot
     /// products beat the sparse ones (empty otherwise).
     mdense: Vec<f64>,
-    /// Per variable: reduced cost of a free decoupled binary from `linearized_binary_bound`.
-    lin_cost: Vec<f64>,
+    /// Per variable: its row and column of `H` have off-diagonal entries (factored densely).
+    coupled: Vec<bool>,
+    /// Rows sharing directions on the coupled variables.
+    grp: Groups,
+}
+
+/// The working set `W` with its multipliers and its `L D L' = M_W M_W'` factors.
+#[derive(Debug, Clone, Default)]
+struct WorkingSet {
+    ws: Vec<usize>,
+    up: Vec<bool>,
+    immut: Vec<bool>,
+    lam: Vec<f64>,
+    in_ws: Vec<bool>,
+    /// L (unit lower, row-major n x n) and D of M_W M_W'.
+    l: Vec<f64>,
+    d: Vec<f64>,
     /// Forward-solve cache of the constrained stationary point (`L y = -d_W`): the first
     /// `y_valid` entries of `ycache` are current.
     ycache: Vec<f64>,
     y_valid: usize,
-    /// Per variable: its row and column of `H` have off-diagonal entries (factored densely).
-    coupled: Vec<bool>,
+    /// Times each row was added during the current solve (cycling guard).
+    adds: Vec<u32>,
+    /// Iteration count at the last refactorization of L D.
+    last_refactor: usize,
+}
+
+/// Substituted variables (decoupled, with equal bounds) and the rows they empty.
+#[derive(Debug, Clone, Default)]
+struct Mask {
     /// Per variable: substituted out of the LDP (a decoupled variable with equal bounds, e.g. a
     /// fixed binary): its bound row never enters the working set and its column is dropped from
     /// every other row, whose bounds absorb its fixed contribution. The L D factors were built
@@ -124,29 +165,22 @@ pub struct ActiveSetSolver {
     fix_energy: f64,
     /// Per row: no free coefficient left (masked bound rows included); skipped by the iteration.
     effz: Vec<bool>,
-    /// The dense `A` of the last `load` (column-major; empty after `load_sparse`), to detect an
-    /// unchanged problem by one comparison.
-    a_dense: Vec<f64>,
-    /// Norm of each unscaled row (0 for a zero row of A).
-    norm: Vec<f64>,
-    f: Vec<f64>,
+    free_cnt: Vec<u32>,
+}
+
+/// Iterates, per-solve bounds in LDP units, cached products and buffers.
+#[derive(Debug, Clone, Default)]
+struct Scratch {
+    /// Dense scratch of length n (kept all-zero between uses).
+    w: Vec<f64>,
+    /// Row bounds divided by the row norm (x-space pricing), refreshed per solve.
+    slo: Vec<f64>,
+    shi: Vec<f64>,
     fk: Vec<f64>,
     v: Vec<f64>,
-    /// Row bounds in x units.
-    lo: Vec<f64>,
-    hi: Vec<f64>,
     /// Row bounds in scaled LDP units.
     dlo: Vec<f64>,
     dhi: Vec<f64>,
-    // Working set.
-    ws: Vec<usize>,
-    up: Vec<bool>,
-    immut: Vec<bool>,
-    lam: Vec<f64>,
-    in_ws: Vec<bool>,
-    /// L (unit lower, row-major n x n) and D of M_W M_W'.
-    l: Vec<f64>,
-    d: Vec<f64>,
     lam_star: Vec<f64>,
     t1: Vec<f64>,
     t2: Vec<f64>,
@@ -158,12 +192,8 @@ pub struct ActiveSetSolver {
     mv: Vec<f64>,
     fk_cached: Vec<f64>,
     mv_valid: bool,
-    /// Times each row was added during the current solve (cycling guard).
-    adds: Vec<u32>,
-    /// Iteration count at the last refactorization of L D.
-    last_refactor: usize,
-    /// Rows sharing directions on the coupled variables.
-    grp: Groups,
+    /// Per variable: reduced cost of a free decoupled binary from `linearized_binary_bound`.
+    lin_cost: Vec<f64>,
     /// The loaded `f` while the binaries are re-centered (`recenter_binaries`; else empty).
     bound_f: Vec<f64>,
 }
@@ -206,77 +236,18 @@ impl ActiveSetSolver {
         };
         ActiveSetSolver {
             settings,
-            n: 0,
-            m: 0,
-            have_data: false,
-            h: Vec::new(),
-            ap: Vec::new(),
-            ai: Vec::new(),
-            ax: Vec::new(),
-            prox: 0.0,
-            nonconvex: false,
-            rp: Vec::new(),
-            ri: Vec::new(),
-            rx: Vec::new(),
-            mp: Vec::new(),
-            mi: Vec::new(),
-            mx: Vec::new(),
-            w: Vec::new(),
-            cp: Vec::new(),
-            crow: Vec::new(),
-            cval: Vec::new(),
-            nnz_row: Vec::new(),
-            free_cnt: Vec::new(),
-            slo: Vec::new(),
-            shi: Vec::new(),
-            inv_norm: Vec::new(),
-            mdense: Vec::new(),
-            a_dense: Vec::new(),
-            lin_cost: Vec::new(),
-            ycache: Vec::new(),
-            y_valid: 0,
-            coupled: Vec::new(),
-            masked: Vec::new(),
-            masked_list: Vec::new(),
-            ufix: Vec::new(),
-            fix_energy: 0.0,
-            effz: Vec::new(),
-            norm: Vec::new(),
-            f: Vec::new(),
-            fk: Vec::new(),
-            v: Vec::new(),
-            lo: Vec::new(),
-            hi: Vec::new(),
-            dlo: Vec::new(),
-            dhi: Vec::new(),
-            ws: Vec::new(),
-            up: Vec::new(),
-            immut: Vec::new(),
-            lam: Vec::new(),
-            in_ws: Vec::new(),
-            l: Vec::new(),
-            d: Vec::new(),
-            lam_star: Vec::new(),
-            t1: Vec::new(),
-            t2: Vec::new(),
-            u: Vec::new(),
-            x: Vec::new(),
-            xprev: Vec::new(),
-            iterations: 0,
-            adds: Vec::new(),
-            last_refactor: 0,
-            mv: Vec::new(),
-            fk_cached: Vec::new(),
-            mv_valid: false,
-            grp: Groups::default(),
-            bound_f: Vec::new(),
+            prob: Problem::default(),
+            fac: Factors::default(),
+            work: WorkingSet::default(),
+            mask: Mask::default(),
+            sc: Scratch::default(),
         }
     }
 
     /// Number of shared row directions in use (`RowGrouping`), `None` when rows are not grouped
     /// for the loaded problem.
     pub fn row_directions(&self) -> Option<usize> {
-        self.grp.on.then_some(self.grp.g)
+        self.fac.grp.on.then_some(self.fac.grp.g)
     }
 
     /// The settings in use.
@@ -291,53 +262,53 @@ impl ActiveSetSolver {
 
     /// Number of variables of the loaded problem.
     pub fn n(&self) -> usize {
-        self.n
+        self.prob.n
     }
 
     /// Number of general rows of the loaded problem.
     pub fn m(&self) -> usize {
-        self.m
+        self.prob.m
     }
 
     /// True when `H` was only positive semidefinite and proximal iterations are in use.
     pub fn is_regularized(&self) -> bool {
-        self.prox > 0.0
+        self.fac.prox > 0.0
     }
 
     /// True when `H` is not positive semidefinite (solves return `NumericalError`).
     pub fn is_nonconvex(&self) -> bool {
-        self.nonconvex
+        self.fac.nonconvex
     }
 
     /// Inner iterations of the last solve.
     pub fn iterations(&self) -> usize {
-        self.iterations
+        self.sc.iterations
     }
 
     /// The primal solution of the last solve.
     pub fn x(&self) -> &[f64] {
-        &self.x
+        &self.sc.x
     }
 
     /// The current row bounds `lo` (length n + m; rows `0..n` are variable bounds).
     pub fn row_lower(&self) -> &[f64] {
-        &self.lo
+        &self.prob.lo
     }
 
     /// The current row bounds `hi` (length n + m).
     pub fn row_upper(&self) -> &[f64] {
-        &self.hi
+        &self.prob.hi
     }
 
     /// Set both bounds of constraint row `row` (in x units). Takes effect at the next solve.
     pub fn set_row_bounds(&mut self, row: usize, lo: f64, hi: f64) {
-        self.lo[row] = lo;
-        self.hi[row] = hi;
+        self.prob.lo[row] = lo;
+        self.prob.hi[row] = hi;
     }
 
     /// The current working set, in factorization order.
     pub fn working_set(&self) -> Vec<ActiveConstraint> {
-        let mut out = Vec::with_capacity(self.ws.len());
+        let mut out = Vec::with_capacity(self.work.ws.len());
         self.working_set_into(&mut out);
         out
     }
@@ -346,30 +317,30 @@ impl ActiveSetSolver {
     pub fn working_set_into(&self, out: &mut Vec<ActiveConstraint>) {
         out.clear();
         out.extend(
-            self.ws
+            self.work.ws
                 .iter()
-                .zip(&self.up)
+                .zip(&self.work.up)
                 .map(|(&row, &upper)| ActiveConstraint { row, upper }),
         );
     }
 
     /// Empty the working set (the next solve starts cold, with the equalities).
     pub fn clear_working_set(&mut self) {
-        self.y_valid = 0;
-        for &r in &self.ws {
-            self.in_ws[r] = false;
+        self.work.y_valid = 0;
+        for &r in &self.work.ws {
+            self.work.in_ws[r] = false;
         }
-        self.ws.clear();
-        self.up.clear();
-        self.immut.clear();
-        self.lam.clear();
+        self.work.ws.clear();
+        self.work.up.clear();
+        self.work.immut.clear();
+        self.work.lam.clear();
     }
 
     /// Replace the working set by `set` (rows out of range, duplicates, rows whose side is
     /// infinite and rows dependent on earlier ones are skipped).
     pub fn set_working_set(&mut self, set: &[ActiveConstraint]) {
-        self.y_valid = 0;
-        if !self.have_data {
+        self.work.y_valid = 0;
+        if !self.prob.have_data {
             self.clear_working_set();
             return;
         }
@@ -380,37 +351,37 @@ impl ActiveSetSolver {
         // L D depends only on the rows, in order: keep the common leading rows (cheap), then
         // append the rest.
         let mut p = 0;
-        while p < self.ws.len() && p < set.len() && self.ws[p] == set[p].row {
-            self.up[p] = set[p].upper;
+        while p < self.work.ws.len() && p < set.len() && self.work.ws[p] == set[p].row {
+            self.work.up[p] = set[p].upper;
             let b = if set[p].upper {
-                self.hi[set[p].row]
+                self.prob.hi[set[p].row]
             } else {
-                self.lo[set[p].row]
+                self.prob.lo[set[p].row]
             };
             if !b.is_finite() {
                 break;
             }
             p += 1;
         }
-        for &r in &self.ws[p..] {
-            self.in_ws[r] = false;
+        for &r in &self.work.ws[p..] {
+            self.work.in_ws[r] = false;
         }
-        self.ws.truncate(p);
-        self.up.truncate(p);
-        self.immut.truncate(p);
-        self.lam.truncate(p);
+        self.work.ws.truncate(p);
+        self.work.up.truncate(p);
+        self.work.immut.truncate(p);
+        self.work.lam.truncate(p);
         for c in &set[p..] {
-            if c.row >= self.n + self.m
-                || self.in_ws[c.row]
-                || self.norm[c.row] == 0.0
-                || (c.row < self.n && self.masked[c.row])
+            if c.row >= self.prob.n + self.prob.m
+                || self.work.in_ws[c.row]
+                || self.prob.norm[c.row] == 0.0
+                || (c.row < self.prob.n && self.mask.masked[c.row])
             {
                 continue;
             }
             let bound = if c.upper {
-                self.hi[c.row]
+                self.prob.hi[c.row]
             } else {
-                self.lo[c.row]
+                self.prob.lo[c.row]
             };
             if !bound.is_finite() {
                 continue;
@@ -421,7 +392,7 @@ impl ActiveSetSolver {
 
     /// Objective `1/2 x'Hx + f'x` at the current `x` (with the loaded H and f).
     pub fn objective(&self) -> f64 {
-        objective_of(&self.h, &self.f, &self.x, self.n)
+        objective_of(&self.prob.h, &self.prob.f, &self.sc.x, self.prob.n)
     }
 
     /// Solve `qp` starting from the working set `ws` (instead of the previous one).
@@ -480,13 +451,13 @@ impl ActiveSetSolver {
         }
         QpSolution {
             status: st.to_qp(),
-            x: DVector::from_column_slice(&self.x),
+            x: DVector::from_column_slice(&self.sc.x),
             objective: if st == LdpStatus::Optimal {
                 self.objective()
             } else {
                 f64::NAN
             },
-            iterations: self.iterations,
+            iterations: self.sc.iterations,
         }
     }
 }

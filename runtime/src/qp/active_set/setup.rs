@@ -11,18 +11,18 @@ impl ActiveSetSolver {
         if A.len() != m * n {
             return false;
         }
-        if self.have_data
-            && self.n == n
-            && self.m == m
+        if self.prob.have_data
+            && self.prob.n == n
+            && self.prob.m == m
             && f.len() == n
-            && self.h == H
-            && self.a_dense == A
+            && self.prob.h == H
+            && self.prob.a_dense == A
         {
             if !f.iter().all(|v| v.is_finite()) {
                 return false;
             }
-            self.f.copy_from_slice(f);
-            self.bound_f.clear();
+            self.prob.f.copy_from_slice(f);
+            self.sc.bound_f.clear();
             return true;
         }
         let mut ap = Vec::with_capacity(m + 1);
@@ -41,8 +41,8 @@ impl ActiveSetSolver {
         }
         let ok = self.load_sparse(n, H, f, &ap, &ai, &ax);
         if ok {
-            self.a_dense.clear();
-            self.a_dense.extend_from_slice(A);
+            self.prob.a_dense.clear();
+            self.prob.a_dense.extend_from_slice(A);
         }
         ok
     }
@@ -75,81 +75,81 @@ impl ActiveSetSolver {
         if !H.iter().chain(f).chain(ax).all(|v| v.is_finite()) {
             return false;
         }
-        let same = self.have_data
-            && self.n == n
-            && self.m == m
-            && self.h == H
-            && self.ap == ap
-            && self.ai == ai
-            && self.ax == ax;
+        let same = self.prob.have_data
+            && self.prob.n == n
+            && self.prob.m == m
+            && self.prob.h == H
+            && self.prob.ap == ap
+            && self.prob.ai == ai
+            && self.prob.ax == ax;
         if !same {
             self.resize(n, m);
-            self.h.clear();
-            self.h.extend_from_slice(H);
-            self.ap.clear();
-            self.ap.extend_from_slice(ap);
-            self.ai.clear();
-            self.ai.extend_from_slice(ai);
-            self.ax.clear();
-            self.ax.extend_from_slice(ax);
-            self.a_dense.clear();
+            self.prob.h.clear();
+            self.prob.h.extend_from_slice(H);
+            self.prob.ap.clear();
+            self.prob.ap.extend_from_slice(ap);
+            self.prob.ai.clear();
+            self.prob.ai.extend_from_slice(ai);
+            self.prob.ax.clear();
+            self.prob.ax.extend_from_slice(ax);
+            self.prob.a_dense.clear();
             self.factor();
-            self.have_data = true;
+            self.prob.have_data = true;
         }
-        self.f.copy_from_slice(f);
-        self.bound_f.clear();
+        self.prob.f.copy_from_slice(f);
+        self.sc.bound_f.clear();
         true
     }
 
     /// Set all row bounds from variable bounds `lb, ub` (n) and row bounds `bl, bu` (m).
     pub fn load_bounds(&mut self, lb: &[f64], ub: &[f64], bl: &[f64], bu: &[f64]) {
-        let n = self.n;
-        self.lo[..n].copy_from_slice(lb);
-        self.hi[..n].copy_from_slice(ub);
-        self.lo[n..].copy_from_slice(bl);
-        self.hi[n..].copy_from_slice(bu);
+        let n = self.prob.n;
+        self.prob.lo[..n].copy_from_slice(lb);
+        self.prob.hi[..n].copy_from_slice(ub);
+        self.prob.lo[n..].copy_from_slice(bl);
+        self.prob.hi[n..].copy_from_slice(bu);
     }
 
     pub(super) fn resize(&mut self, n: usize, m: usize) {
-        self.n = n;
-        self.m = m;
+        self.prob.n = n;
+        self.prob.m = m;
         let nr = n + m;
-        self.w = vec![0.0; n];
-        self.slo = vec![0.0; nr];
-        self.shi = vec![0.0; nr];
-        self.free_cnt = vec![0; nr];
-        self.ycache = vec![0.0; n + 1];
-        self.y_valid = 0;
-        self.masked = vec![false; n];
-        self.masked_list = Vec::with_capacity(n);
-        self.ufix = vec![0.0; n];
-        self.fix_energy = 0.0;
-        self.effz = vec![false; nr];
-        self.norm = vec![0.0; nr];
-        self.f = vec![0.0; n];
-        self.fk = vec![0.0; n];
-        self.v = vec![0.0; n];
-        self.lo = vec![f64::NEG_INFINITY; nr];
-        self.hi = vec![f64::INFINITY; nr];
-        self.dlo = vec![0.0; nr];
-        self.dhi = vec![0.0; nr];
-        self.ws = Vec::with_capacity(n + 1);
-        self.up = Vec::with_capacity(n + 1);
-        self.immut = Vec::with_capacity(n + 1);
-        self.lam = Vec::with_capacity(n + 1);
-        self.in_ws = vec![false; nr];
-        self.l = vec![0.0; (n + 1) * (n + 1)];
-        self.d = vec![0.0; n + 1];
-        self.lam_star = vec![0.0; n + 1];
-        self.t1 = vec![0.0; n + 1];
-        self.t2 = vec![0.0; n + 1];
-        self.u = vec![0.0; n];
-        self.x = vec![0.0; n];
-        self.xprev = vec![0.0; n];
-        self.adds = vec![0; nr];
-        self.mv = vec![0.0; nr];
-        self.fk_cached = vec![0.0; n];
-        self.mv_valid = false;
+        self.sc.w = vec![0.0; n];
+        self.sc.slo = vec![0.0; nr];
+        self.sc.shi = vec![0.0; nr];
+        self.mask.free_cnt = vec![0; nr];
+        self.work.ycache = vec![0.0; n + 1];
+        self.work.y_valid = 0;
+        self.mask.masked = vec![false; n];
+        self.mask.masked_list = Vec::with_capacity(n);
+        self.mask.ufix = vec![0.0; n];
+        self.mask.fix_energy = 0.0;
+        self.mask.effz = vec![false; nr];
+        self.prob.norm = vec![0.0; nr];
+        self.prob.f = vec![0.0; n];
+        self.sc.fk = vec![0.0; n];
+        self.sc.v = vec![0.0; n];
+        self.prob.lo = vec![f64::NEG_INFINITY; nr];
+        self.prob.hi = vec![f64::INFINITY; nr];
+        self.sc.dlo = vec![0.0; nr];
+        self.sc.dhi = vec![0.0; nr];
+        self.work.ws = Vec::with_capacity(n + 1);
+        self.work.up = Vec::with_capacity(n + 1);
+        self.work.immut = Vec::with_capacity(n + 1);
+        self.work.lam = Vec::with_capacity(n + 1);
+        self.work.in_ws = vec![false; nr];
+        self.work.l = vec![0.0; (n + 1) * (n + 1)];
+        self.work.d = vec![0.0; n + 1];
+        self.sc.lam_star = vec![0.0; n + 1];
+        self.sc.t1 = vec![0.0; n + 1];
+        self.sc.t2 = vec![0.0; n + 1];
+        self.sc.u = vec![0.0; n];
+        self.sc.x = vec![0.0; n];
+        self.sc.xprev = vec![0.0; n];
+        self.work.adds = vec![0; nr];
+        self.sc.mv = vec![0.0; nr];
+        self.sc.fk_cached = vec![0.0; n];
+        self.sc.mv_valid = false;
     }
 
     /// Cholesky of H (or H + eps I), R^{-1}, and the scaled rows M. Variables whose row of `H`
@@ -157,9 +157,9 @@ impl ActiveSetSolver {
     /// block) by a dense Cholesky in index order. This is exact: such a variable's row and column
     /// of `R` are zero off the diagonal, so `R^{-1}` and `M` keep the sparsity of `A`.
     pub(super) fn factor(&mut self) {
-        let n = self.n;
-        let m = self.m;
-        let h = &self.h;
+        let n = self.prob.n;
+        let m = self.prob.m;
+        let h = &self.prob.h;
         let maxdiag = (0..n).map(|i| h[i * n + i].abs()).fold(0.0, f64::max);
         let mut coupled = vec![false; n];
         for j in 0..n {
@@ -171,9 +171,9 @@ impl ActiveSetSolver {
             }
         }
         let cidx: Vec<usize> = (0..n).filter(|&i| coupled[i]).collect();
-        self.coupled.clone_from(&coupled);
-        self.masked.iter_mut().for_each(|v| *v = false);
-        self.masked_list.clear();
+        self.fac.coupled.clone_from(&coupled);
+        self.mask.masked.iter_mut().for_each(|v| *v = false);
+        self.mask.masked_list.clear();
         let c = cidx.len();
         let mut hc = vec![0.0; c * c];
         for (q, &j) in cidx.iter().enumerate() {
@@ -199,9 +199,9 @@ impl ActiveSetSolver {
             eps = if attempt == 0 { eps0 } else { eps * 4.0 };
         }
         // needing much more than eps0 means a clearly negative eigenvalue
-        self.nonconvex = !ok || eps > 1e3 * eps0;
-        self.prox = eps;
-        self.mv_valid = false;
+        self.fac.nonconvex = !ok || eps > 1e3 * eps0;
+        self.fac.prox = eps;
+        self.sc.mv_valid = false;
         // R^{-1} of the coupled block (upper triangular, row-major c x c).
         let mut rinv_c = vec![0.0; c * c];
         if ok {
@@ -226,129 +226,129 @@ impl ActiveSetSolver {
         for (p, &i) in cidx.iter().enumerate() {
             pos[i] = p;
         }
-        self.rp.clear();
-        self.ri.clear();
-        self.rx.clear();
-        self.rp.push(0);
+        self.fac.rp.clear();
+        self.fac.ri.clear();
+        self.fac.rx.clear();
+        self.fac.rp.push(0);
         for i in 0..n {
             if coupled[i] {
                 let p = pos[i];
                 for q in p..c {
                     let v = rinv_c[p * c + q];
                     if v != 0.0 {
-                        self.ri.push(cidx[q]);
-                        self.rx.push(v);
+                        self.fac.ri.push(cidx[q]);
+                        self.fac.rx.push(v);
                     }
                 }
             } else {
                 let d = h[i * n + i] + eps;
-                self.ri.push(i);
-                self.rx
+                self.fac.ri.push(i);
+                self.fac.rx
                     .push(if ok && d > 0.0 { 1.0 / d.sqrt() } else { 1.0 });
             }
-            self.rp.push(self.ri.len());
+            self.fac.rp.push(self.fac.ri.len());
         }
         // M rows: bound rows are rows of R^{-1}; general rows a_r' R^{-1}, accumulated densely
         // over the touched columns only.
-        self.mp.clear();
-        self.mi.clear();
-        self.mx.clear();
-        self.mp.push(0);
+        self.fac.mp.clear();
+        self.fac.mi.clear();
+        self.fac.mx.clear();
+        self.fac.mp.push(0);
         for i in 0..n {
-            let (s0, s1) = (self.rp[i], self.rp[i + 1]);
-            self.mi.extend_from_slice(&self.ri[s0..s1]);
-            self.mx.extend_from_slice(&self.rx[s0..s1]);
-            self.mp.push(self.mi.len());
+            let (s0, s1) = (self.fac.rp[i], self.fac.rp[i + 1]);
+            self.fac.mi.extend_from_slice(&self.fac.ri[s0..s1]);
+            self.fac.mx.extend_from_slice(&self.fac.rx[s0..s1]);
+            self.fac.mp.push(self.fac.mi.len());
         }
         let mut touched: Vec<usize> = Vec::new();
         let mut mark = vec![false; n];
         for row in 0..m {
             touched.clear();
-            for e in self.ap[row]..self.ap[row + 1] {
-                let (i, a) = (self.ai[e], self.ax[e]);
+            for e in self.prob.ap[row]..self.prob.ap[row + 1] {
+                let (i, a) = (self.prob.ai[e], self.prob.ax[e]);
                 if a == 0.0 {
                     continue;
                 }
-                for t in self.rp[i]..self.rp[i + 1] {
-                    let j = self.ri[t];
+                for t in self.fac.rp[i]..self.fac.rp[i + 1] {
+                    let j = self.fac.ri[t];
                     if !mark[j] {
                         mark[j] = true;
                         touched.push(j);
                     }
-                    self.w[j] += a * self.rx[t];
+                    self.sc.w[j] += a * self.fac.rx[t];
                 }
             }
             touched.sort_unstable();
             for &j in &touched {
-                let v = self.w[j];
-                self.w[j] = 0.0;
+                let v = self.sc.w[j];
+                self.sc.w[j] = 0.0;
                 mark[j] = false;
                 if v != 0.0 {
-                    self.mi.push(j);
-                    self.mx.push(v);
+                    self.fac.mi.push(j);
+                    self.fac.mx.push(v);
                 }
             }
-            self.mp.push(self.mi.len());
+            self.fac.mp.push(self.fac.mi.len());
         }
         for r in 0..n + m {
-            let (s0, s1) = (self.mp[r], self.mp[r + 1]);
-            let vals = &mut self.mx[s0..s1];
+            let (s0, s1) = (self.fac.mp[r], self.fac.mp[r + 1]);
+            let vals = &mut self.fac.mx[s0..s1];
             let nr = dot(vals, vals).sqrt();
             if nr == 0.0 || !nr.is_finite() {
-                self.norm[r] = 0.0;
+                self.prob.norm[r] = 0.0;
                 vals.iter_mut().for_each(|v| *v = 0.0);
             } else {
-                self.norm[r] = nr;
+                self.prob.norm[r] = nr;
                 vals.iter_mut().for_each(|v| *v /= nr);
             }
         }
-        self.inv_norm.clear();
-        self.inv_norm.extend(
-            self.norm
+        self.fac.inv_norm.clear();
+        self.fac.inv_norm.extend(
+            self.prob.norm
                 .iter()
                 .map(|&v| if v > 0.0 { 1.0 / v } else { 0.0 }),
         );
         // the same rows by columns
         let nrow = n + m;
-        self.nnz_row.clear();
-        self.nnz_row.resize(nrow, 0);
-        self.cp.clear();
-        self.cp.resize(n + 1, 0);
+        self.fac.nnz_row.clear();
+        self.fac.nnz_row.resize(nrow, 0);
+        self.fac.cp.clear();
+        self.fac.cp.resize(n + 1, 0);
         for r in 0..nrow {
-            for t in self.mp[r]..self.mp[r + 1] {
-                if self.mx[t] != 0.0 {
-                    self.nnz_row[r] += 1;
-                    self.cp[self.mi[t] + 1] += 1;
+            for t in self.fac.mp[r]..self.fac.mp[r + 1] {
+                if self.fac.mx[t] != 0.0 {
+                    self.fac.nnz_row[r] += 1;
+                    self.fac.cp[self.fac.mi[t] + 1] += 1;
                 }
             }
         }
         for j in 0..n {
-            self.cp[j + 1] += self.cp[j];
+            self.fac.cp[j + 1] += self.fac.cp[j];
         }
-        let total = self.cp[n];
-        self.crow.clear();
-        self.crow.resize(total, 0);
-        self.cval.clear();
-        self.cval.resize(total, 0.0);
-        let mut next: Vec<usize> = self.cp[..n].to_vec();
+        let total = self.fac.cp[n];
+        self.fac.crow.clear();
+        self.fac.crow.resize(total, 0);
+        self.fac.cval.clear();
+        self.fac.cval.resize(total, 0.0);
+        let mut next: Vec<usize> = self.fac.cp[..n].to_vec();
         for r in 0..nrow {
-            for t in self.mp[r]..self.mp[r + 1] {
-                let v = self.mx[t];
+            for t in self.fac.mp[r]..self.fac.mp[r + 1] {
+                let v = self.fac.mx[t];
                 if v != 0.0 {
-                    let j = self.mi[t];
-                    self.crow[next[j]] = r;
-                    self.cval[next[j]] = v;
+                    let j = self.fac.mi[t];
+                    self.fac.crow[next[j]] = r;
+                    self.fac.cval[next[j]] = v;
                     next[j] += 1;
                 }
             }
         }
         // density >= 1/4: keep dense rows too (small dense QPs such as the linear MPC)
-        self.mdense.clear();
-        if 4 * self.mx.len() >= (n + m) * n {
-            self.mdense.resize((n + m) * n, 0.0);
+        self.fac.mdense.clear();
+        if 4 * self.fac.mx.len() >= (n + m) * n {
+            self.fac.mdense.resize((n + m) * n, 0.0);
             for r in 0..n + m {
-                for t in self.mp[r]..self.mp[r + 1] {
-                    self.mdense[r * n + self.mi[t]] = self.mx[t];
+                for t in self.fac.mp[r]..self.fac.mp[r + 1] {
+                    self.fac.mdense[r * n + self.fac.mi[t]] = self.fac.mx[t];
                 }
             }
         }
