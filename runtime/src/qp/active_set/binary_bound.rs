@@ -50,7 +50,11 @@ impl ActiveSetSolver {
                 continue;
             }
             let mu = lam / nr;
-            let b = if self.work.up[i] { self.prob.hi[r] } else { self.prob.lo[r] };
+            let b = if self.work.up[i] {
+                self.prob.hi[r]
+            } else {
+                self.prob.lo[r]
+            };
             if r < n {
                 if lin(r) {
                     continue; // the box of a linearized binary stays a box

@@ -61,6 +61,69 @@ pub(super) struct PRow {
 
 pub(super) const NONE: u32 = u32::MAX;
 
+impl Groups {
+    /// With the directions assigned: their sparse form, `gM = gA R_CC^{-1}`, the Gram matrix,
+    /// the scaled decoupled entries and the scratch; grouping is on from here.
+    fn finish(&mut self, rinv_c: &[f64], inv_norm: &[f64]) {
+        let gr = self;
+        let (g, c) = (gr.g, gr.c);
+        let nrow = inv_norm.len();
+        gr.gap.clear();
+        gr.gai.clear();
+        gr.gax.clear();
+        gr.gap.push(0);
+        for k in 0..g {
+            for (p, &v) in gr.ga[k * c..(k + 1) * c].iter().enumerate() {
+                if v != 0.0 {
+                    gr.gai.push(gr.cidx[p]);
+                    gr.gax.push(v);
+                }
+            }
+            gr.gap.push(gr.gai.len());
+        }
+        // gM = gA R^{-1} (R^{-1} upper triangular), then the Gram matrix
+        gr.gm.clear();
+        gr.gm.resize(g * c, 0.0);
+        for k in 0..g {
+            let a = &gr.ga[k * c..(k + 1) * c];
+            let out = &mut gr.gm[k * c..(k + 1) * c];
+            for (p, &ap) in a.iter().enumerate() {
+                if ap != 0.0 {
+                    let rrow = &rinv_c[p * c..(p + 1) * c];
+                    for q in p..c {
+                        out[q] += ap * rrow[q];
+                    }
+                }
+            }
+        }
+        gr.gram.clear();
+        gr.gram.resize(g * g, 0.0);
+        for a in 0..g {
+            for b in a..g {
+                let v = dot(&gr.gm[a * c..(a + 1) * c], &gr.gm[b * c..(b + 1) * c]);
+                gr.gram[a * g + b] = v;
+                gr.gram[b * g + a] = v;
+            }
+        }
+        gr.tg.clear();
+        gr.tg.resize(g, 0.0);
+        gr.tc.clear();
+        gr.tc.resize(c, 0.0);
+        gr.xxs.clear();
+        for r in 0..nrow {
+            let inv = inv_norm[r];
+            for t in gr.xp[r]..gr.xp[r + 1] {
+                gr.xxs.push(gr.xx[t] * inv);
+            }
+        }
+        gr.glo.clear();
+        gr.glo.resize(g, 0.0);
+        gr.ghi.clear();
+        gr.ghi.resize(g, 0.0);
+        gr.on = true;
+    }
+}
+
 impl ActiveSetSolver {
     /// The grouped representation of the rows (`RowGrouping`), from the rows of `A`, the
     /// scaled rows `M` and `R^{-1}` of the coupled block (`rinv_c`, row-major `c x c`).
@@ -98,6 +161,28 @@ impl ActiveSetSolver {
         gr.dx.clear();
         gr.xp.push(0);
         gr.dp.push(0);
+        let Some(coupled_rows) = self.assign_directions(&mut gr, &pos) else {
+            self.fac.grp = gr;
+            return;
+        };
+        let g = gr.g;
+        // sharing pays when rows outnumber directions (products per direction are by their
+        // nonzeros, so never more than the rows' own entries)
+        if g == 0 || (mode == RowGrouping::Auto && 2 * g > coupled_rows) {
+            self.fac.grp = gr;
+            return;
+        }
+        gr.finish(rinv_c, &self.fac.inv_norm);
+        self.fac.grp = gr;
+    }
+
+    /// Give every row with a coupled part its direction (found by a hash of its normalised
+    /// coupled entries), and split off the decoupled entries of `A` and `M`: the number of rows
+    /// with a coupled part, or `None` past the limit on directions.
+    fn assign_directions(&self, gr: &mut Groups, pos: &[usize]) -> Option<usize> {
+        let (n, m) = (self.prob.n, self.prob.m);
+        let nrow = n + m;
+        let c = gr.c;
         // the Gram matrix is G x G: at most 8 MB
         let max_groups = 1024;
         let mut map: std::collections::HashMap<u64, Vec<u32>> = Default::default();
@@ -163,8 +248,7 @@ impl ActiveSetSolver {
             }
             if found == NONE {
                 if gr.g >= max_groups {
-                    self.fac.grp = gr;
-                    return;
+                    return None;
                 }
                 found = gr.g as u32;
                 cands.push(found);
@@ -179,67 +263,7 @@ impl ActiveSetSolver {
             gr.sx[r] = sc;
             gr.sm[r] = sc / self.prob.norm[r];
         }
-        let g = gr.g;
-        // sharing pays when rows outnumber directions (products per direction are by their
-        // nonzeros, so never more than the rows' own entries)
-        if g == 0 || (mode == RowGrouping::Auto && 2 * g > coupled_rows) {
-            self.fac.grp = gr;
-            return;
-        }
-        gr.gap.clear();
-        gr.gai.clear();
-        gr.gax.clear();
-        gr.gap.push(0);
-        for k in 0..g {
-            for (p, &v) in gr.ga[k * c..(k + 1) * c].iter().enumerate() {
-                if v != 0.0 {
-                    gr.gai.push(gr.cidx[p]);
-                    gr.gax.push(v);
-                }
-            }
-            gr.gap.push(gr.gai.len());
-        }
-        // gM = gA R^{-1} (R^{-1} upper triangular), then the Gram matrix
-        gr.gm.clear();
-        gr.gm.resize(g * c, 0.0);
-        for k in 0..g {
-            let a = &gr.ga[k * c..(k + 1) * c];
-            let out = &mut gr.gm[k * c..(k + 1) * c];
-            for (p, &ap) in a.iter().enumerate() {
-                if ap != 0.0 {
-                    let rrow = &rinv_c[p * c..(p + 1) * c];
-                    for q in p..c {
-                        out[q] += ap * rrow[q];
-                    }
-                }
-            }
-        }
-        gr.gram.clear();
-        gr.gram.resize(g * g, 0.0);
-        for a in 0..g {
-            for b in a..g {
-                let v = dot(&gr.gm[a * c..(a + 1) * c], &gr.gm[b * c..(b + 1) * c]);
-                gr.gram[a * g + b] = v;
-                gr.gram[b * g + a] = v;
-            }
-        }
-        gr.tg.clear();
-        gr.tg.resize(g, 0.0);
-        gr.tc.clear();
-        gr.tc.resize(c, 0.0);
-        gr.xxs.clear();
-        for r in 0..nrow {
-            let inv = self.fac.inv_norm[r];
-            for t in gr.xp[r]..gr.xp[r + 1] {
-                gr.xxs.push(gr.xx[t] * inv);
-            }
-        }
-        gr.glo.clear();
-        gr.glo.resize(g, 0.0);
-        gr.ghi.clear();
-        gr.ghi.resize(g, 0.0);
-        gr.on = true;
-        self.fac.grp = gr;
+        Some(coupled_rows)
     }
 
     /// The packed pricing candidates for the current bounds (grouped rows only).

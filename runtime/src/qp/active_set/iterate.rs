@@ -10,7 +10,11 @@ impl ActiveSetSolver {
         let mut p = 0;
         while p < self.work.ws.len() {
             let r = self.work.ws[p];
-            let b = if self.work.up[p] { self.prob.hi[r] } else { self.prob.lo[r] };
+            let b = if self.work.up[p] {
+                self.prob.hi[r]
+            } else {
+                self.prob.lo[r]
+            };
             if !b.is_finite() {
                 self.ldl_remove(p);
             } else {
@@ -34,7 +38,11 @@ impl ActiveSetSolver {
             return true;
         }
         for r in 0..self.prob.n + self.prob.m {
-            if !self.work.in_ws[r] && !self.mask.effz[r] && self.prob.norm[r] > 0.0 && self.prob.lo[r] == self.prob.hi[r] {
+            if !self.work.in_ws[r]
+                && !self.mask.effz[r]
+                && self.prob.norm[r] > 0.0
+                && self.prob.lo[r] == self.prob.hi[r]
+            {
                 self.try_install(r, true);
             }
         }
@@ -62,10 +70,6 @@ impl ActiveSetSolver {
     /// The dual active-set iteration on the LDP. `cutoff` is in LDP units (1/2 ||u||^2).
     pub(super) fn ldp(&mut self, cutoff: f64, budget: &mut usize) -> LdpStatus {
         self.work.y_valid = 0;
-        let n = self.prob.n;
-        let nr = n + self.prob.m;
-        let dual_tol = self.settings.dual_tol;
-        let primal_tol = self.settings.primal_tol;
         loop {
             if *budget == 0 {
                 return LdpStatus::IterationLimit;
@@ -74,29 +78,7 @@ impl ActiveSetSolver {
             self.sc.iterations += 1;
             let k = self.work.ws.len();
             self.csp();
-            // blocking multipliers
-            let mut jmin = usize::MAX;
-            let mut amin = f64::INFINITY;
-            for i in 0..k {
-                if self.work.immut[i] {
-                    continue;
-                }
-                let ls = self.sc.lam_star[i];
-                let wrong = if self.work.up[i] {
-                    ls < -dual_tol
-                } else {
-                    ls > dual_tol
-                };
-                if wrong {
-                    let den = self.work.lam[i] - ls;
-                    let a = if den != 0.0 { self.work.lam[i] / den } else { 0.0 };
-                    if a < amin {
-                        amin = a;
-                        jmin = i;
-                    }
-                }
-            }
-            if jmin != usize::MAX {
+            if let Some((jmin, amin)) = self.blocking_multiplier(k) {
                 let a = amin.clamp(0.0, 1.0);
                 for i in 0..k {
                     self.work.lam[i] += a * (self.sc.lam_star[i] - self.work.lam[i]);
@@ -105,162 +87,221 @@ impl ActiveSetSolver {
                 continue;
             }
             self.work.lam[..k].copy_from_slice(&self.sc.lam_star[..k]);
-            // u = -M_W' lam
-            self.sc.u.iter_mut().for_each(|v| *v = 0.0);
-            if self.fac.grp.on {
-                let gr = &mut self.fac.grp;
-                gr.tg.iter_mut().for_each(|v| *v = 0.0);
-                for i in 0..k {
-                    let li = self.work.lam[i];
-                    let r = self.work.ws[i];
-                    let g = gr.grp[r];
-                    if g != NONE {
-                        gr.tg[g as usize] += li * gr.sm[r];
-                    }
-                    for t in gr.dp[r]..gr.dp[r + 1] {
-                        self.sc.u[gr.di[t]] -= li * gr.dx[t];
-                    }
-                }
-                let c = gr.c;
-                gr.tc.iter_mut().for_each(|v| *v = 0.0);
-                for g in 0..gr.g {
-                    let wg = gr.tg[g];
-                    if wg != 0.0 {
-                        for (t, &v) in gr.tc.iter_mut().zip(&gr.gm[g * c..(g + 1) * c]) {
-                            *t -= wg * v;
-                        }
-                    }
-                }
-                for (q, &j) in gr.cidx.iter().enumerate() {
-                    self.sc.u[j] += gr.tc[q];
-                }
-            } else {
-                for i in 0..k {
-                    let li = self.work.lam[i];
-                    let r = self.work.ws[i];
-                    for t in self.fac.mp[r]..self.fac.mp[r + 1] {
-                        self.sc.u[self.fac.mi[t]] -= li * self.fac.mx[t];
-                    }
-                }
-            }
-            for &j in &self.mask.masked_list {
-                self.sc.u[j] = 0.0;
-            }
+            self.primal_u(k);
             if !self.sc.u.iter().all(|v| v.is_finite()) {
                 return LdpStatus::NumericalError;
             }
-            if cutoff.is_finite() && 0.5 * (dot(&self.sc.u, &self.sc.u) + self.mask.fix_energy) > cutoff {
+            if cutoff.is_finite()
+                && 0.5 * (dot(&self.sc.u, &self.sc.u) + self.mask.fix_energy) > cutoff
+            {
                 return LdpStatus::Cutoff;
             }
-            // most violated inactive row
-            let mut best = primal_tol;
-            let mut br = usize::MAX;
-            let mut bup = true;
-            let x_pricing = self.fac.mdense.is_empty() || self.fac.grp.on;
-            if x_pricing {
-                // sparse rows: the slacks in x-space, a_r'x against the bounds divided by the
-                // row's norm (= the LDP slack), cost nnz(A) instead of nnz(M)
-                let (b, r, up) = self.most_violated_x(primal_tol);
-                best = b;
-                br = r;
-                bup = up;
-            }
-            for r in 0..nr {
-                if x_pricing {
-                    break;
-                }
-                if self.work.in_ws[r] || self.prob.norm[r] == 0.0 || self.mask.effz[r] {
-                    continue;
-                }
-                let (dl, dh) = (self.sc.dlo[r], self.sc.dhi[r]);
-                if dl == f64::NEG_INFINITY && dh == f64::INFINITY {
-                    continue;
-                }
-                let mu = self.mdot(r, &self.sc.u);
-                if mu - dh > best {
-                    best = mu - dh;
-                    br = r;
-                    bup = true;
-                }
-                if dl - mu > best {
-                    best = dl - mu;
-                    br = r;
-                    bup = false;
-                }
-            }
-            if br == usize::MAX {
+            let Some((br, bup)) = self.most_violated() else {
                 return LdpStatus::Optimal;
+            };
+            if let Err(st) = self.add_row(br, bup) {
+                return st;
             }
-            let mut dk = self.ldl_candidate(br);
-            if dk < 1e-6 && self.work.adds[br] >= 2 && self.sc.iterations >= self.work.last_refactor + 5 {
-                // a row coming back with a small pivot: rounding accumulated by the updates may
-                // make it look independent; refactor, then retest
-                self.refactor();
-                dk = self.ldl_candidate(br);
-            }
-            let k = self.work.ws.len();
-            self.work.adds[br] += 1;
-            if self.work.adds[br] > 50 {
-                // the same row keeps coming back: numerical cycling
-                return LdpStatus::NumericalError;
-            }
-            if dk > self.settings.sing_tol && k < self.dim() {
-                // a correctly signed start (DAQP): with 0, a wrong-signed stationary multiplier
-                // would block at step 0 and drop the row at once, without progress (cycling)
-                self.ldl_append(br, bup, dk, if bup { 1.0 } else { -1.0 });
+        }
+    }
+
+    /// The first multiplier that turns wrong-signed on the way to the constrained stationary
+    /// point (`lam_star`): its position in `W` and the step length, or `None` when none does.
+    fn blocking_multiplier(&self, k: usize) -> Option<(usize, f64)> {
+        let dual_tol = self.settings.dual_tol;
+        let mut jmin = usize::MAX;
+        let mut amin = f64::INFINITY;
+        for i in 0..k {
+            if self.work.immut[i] {
                 continue;
             }
-            // Singular: direction p with M_W' p = -M_br (p_k = 1): solve L' p = -Lrow (t2).
-            let ln = n + 1;
-            for i in 0..k {
-                self.sc.t1[i] = -self.sc.t2[i];
+            let ls = self.sc.lam_star[i];
+            let wrong = if self.work.up[i] {
+                ls < -dual_tol
+            } else {
+                ls > dual_tol
+            };
+            if wrong {
+                let den = self.work.lam[i] - ls;
+                let a = if den != 0.0 {
+                    self.work.lam[i] / den
+                } else {
+                    0.0
+                };
+                if a < amin {
+                    amin = a;
+                    jmin = i;
+                }
             }
-            for i in (1..k).rev() {
-                let pi = self.sc.t1[i];
-                if pi != 0.0 {
-                    let row = &self.work.l[i * ln..i * ln + i];
-                    for (t, &lij) in self.sc.t1[..i].iter_mut().zip(row) {
-                        *t -= lij * pi;
+        }
+        (jmin != usize::MAX).then_some((jmin, amin))
+    }
+
+    /// The LDP point of the working set's multipliers: `u = -M_W' lam` (by directions where
+    /// rows are grouped), zero on substituted variables.
+    fn primal_u(&mut self, k: usize) {
+        self.sc.u.iter_mut().for_each(|v| *v = 0.0);
+        if self.fac.grp.on {
+            let gr = &mut self.fac.grp;
+            gr.tg.iter_mut().for_each(|v| *v = 0.0);
+            for i in 0..k {
+                let li = self.work.lam[i];
+                let r = self.work.ws[i];
+                let g = gr.grp[r];
+                if g != NONE {
+                    gr.tg[g as usize] += li * gr.sm[r];
+                }
+                for t in gr.dp[r]..gr.dp[r + 1] {
+                    self.sc.u[gr.di[t]] -= li * gr.dx[t];
+                }
+            }
+            let c = gr.c;
+            gr.tc.iter_mut().for_each(|v| *v = 0.0);
+            for g in 0..gr.g {
+                let wg = gr.tg[g];
+                if wg != 0.0 {
+                    for (t, &v) in gr.tc.iter_mut().zip(&gr.gm[g * c..(g + 1) * c]) {
+                        *t -= wg * v;
                     }
                 }
             }
-            let sgn = if bup { 1.0 } else { -1.0 };
-            let mut tmin = f64::INFINITY;
-            let mut jb = usize::MAX;
-            // entries of p below ptol are rounding noise (their rows do not carry the dependence)
-            let pmax = self.sc.t1[..k].iter().fold(1.0f64, |a, v| a.max(v.abs()));
-            let ptol = 1e-9 * pmax;
+            for (q, &j) in gr.cidx.iter().enumerate() {
+                self.sc.u[j] += gr.tc[q];
+            }
+        } else {
             for i in 0..k {
-                if self.work.immut[i] {
-                    continue;
-                }
-                let di = sgn * self.sc.t1[i];
-                let t = if self.work.up[i] && di < -ptol {
-                    self.work.lam[i] / -di
-                } else if !self.work.up[i] && di > ptol {
-                    -self.work.lam[i] / di
-                } else {
-                    continue;
-                };
-                if t < tmin {
-                    tmin = t;
-                    jb = i;
+                let li = self.work.lam[i];
+                let r = self.work.ws[i];
+                for t in self.fac.mp[r]..self.fac.mp[r + 1] {
+                    self.sc.u[self.fac.mi[t]] -= li * self.fac.mx[t];
                 }
             }
-            if jb == usize::MAX {
-                return LdpStatus::Infeasible;
-            }
-            let t = tmin.max(0.0);
-            for i in 0..k {
-                self.work.lam[i] += t * sgn * self.sc.t1[i];
-            }
-            self.ldl_remove(jb);
-            let dk = self.ldl_candidate(br);
-            if dk > self.settings.sing_tol && self.work.ws.len() < self.dim() {
-                self.ldl_append(br, bup, dk, t * sgn);
-            }
-            // else: still dependent on the reduced set; the next iterations repeat the test
         }
+        for &j in &self.mask.masked_list {
+            self.sc.u[j] = 0.0;
+        }
+    }
+
+    /// The most violated row outside the working set: `(row, upper side)`, or `None` when the
+    /// point is primal feasible.
+    fn most_violated(&mut self) -> Option<(usize, bool)> {
+        let n = self.prob.n;
+        let nr = n + self.prob.m;
+        let primal_tol = self.settings.primal_tol;
+        let mut best = primal_tol;
+        let mut br = usize::MAX;
+        let mut bup = true;
+        let x_pricing = self.fac.mdense.is_empty() || self.fac.grp.on;
+        if x_pricing {
+            // sparse rows: the slacks in x-space, a_r'x against the bounds divided by the
+            // row's norm (= the LDP slack), cost nnz(A) instead of nnz(M)
+            let (b, r, up) = self.most_violated_x(primal_tol);
+            best = b;
+            br = r;
+            bup = up;
+        }
+        for r in 0..nr {
+            if x_pricing {
+                break;
+            }
+            if self.work.in_ws[r] || self.prob.norm[r] == 0.0 || self.mask.effz[r] {
+                continue;
+            }
+            let (dl, dh) = (self.sc.dlo[r], self.sc.dhi[r]);
+            if dl == f64::NEG_INFINITY && dh == f64::INFINITY {
+                continue;
+            }
+            let mu = self.mdot(r, &self.sc.u);
+            if mu - dh > best {
+                best = mu - dh;
+                br = r;
+                bup = true;
+            }
+            if dl - mu > best {
+                best = dl - mu;
+                br = r;
+                bup = false;
+            }
+        }
+        (br != usize::MAX).then_some((br, bup))
+    }
+
+    /// Add row `br` (violated on its `bup` side) to the working set; when it depends on `W`,
+    /// step the multipliers along the null direction and drop the blocking row first (no
+    /// blocking row: the QP is infeasible).
+    fn add_row(&mut self, br: usize, bup: bool) -> Result<(), LdpStatus> {
+        let n = self.prob.n;
+        let mut dk = self.ldl_candidate(br);
+        if dk < 1e-6 && self.work.adds[br] >= 2 && self.sc.iterations >= self.work.last_refactor + 5
+        {
+            // a row coming back with a small pivot: rounding accumulated by the updates may
+            // make it look independent; refactor, then retest
+            self.refactor();
+            dk = self.ldl_candidate(br);
+        }
+        let k = self.work.ws.len();
+        self.work.adds[br] += 1;
+        if self.work.adds[br] > 50 {
+            // the same row keeps coming back: numerical cycling
+            return Err(LdpStatus::NumericalError);
+        }
+        if dk > self.settings.sing_tol && k < self.dim() {
+            // a correctly signed start (DAQP): with 0, a wrong-signed stationary multiplier
+            // would block at step 0 and drop the row at once, without progress (cycling)
+            self.ldl_append(br, bup, dk, if bup { 1.0 } else { -1.0 });
+            return Ok(());
+        }
+        // Singular: direction p with M_W' p = -M_br (p_k = 1): solve L' p = -Lrow (t2).
+        let ln = n + 1;
+        for i in 0..k {
+            self.sc.t1[i] = -self.sc.t2[i];
+        }
+        for i in (1..k).rev() {
+            let pi = self.sc.t1[i];
+            if pi != 0.0 {
+                let row = &self.work.l[i * ln..i * ln + i];
+                for (t, &lij) in self.sc.t1[..i].iter_mut().zip(row) {
+                    *t -= lij * pi;
+                }
+            }
+        }
+        let sgn = if bup { 1.0 } else { -1.0 };
+        let mut tmin = f64::INFINITY;
+        let mut jb = usize::MAX;
+        // entries of p below ptol are rounding noise (their rows do not carry the dependence)
+        let pmax = self.sc.t1[..k].iter().fold(1.0f64, |a, v| a.max(v.abs()));
+        let ptol = 1e-9 * pmax;
+        for i in 0..k {
+            if self.work.immut[i] {
+                continue;
+            }
+            let di = sgn * self.sc.t1[i];
+            let t = if self.work.up[i] && di < -ptol {
+                self.work.lam[i] / -di
+            } else if !self.work.up[i] && di > ptol {
+                -self.work.lam[i] / di
+            } else {
+                continue;
+            };
+            if t < tmin {
+                tmin = t;
+                jb = i;
+            }
+        }
+        if jb == usize::MAX {
+            return Err(LdpStatus::Infeasible);
+        }
+        let t = tmin.max(0.0);
+        for i in 0..k {
+            self.work.lam[i] += t * sgn * self.sc.t1[i];
+        }
+        self.ldl_remove(jb);
+        let dk = self.ldl_candidate(br);
+        if dk > self.settings.sing_tol && self.work.ws.len() < self.dim() {
+            self.ldl_append(br, bup, dk, t * sgn);
+        }
+        // else: still dependent on the reduced set; the next iterations repeat the test
+        Ok(())
     }
 
     /// The most violated row outside the working set (violation above `tol` in LDP units),

@@ -220,8 +220,13 @@ impl ActiveSetSolver {
         // invalidates from p, a new solve (new bounds) all of them
         for i in self.work.y_valid.min(k)..k {
             let r = self.work.ws[i];
-            let di = if self.work.up[i] { self.sc.dhi[r] } else { self.sc.dlo[r] };
-            self.work.ycache[i] = -di - dot(&self.work.l[i * ln..i * ln + i], &self.work.ycache[..i]);
+            let di = if self.work.up[i] {
+                self.sc.dhi[r]
+            } else {
+                self.sc.dlo[r]
+            };
+            self.work.ycache[i] =
+                -di - dot(&self.work.l[i * ln..i * ln + i], &self.work.ycache[..i]);
         }
         self.work.y_valid = k;
         for i in 0..k {

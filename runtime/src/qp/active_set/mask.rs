@@ -11,7 +11,9 @@ impl ActiveSetSolver {
     pub(super) fn update_mask_lazy(&mut self) -> bool {
         let mut pending = 0usize;
         for j in 0..self.prob.n {
-            let fixed = !self.fac.coupled[j] && self.prob.norm[j] > 0.0 && self.prob.lo[j] == self.prob.hi[j];
+            let fixed = !self.fac.coupled[j]
+                && self.prob.norm[j] > 0.0
+                && self.prob.lo[j] == self.prob.hi[j];
             if self.mask.masked[j] && !fixed {
                 return self.update_mask();
             }
@@ -30,7 +32,9 @@ impl ActiveSetSolver {
         let mut changed = false;
         self.mask.masked_list.clear();
         for j in 0..self.prob.n {
-            let mk = !self.fac.coupled[j] && self.prob.norm[j] > 0.0 && self.prob.lo[j] == self.prob.hi[j];
+            let mk = !self.fac.coupled[j]
+                && self.prob.norm[j] > 0.0
+                && self.prob.lo[j] == self.prob.hi[j];
             if mk != self.mask.masked[j] {
                 changed = true;
                 self.mask.masked[j] = mk;

@@ -317,7 +317,8 @@ impl ActiveSetSolver {
     pub fn working_set_into(&self, out: &mut Vec<ActiveConstraint>) {
         out.clear();
         out.extend(
-            self.work.ws
+            self.work
+                .ws
                 .iter()
                 .zip(&self.work.up)
                 .map(|(&row, &upper)| ActiveConstraint { row, upper }),

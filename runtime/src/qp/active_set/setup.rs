@@ -157,8 +157,19 @@ impl ActiveSetSolver {
     /// block) by a dense Cholesky in index order. This is exact: such a variable's row and column
     /// of `R` are zero off the diagonal, so `R^{-1}` and `M` keep the sparsity of `A`.
     pub(super) fn factor(&mut self) {
+        let (cidx, rinv_c, ok) = self.factor_h();
+        self.rinv_rows(&cidx, &rinv_c, ok);
+        self.scaled_rows();
+        self.scaled_columns();
+        self.dense_rows();
+        self.build_groups(&cidx, &rinv_c);
+        self.clear_working_set();
+    }
+
+    /// Cholesky of the coupled block of `H` (with the proximal `eps` where it is semidefinite)
+    /// and its inverse: the coupled variables, `R_CC^{-1}` (row-major) and whether it factored.
+    fn factor_h(&mut self) -> (Vec<usize>, Vec<f64>, bool) {
         let n = self.prob.n;
-        let m = self.prob.m;
         let h = &self.prob.h;
         let maxdiag = (0..n).map(|i| h[i * n + i].abs()).fold(0.0, f64::max);
         let mut coupled = vec![false; n];
@@ -221,7 +232,14 @@ impl ActiveSetSolver {
                 rinv_c[j * c + j] = 1.0;
             }
         }
-        // R^{-1} in sparse rows.
+        (cidx, rinv_c, ok)
+    }
+
+    /// `R^{-1}` in sparse rows: the coupled block's rows, `1/sqrt(H_ii + eps)` elsewhere.
+    fn rinv_rows(&mut self, cidx: &[usize], rinv_c: &[f64], ok: bool) {
+        let n = self.prob.n;
+        let c = cidx.len();
+        let (h, eps, coupled) = (&self.prob.h, self.fac.prox, &self.fac.coupled);
         let mut pos = vec![usize::MAX; n];
         for (p, &i) in cidx.iter().enumerate() {
             pos[i] = p;
@@ -243,13 +261,18 @@ impl ActiveSetSolver {
             } else {
                 let d = h[i * n + i] + eps;
                 self.fac.ri.push(i);
-                self.fac.rx
+                self.fac
+                    .rx
                     .push(if ok && d > 0.0 { 1.0 / d.sqrt() } else { 1.0 });
             }
             self.fac.rp.push(self.fac.ri.len());
         }
-        // M rows: bound rows are rows of R^{-1}; general rows a_r' R^{-1}, accumulated densely
-        // over the touched columns only.
+    }
+
+    /// The rows of `M`, scaled to unit norm: bound rows are rows of `R^{-1}`; general rows
+    /// `a_r' R^{-1}`, accumulated densely over the touched columns only.
+    fn scaled_rows(&mut self) {
+        let (n, m) = (self.prob.n, self.prob.m);
         self.fac.mp.clear();
         self.fac.mi.clear();
         self.fac.mx.clear();
@@ -304,11 +327,16 @@ impl ActiveSetSolver {
         }
         self.fac.inv_norm.clear();
         self.fac.inv_norm.extend(
-            self.prob.norm
+            self.prob
+                .norm
                 .iter()
                 .map(|&v| if v > 0.0 { 1.0 / v } else { 0.0 }),
         );
-        // the same rows by columns
+    }
+
+    /// The rows of `M` by columns, and the nonzeros per row.
+    fn scaled_columns(&mut self) {
+        let (n, m) = (self.prob.n, self.prob.m);
         let nrow = n + m;
         self.fac.nnz_row.clear();
         self.fac.nnz_row.resize(nrow, 0);
@@ -342,7 +370,12 @@ impl ActiveSetSolver {
                 }
             }
         }
-        // density >= 1/4: keep dense rows too (small dense QPs such as the linear MPC)
+    }
+
+    /// At a density of 1/4 or more, `M` as dense rows too (small dense QPs such as the linear
+    /// MPC), where contiguous products beat the sparse ones.
+    fn dense_rows(&mut self) {
+        let (n, m) = (self.prob.n, self.prob.m);
         self.fac.mdense.clear();
         if 4 * self.fac.mx.len() >= (n + m) * n {
             self.fac.mdense.resize((n + m) * n, 0.0);
@@ -352,10 +385,7 @@ impl ActiveSetSolver {
                 }
             }
         }
-        self.build_groups(&cidx, &rinv_c);
-        self.clear_working_set();
     }
-
 }
 
 /// Upper Cholesky factor R (row-major) of H + eps I (H column-major, symmetric: uses its upper
