@@ -1,0 +1,206 @@
+//! The problem as the branch-and-bound uses it: merged rows, columns of the propagation rows,
+//! locks, rebuilt in place at every solve.
+
+use super::*;
+
+/// The problem's rows and variables as the branch-and-bound uses them, kept in the solver and
+/// rebuilt in place at every solve (no per-solve allocation once the sizes are reached).
+#[derive(Debug, Clone, Default)]
+pub(super) struct Ctx {
+    /// Binary variables, increasing.
+    pub(super) bins: Vec<usize>,
+    /// Per variable: its index in `bins`, or `usize::MAX`.
+    pub(super) bin_of_var: Vec<usize>,
+    /// Per variable: it is binary.
+    pub(super) is_bin: Vec<bool>,
+    /// Variable bounds (binaries intersected with [0, 1]).
+    pub(super) lb: Vec<f64>,
+    pub(super) ub: Vec<f64>,
+    /// All rows, coefficients merged (sorted by variable, no zeros), in compressed sparse rows:
+    /// row `r` is `ri[rp[r]..rp[r + 1]]`, `rx[..]`; bounds `rlo`, `rhi` (after the big-M
+    /// tightening once `tighten_big_m` ran). The QP's `A` is exactly these rows.
+    pub(super) rp: Vec<usize>,
+    pub(super) ri: Vec<usize>,
+    pub(super) rx: Vec<f64>,
+    pub(super) rlo: Vec<f64>,
+    pub(super) rhi: Vec<f64>,
+    /// Per row: a propagation row (its given coefficient list was not empty).
+    pub(super) rprop: Vec<bool>,
+    /// Number of propagation rows.
+    pub(super) nprop: usize,
+    /// Columns of the propagation rows: variable `j` is in rows `cr[cp[j]..cp[j + 1]]` with
+    /// coefficients `cx[..]` (rows increasing).
+    pub(super) cp: Vec<usize>,
+    pub(super) cr: Vec<usize>,
+    pub(super) cx: Vec<f64>,
+    /// For each variable, rows that an increase (`.0`) or a decrease (`.1`) can violate
+    /// ("locks"): a tie in rounding goes the way with fewer.
+    pub(super) locks: Vec<(u32, u32)>,
+    /// `propagate_row` may skip a row side whose slack exceeds every term's range (off when
+    /// some continuous variable's bounds cross: the skipped pass would report that).
+    pub(super) slack_skip: bool,
+    /// Merge buffer.
+    pub(super) tmp: Vec<(usize, f64)>,
+    /// Fill positions of `refresh_columns`.
+    pub(super) fill: Vec<usize>,
+}
+
+impl Ctx {
+    /// Rebuild from `p` (rows merged; columns and locks over the propagation rows).
+    pub(super) fn build(&mut self, p: &Miqp) {
+        let n = p.n();
+        let m = p.m();
+        self.bins.clear();
+        self.bins.extend((0..n).filter(|&j| p.vars[j].binary));
+        self.bin_of_var.clear();
+        self.bin_of_var.resize(n, usize::MAX);
+        self.is_bin.clear();
+        self.is_bin.resize(n, false);
+        for (k, &j) in self.bins.iter().enumerate() {
+            self.bin_of_var[j] = k;
+            self.is_bin[j] = true;
+        }
+        self.lb.clear();
+        self.ub.clear();
+        for v in &p.vars {
+            if v.binary {
+                self.lb.push(v.lb.max(0.0));
+                self.ub.push(v.ub.min(1.0));
+            } else {
+                self.lb.push(v.lb);
+                self.ub.push(v.ub);
+            }
+        }
+        self.slack_skip = self.lb.iter().zip(&self.ub).all(|(l, u)| l <= u);
+        self.rp.clear();
+        self.ri.clear();
+        self.rx.clear();
+        self.rlo.clear();
+        self.rhi.clear();
+        self.rprop.clear();
+        self.rp.push(0);
+        self.nprop = 0;
+        for row in &p.rows {
+            let plain = row.coeffs.windows(2).all(|w| w[0].0 < w[1].0);
+            if plain {
+                for &(j, a) in &row.coeffs {
+                    if a != 0.0 {
+                        self.ri.push(j);
+                        self.rx.push(a);
+                    }
+                }
+            } else {
+                merge_into(&row.coeffs, &mut self.tmp);
+                for &(j, a) in &self.tmp {
+                    self.ri.push(j);
+                    self.rx.push(a);
+                }
+            }
+            self.rp.push(self.ri.len());
+            self.rlo.push(row.lo);
+            self.rhi.push(row.hi);
+            let prop = !row.coeffs.is_empty();
+            self.rprop.push(prop);
+            self.nprop += usize::from(prop);
+        }
+        // columns (rows increasing) and locks
+        self.cp.clear();
+        self.cp.resize(n + 1, 0);
+        for r in 0..m {
+            if self.rprop[r] {
+                for &j in &self.ri[self.rp[r]..self.rp[r + 1]] {
+                    self.cp[j + 1] += 1;
+                }
+            }
+        }
+        for j in 0..n {
+            self.cp[j + 1] += self.cp[j];
+        }
+        let nnz = self.cp[n];
+        self.cr.clear();
+        self.cr.resize(nnz, 0);
+        self.cx.clear();
+        self.cx.resize(nnz, 0.0);
+        self.locks.clear();
+        self.locks.resize(n, (0, 0));
+        // fill positions: `cp[j]` is advanced while filling, then shifted back
+        for r in 0..m {
+            if !self.rprop[r] {
+                continue;
+            }
+            let (lo, hi) = (self.rlo[r], self.rhi[r]);
+            for e in self.rp[r]..self.rp[r + 1] {
+                let (j, a) = (self.ri[e], self.rx[e]);
+                let pos = self.cp[j];
+                self.cr[pos] = r;
+                self.cx[pos] = a;
+                self.cp[j] += 1;
+                let (up_hi, up_lo) = (a > 0.0, a < 0.0);
+                if hi < f64::INFINITY {
+                    if up_hi {
+                        self.locks[j].0 += 1;
+                    } else {
+                        self.locks[j].1 += 1;
+                    }
+                }
+                if lo > f64::NEG_INFINITY {
+                    if up_lo {
+                        self.locks[j].0 += 1;
+                    } else {
+                        self.locks[j].1 += 1;
+                    }
+                }
+            }
+        }
+        for j in (1..=n).rev() {
+            self.cp[j] = self.cp[j - 1];
+        }
+        self.cp[0] = 0;
+    }
+
+    /// Refresh the column coefficients `cx` from the rows (after `rx` changed; the pattern and
+    /// the signs, hence the locks, are unchanged).
+    pub(super) fn refresh_columns(&mut self) {
+        let n = self.lb.len();
+        self.fill.clear();
+        self.fill.extend_from_slice(&self.cp[..n]);
+        for r in 0..self.rlo.len() {
+            if !self.rprop[r] {
+                continue;
+            }
+            for e in self.rp[r]..self.rp[r + 1] {
+                let j = self.ri[e];
+                self.cx[self.fill[j]] = self.rx[e];
+                self.fill[j] += 1;
+            }
+        }
+    }
+
+    /// The variables of row `r`.
+    pub(super) fn row_vars(&self, r: usize) -> &[usize] {
+        &self.ri[self.rp[r]..self.rp[r + 1]]
+    }
+
+    /// Number of rows.
+    pub(super) fn m(&self) -> usize {
+        self.rlo.len()
+    }
+
+    /// The rows as a dense m x n column-major matrix (for the interior-point fallback).
+    pub(super) fn dense_a(&self) -> nalgebra::DMatrix<f64> {
+        let (m, n) = (self.m(), self.lb.len());
+        let mut a = nalgebra::DMatrix::zeros(m, n);
+        for r in 0..m {
+            for e in self.rp[r]..self.rp[r + 1] {
+                a[(r, self.ri[e])] = self.rx[e];
+            }
+        }
+        a
+    }
+}
+
+/// `coeffs` merged into `out` (`merge_coeffs`), zeros dropped.
+pub(super) fn merge_into(coeffs: &[(usize, f64)], out: &mut Vec<(usize, f64)>) {
+    crate::miqp::merge_coeffs(coeffs, out);
+    out.retain(|e| e.1 != 0.0);
+}

@@ -1,0 +1,303 @@
+//! Bound propagation over the rows with binaries: activities from the variable bounds, a
+//! worklist from the root's or the parent's propagated state; fixes binaries implied by big-M
+//! rows and detects infeasible nodes.
+
+use super::*;
+
+/// The bounds of one row.
+#[derive(Clone, Copy)]
+pub(super) struct RowBounds {
+    pub(super) lo: f64,
+    pub(super) hi: f64,
+}
+
+/// Scratch of the worklist propagation (kept across solves; the queue is empty and `queued`
+/// all false between propagations).
+#[derive(Debug, Clone, Default)]
+pub(super) struct PropScratch {
+    pub(super) queue: std::collections::VecDeque<usize>,
+    pub(super) queued: Vec<bool>,
+}
+
+impl Ctx {
+    /// Bound propagation over the rows from the variable bounds: tightens the (local copies of
+    /// the) continuous bounds `vlo`, `vhi` from activity bounds and fixes binaries whose other
+    /// value would violate a row. `None` when a row cannot be satisfied, else the number of new
+    /// binary fixings.
+    pub(super) fn propagate(
+        &self,
+        fix: &mut [i8],
+        vlo: &mut [f64],
+        vhi: &mut [f64],
+        sc: &mut PropScratch,
+    ) -> Option<usize> {
+        vlo.copy_from_slice(&self.lb);
+        vhi.copy_from_slice(&self.ub);
+        for (k, &j) in self.bins.iter().enumerate() {
+            if fix[k] >= 0 {
+                vlo[j] = fix[k] as f64;
+                vhi[j] = fix[k] as f64;
+            } else {
+                vlo[j] = 0.0;
+                vhi[j] = 1.0;
+            }
+        }
+        for r in 0..self.m() {
+            if self.rprop[r] && !sc.queued[r] {
+                sc.queued[r] = true;
+                sc.queue.push_back(r);
+            }
+        }
+        self.run_queue(fix, vlo, vhi, sc)
+    }
+
+    /// Propagation of a node from an already propagated ancestor state (`base_*`, e.g. the
+    /// root's): the node's bounds are the base bounds with its extra fixings, and only the rows
+    /// of the variables that differ are revisited (the base state is a fixpoint).
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn propagate_from(
+        &self,
+        base_fix: &[i8],
+        base_lo: &[f64],
+        base_hi: &[f64],
+        fix: &mut [i8],
+        vlo: &mut [f64],
+        vhi: &mut [f64],
+        sc: &mut PropScratch,
+    ) -> Option<usize> {
+        vlo.copy_from_slice(base_lo);
+        vhi.copy_from_slice(base_hi);
+        self.propagate_diff(base_fix, fix, vlo, vhi, sc)
+    }
+
+    /// As `propagate_from`, with the base state already in `vlo`, `vhi`.
+    pub(super) fn propagate_diff(
+        &self,
+        base_fix: &[i8],
+        fix: &mut [i8],
+        vlo: &mut [f64],
+        vhi: &mut [f64],
+        sc: &mut PropScratch,
+    ) -> Option<usize> {
+        for (k, &j) in self.bins.iter().enumerate() {
+            if fix[k] >= 0 && fix[k] != base_fix[k] {
+                if base_fix[k] >= 0 {
+                    // contradicts a fixing implied at the base
+                    self.clear_queue(sc);
+                    return None;
+                }
+                vlo[j] = fix[k] as f64;
+                vhi[j] = fix[k] as f64;
+                for &r in &self.cr[self.cp[j]..self.cp[j + 1]] {
+                    if !sc.queued[r] {
+                        sc.queued[r] = true;
+                        sc.queue.push_back(r);
+                    }
+                }
+            }
+        }
+        self.run_queue(fix, vlo, vhi, sc)
+    }
+
+    pub(super) fn clear_queue(&self, sc: &mut PropScratch) {
+        while let Some(r) = sc.queue.pop_front() {
+            sc.queued[r] = false;
+        }
+    }
+
+    pub(super) fn run_queue(
+        &self,
+        fix: &mut [i8],
+        vlo: &mut [f64],
+        vhi: &mut [f64],
+        sc: &mut PropScratch,
+    ) -> Option<usize> {
+        let before = fix.iter().filter(|&&v| v >= 0).count();
+        // bounded work: continuous bounds can creep by small steps along cycles of rows
+        let mut visits = 0usize;
+        let max_visits = 3 * self.nprop + 100;
+        while let Some(r) = sc.queue.pop_front() {
+            sc.queued[r] = false;
+            visits += 1;
+            if visits > max_visits {
+                self.clear_queue(sc);
+                break;
+            }
+            if !self.propagate_row(r, fix, vlo, vhi, sc) {
+                self.clear_queue(sc);
+                return None;
+            }
+        }
+        Some(fix.iter().filter(|&&v| v >= 0).count() - before)
+    }
+
+    /// One row: infeasibility test, implied bounds on each of its variables; queues the rows of
+    /// the variables whose bounds changed. False when the row cannot be satisfied.
+    pub(super) fn propagate_row(
+        &self,
+        r: usize,
+        fix: &mut [i8],
+        vlo: &mut [f64],
+        vhi: &mut [f64],
+        sc: &mut PropScratch,
+    ) -> bool {
+        let (e0, e1) = (self.rp[r], self.rp[r + 1]);
+        let (idx, val) = (&self.ri[e0..e1], &self.rx[e0..e1]);
+        let row = RowBounds {
+            lo: self.rlo[r],
+            hi: self.rhi[r],
+        };
+        let (mut minf, mut mininf, mut maxf, mut maxinf) = (0.0, 0usize, 0.0, 0usize);
+        // the largest range of a term and the size of the terms (finite parts)
+        let (mut range, mut mag) = (0.0f64, 0.0f64);
+        for (&j, &a) in idx.iter().zip(val) {
+            let (lo_c, hi_c) = if a > 0.0 {
+                (a * vlo[j], a * vhi[j])
+            } else {
+                (a * vhi[j], a * vlo[j])
+            };
+            if lo_c == f64::NEG_INFINITY {
+                mininf += 1;
+            } else {
+                minf += lo_c;
+                mag += lo_c.abs();
+            }
+            if hi_c == f64::INFINITY {
+                maxinf += 1;
+            } else {
+                maxf += hi_c;
+                mag += hi_c.abs();
+            }
+            let w = hi_c - lo_c;
+            range = if w.is_nan() {
+                f64::INFINITY
+            } else {
+                range.max(w)
+            };
+        }
+        let tol_hi = 1e-9 * (1.0 + row.hi.abs());
+        let tol_lo = 1e-9 * (1.0 + row.lo.abs());
+        if mininf == 0 && minf > row.hi + tol_hi.max(1e-9 * minf.abs()) {
+            return false;
+        }
+        if maxinf == 0 && maxf < row.lo - tol_lo.max(1e-9 * maxf.abs()) {
+            return false;
+        }
+        let mut use_hi = row.hi < f64::INFINITY && mininf <= 1;
+        let mut use_lo = row.lo > f64::NEG_INFINITY && maxinf <= 1;
+        if self.slack_skip && range.is_finite() {
+            // a side whose slack exceeds every term's range implies no bound (the tightening
+            // below needs `hi - (minf - lo_c) < hi_c`, resp. `lo - (maxf - hi_c) > lo_c`, far
+            // beyond the rounding of these sums): skip it
+            if use_hi && mininf == 0 {
+                let safety = 1e-9 * (row.hi.abs() + mag + range) + 1e-300;
+                use_hi = row.hi - minf < range + safety;
+            }
+            if use_lo && maxinf == 0 {
+                let safety = 1e-9 * (row.lo.abs() + mag + range) + 1e-300;
+                use_lo = maxf - row.lo < range + safety;
+            }
+        }
+        if !use_hi && !use_lo {
+            return true;
+        }
+        for (&j, &a) in idx.iter().zip(val) {
+            let (lo_c, hi_c) = if a > 0.0 {
+                (a * vlo[j], a * vhi[j])
+            } else {
+                (a * vhi[j], a * vlo[j])
+            };
+            // implied bounds on a * x_j from the other terms
+            let mut amax = f64::INFINITY; // a x_j <= amax
+            let mut amin = f64::NEG_INFINITY; // a x_j >= amin
+            if use_hi {
+                let others = if lo_c == f64::NEG_INFINITY {
+                    (mininf == 1).then_some(minf)
+                } else {
+                    (mininf == 0).then_some(minf - lo_c)
+                };
+                if let Some(o) = others {
+                    amax = row.hi - o;
+                }
+            }
+            if use_lo {
+                let others = if hi_c == f64::INFINITY {
+                    (maxinf == 1).then_some(maxf)
+                } else {
+                    (maxinf == 0).then_some(maxf - hi_c)
+                };
+                if let Some(o) = others {
+                    amin = row.lo - o;
+                }
+            }
+            let (mut nlo, mut nhi) = if a > 0.0 {
+                (amin / a, amax / a)
+            } else {
+                (amax / a, amin / a)
+            };
+            if nlo.is_nan() {
+                nlo = f64::NEG_INFINITY;
+            }
+            if nhi.is_nan() {
+                nhi = f64::INFINITY;
+            }
+            let k = self.bin_of_var[j];
+            let mut requeue = false;
+            if k != usize::MAX {
+                if fix[k] >= 0 {
+                    continue;
+                }
+                let tol =
+                    1e-9 * (1.0 + a.abs().recip() * (row.hi.abs().min(row.lo.abs()).min(1e12)));
+                let must0 = nhi < 1.0 - tol.max(1e-9);
+                let must1 = nlo > tol.max(1e-9);
+                if must0 && must1 {
+                    return false;
+                }
+                if must0 || must1 {
+                    let v = if must0 { 0 } else { 1 };
+                    fix[k] = v;
+                    vlo[j] = v as f64;
+                    vhi[j] = v as f64;
+                    requeue = true;
+                }
+            } else {
+                let (ol, oh) = (vlo[j], vhi[j]);
+                let margin = |b: f64| 1e-7 * (1.0 + b.abs());
+                if nlo > ol + margin(ol) && nlo.is_finite() {
+                    vlo[j] = nlo;
+                }
+                if nhi < oh - margin(oh) && nhi.is_finite() {
+                    vhi[j] = nhi;
+                }
+                if vlo[j] > vhi[j] + 1e-7 * (1.0 + vhi[j].abs()) {
+                    return false;
+                }
+                // revisit the other rows only for a real change (1e-3 of the range)
+                let width = if (oh - ol).is_finite() {
+                    oh - ol
+                } else {
+                    1.0 + vlo[j].abs().max(vhi[j].abs()).min(1e6)
+                };
+                requeue = (vlo[j] - ol) > 5e-2 * width || (oh - vhi[j]) > 5e-2 * width;
+            }
+            if requeue {
+                for &r2 in &self.cr[self.cp[j]..self.cp[j + 1]] {
+                    if r2 != r && !sc.queued[r2] {
+                        sc.queued[r2] = true;
+                        sc.queue.push_back(r2);
+                    }
+                }
+            }
+        }
+        true
+    }
+}
+
+impl PropScratch {
+    pub(super) fn reset(&mut self, rows: usize) {
+        self.queue.clear();
+        self.queued.clear();
+        self.queued.resize(rows, false);
+    }
+}

@@ -1,0 +1,190 @@
+//! Settings, statuses and results of the branch-and-bound.
+
+use super::*;
+
+/// Branching rule.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Branching {
+    /// The first fractional binary in variable order (earliest time step in MPC problems).
+    EarliestIndex,
+    /// The binary whose relaxed value is closest to 1/2 (ties: earliest).
+    MostFractional,
+    /// Pseudocosts (the average bound gain per unit change observed for each binary and
+    /// direction during this solve; unknown ones take the average): the product score of both
+    /// directions, among the fractional binaries in active rows and the first binary the
+    /// rounding cannot place (ties: earliest).
+    Pseudocost,
+}
+
+/// Branch-and-bound settings.
+#[derive(Debug, Clone)]
+pub struct MiqpSettings {
+    /// Absolute optimality gap: nodes with bound `>= incumbent - abs_gap` are pruned.
+    pub abs_gap: f64,
+    /// Relative optimality gap: nodes with bound `>= incumbent - rel_gap |incumbent|` are pruned.
+    pub rel_gap: f64,
+    /// A binary is integral when within `int_tol` of 0 or 1.
+    pub int_tol: f64,
+    /// Maximum number of relaxations (nodes).
+    pub node_limit: usize,
+    /// Wall-clock limit in seconds (`f64::INFINITY` for none).
+    pub time_limit_s: f64,
+    /// The weight `c` of `c/2 d^2 - c/2 d` added for binaries without quadratic cost.
+    pub binary_regularization: f64,
+    /// Branching rule.
+    pub branching: Branching,
+    /// Bound propagation on rows with binaries at every node.
+    pub propagate: bool,
+    /// Presolve (`miqp::presolve`) before branch-and-bound; solutions are mapped back.
+    pub presolve: bool,
+    /// Node bound also from the Lagrangian of the relaxation with `x^2 = x` on decoupled
+    /// binaries (`ActiveSetSolver::linearized_binary_bound`): removes the weakening by a
+    /// `c/2 (d^2 - d)` regularization at fractional binaries that no active row holds.
+    pub linearized_bound: bool,
+    /// Per node (not pruned by its bound), rounds of proximal re-centering of the binaries'
+    /// `c/2 (d^2 - d)` term for the node bound (`ActiveSetSolver::recenter_binaries`; each
+    /// round one warm QP re-solve): the bound then approaches the relaxation of the MIQP's own
+    /// objective instead of the regularized one. 0: the plain Lagrangian bound only.
+    pub bound_rounds: usize,
+    /// Simple rounding of every node's relaxation (an incumbent whenever the fractional
+    /// binaries can be rounded without violating a row); it also steers `EarliestIndex`
+    /// branching to the first binary that cannot be rounded.
+    pub rounding: bool,
+    /// Settings of the node QP solver.
+    pub qp: ActiveSetSettings,
+}
+
+/// How a branch-and-bound solve ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MiqpStatus {
+    /// Optimal within the gap tolerances.
+    Optimal,
+    /// No binary assignment is feasible.
+    Infeasible,
+    /// Time limit hit (an incumbent and a bound may exist).
+    TimeLimit,
+    /// Node limit hit (an incumbent and a bound may exist).
+    NodeLimit,
+    /// The relaxation is unbounded below.
+    Unbounded,
+    /// Some relaxation failed numerically; the result is not proven.
+    NumericalError,
+}
+
+/// The outcome of a branch-and-bound solve.
+#[derive(Debug, Clone)]
+pub struct MiqpResult {
+    /// Final status.
+    pub status: MiqpStatus,
+    /// Objective of the incumbent (`NaN` when there is none).
+    pub objective: f64,
+    /// The incumbent (binaries exactly 0 or 1), if any.
+    pub x: Option<Vec<f64>>,
+    /// Proven lower bound (`+inf` when infeasible, `-inf` when unknown).
+    pub best_bound: f64,
+    /// `(objective - best_bound) / max(1, |objective|)` (`inf` without incumbent).
+    pub gap: f64,
+    /// Relaxations solved (branch-and-bound nodes, root included).
+    pub nodes: usize,
+    /// QP solves (nodes, warm-start incumbent, incumbent polishing, retries).
+    pub qp_solves: usize,
+    /// Inner QP iterations summed over all QP solves.
+    pub qp_iterations: usize,
+    /// Binaries fixed by bound propagation (summed over nodes).
+    pub propagated_fixings: usize,
+    /// Binaries fixed by reduced costs of the linearized Lagrangian bound (summed over nodes).
+    pub reduced_cost_fixings: usize,
+    /// Node relaxations that the active-set QP failed twice (cycling, iteration limit) and
+    /// the interior-point reference (clarabel) solved instead.
+    pub fallback_solves: usize,
+    /// What presolve did (`None` when it was off or proved infeasibility).
+    pub presolve: Option<PresolveStats>,
+    /// Wall-clock time of the solve in seconds.
+    pub solve_time_s: f64,
+}
+
+impl Default for MiqpSettings {
+    fn default() -> Self {
+        MiqpSettings {
+            abs_gap: 1e-6,
+            rel_gap: 1e-6,
+            int_tol: 1e-6,
+            node_limit: 1_000_000,
+            time_limit_s: f64::INFINITY,
+            binary_regularization: 1.0,
+            branching: Branching::EarliestIndex,
+            propagate: true,
+            presolve: true,
+            linearized_bound: true,
+            bound_rounds: 1,
+            rounding: true,
+            qp: ActiveSetSettings::default(),
+        }
+    }
+}
+
+impl MiqpSettings {
+    /// Check that gaps and tolerances are finite and nonnegative, the limits positive.
+    pub fn validate(&self) -> Result<(), String> {
+        for (name, v) in [
+            ("abs_gap", self.abs_gap),
+            ("rel_gap", self.rel_gap),
+            ("int_tol", self.int_tol),
+            ("binary_regularization", self.binary_regularization),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("{name} must be finite and >= 0, got {v}"));
+            }
+        }
+        if self.int_tol >= 0.5 {
+            return Err(format!("int_tol must be below 0.5, got {}", self.int_tol));
+        }
+        if self.time_limit_s.is_nan() || self.time_limit_s < 0.0 {
+            return Err(format!(
+                "time_limit_s must be >= 0, got {}",
+                self.time_limit_s
+            ));
+        }
+        if self.node_limit == 0 {
+            return Err("node_limit must be positive".into());
+        }
+        self.qp.validate()
+    }
+}
+
+impl MiqpStatus {
+    /// Lower-case name (`optimal`, `infeasible`, `time_limit`, ...).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            MiqpStatus::Optimal => "optimal",
+            MiqpStatus::Infeasible => "infeasible",
+            MiqpStatus::TimeLimit => "time_limit",
+            MiqpStatus::NodeLimit => "node_limit",
+            MiqpStatus::Unbounded => "unbounded",
+            MiqpStatus::NumericalError => "numerical_error",
+        }
+    }
+}
+
+impl MiqpResult {
+    /// No incumbent, nothing counted yet: status `Infeasible`, bound `+inf` (the start of a
+    /// solve, and the result when presolve proves infeasibility).
+    pub(super) fn empty() -> Self {
+        MiqpResult {
+            status: MiqpStatus::Infeasible,
+            objective: f64::NAN,
+            x: None,
+            best_bound: f64::INFINITY,
+            gap: f64::INFINITY,
+            nodes: 0,
+            qp_solves: 0,
+            qp_iterations: 0,
+            propagated_fixings: 0,
+            fallback_solves: 0,
+            reduced_cost_fixings: 0,
+            presolve: None,
+            solve_time_s: 0.0,
+        }
+    }
+}
