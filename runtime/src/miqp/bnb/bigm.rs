@@ -1,6 +1,6 @@
 //! Root big-M coefficient tightening from the propagated bounds.
 
-use super::*;
+use super::ctx::Ctx;
 
 impl Ctx {
     /// Coefficient tightening of one-sided rows on binaries (big-M rows), with the variable

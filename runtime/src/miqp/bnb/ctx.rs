@@ -1,7 +1,7 @@
 //! The problem as the branch-and-bound uses it: merged rows, columns of the propagation rows,
 //! locks, rebuilt in place at every solve.
 
-use super::*;
+use super::Miqp;
 
 /// The problem's rows and variables as the branch-and-bound uses them, kept in the solver and
 /// rebuilt in place at every solve (no per-solve allocation once the sizes are reached).

@@ -1,6 +1,10 @@
 //! Primal heuristics: simple rounding of a relaxation with propagation over the binaries.
 
-use super::*;
+use super::ctx::Ctx;
+use super::node::Root;
+use super::settings::MiqpResult;
+use super::MiqpSolver;
+use crate::qp::LdpStatus;
 
 /// Scratch of the rounding heuristic (kept across solves).
 #[derive(Debug, Clone, Default)]
@@ -172,5 +176,36 @@ impl Ctx {
             open_bins -= 1;
         }
         Ok(())
+    }
+}
+
+impl MiqpSolver {
+    /// Polish a point whose binaries are (about) integral: the QP with every binary fixed at
+    /// its rounded value; the polished point with exact binaries, or `None` when that QP is not
+    /// solved to optimality.
+    pub(super) fn polish(
+        &mut self,
+        ctx: &Ctx,
+        root: &Root,
+        x: &[f64],
+        res: &mut MiqpResult,
+    ) -> Option<Vec<f64>> {
+        let fix: Vec<i8> = ctx
+            .bins
+            .iter()
+            .map(|&j| x[j].round().clamp(0.0, 1.0) as i8)
+            .collect();
+        self.apply_bounds(ctx, &fix, &root.base_lo, &root.base_hi);
+        let st = self.qp.solve_rows(f64::INFINITY);
+        res.qp_solves += 1;
+        res.qp_iterations += self.qp.iterations();
+        if st != LdpStatus::Optimal {
+            return None;
+        }
+        let mut xs = self.qp.x().to_vec();
+        for &j in &ctx.bins {
+            xs[j] = xs[j].round();
+        }
+        Some(xs)
     }
 }

@@ -2,7 +2,7 @@
 //! worklist from the root's or the parent's propagated state; fixes binaries implied by big-M
 //! rows and detects infeasible nodes.
 
-use super::*;
+use super::ctx::Ctx;
 
 /// The bounds of one row.
 #[derive(Clone, Copy)]

@@ -1,9 +1,80 @@
 //! Node relaxations: the QP's data with the binaries' regularization, the node's bounds, and
-//! the result of the node's QP.
+//! the node's QP with its Lagrangian bound rounds and the interior-point fallback.
 
-use super::*;
+use super::ctx::Ctx;
+use super::node::Root;
+use super::settings::MiqpResult;
+use super::{Miqp, MiqpError, MiqpSolver};
+use crate::qp::{ClarabelQp, DenseQp, LdpStatus, QpSolver, QpStatus};
+use nalgebra::DVector;
+
+/// The outcome of a node's relaxation.
+pub(super) enum Relaxed {
+    /// Its value (the MIQP's objective, bound rounds included) and the Lagrangian bound that
+    /// goes with the QP's last reduced costs; the point is in the caller's buffer.
+    Solved {
+        relax: f64,
+        lin_bound: Option<f64>,
+    },
+    Infeasible,
+    /// The QP's dual bound passed the pruning level.
+    Cutoff,
+    Unbounded,
+    /// Neither QP solver could solve it.
+    Failed,
+}
 
 impl MiqpSolver {
+    /// Load `P` (dense, with the binary regularization where a binary has no quadratic cost;
+    /// on every binary when the QP still needs regularizing) and the merged rows into the QP.
+    pub(super) fn load_relaxation(&mut self, p: &Miqp, ctx: &Ctx) -> Result<(), MiqpError> {
+        let n = p.n();
+        let bins = &ctx.bins[..];
+        let P = &mut self.h;
+        P.clear();
+        P.resize(n * n, 0.0);
+        for (&(i, j), &v) in &p.quad {
+            if i < n && j < n {
+                P[j * n + i] += v;
+                if i != j {
+                    P[i * n + j] += v;
+                }
+            }
+        }
+        let f = &mut self.f;
+        f.clear();
+        f.extend_from_slice(&p.q);
+        let c_reg = self.settings.binary_regularization;
+        let mut regularized = vec![false; n];
+        for &j in bins {
+            if P[j * n + j] == 0.0 && c_reg > 0.0 {
+                P[j * n + j] += c_reg;
+                f[j] -= 0.5 * c_reg;
+                regularized[j] = true;
+            }
+        }
+        if !self.qp.load_sparse(n, P, f, &ctx.rp, &ctx.ri, &ctx.rx) {
+            return Err(MiqpError::NotFinite {
+                context: "problem data".into(),
+            });
+        }
+        if self.qp.is_regularized() && c_reg > 0.0 {
+            for &j in bins {
+                if !regularized[j] {
+                    P[j * n + j] += c_reg;
+                    f[j] -= 0.5 * c_reg;
+                }
+            }
+            self.qp.load_sparse(n, P, f, &ctx.rp, &ctx.ri, &ctx.rx);
+        }
+        if self.qp.is_nonconvex() {
+            return Err(MiqpError::NotConvex);
+        }
+        Ok(())
+    }
+
+    /// Set the QP's bounds for the binaries' fixings `fix` (free binaries and the rest at
+    /// their root bounds).
     pub(super) fn apply_bounds(&mut self, ctx: &Ctx, fix: &[i8], base_lo: &[f64], base_hi: &[f64]) {
         for (k, &j) in ctx.bins.iter().enumerate() {
             if fix[k] >= 0 {
@@ -19,5 +90,177 @@ impl MiqpSolver {
                 self.qp.set_row_bounds(r, base_lo[r], base_hi[r]);
             }
         }
+    }
+
+    /// Solve the relaxation of the node with fixings `fix` (pruning level `level`); its point
+    /// goes to `x`. Counts nodes, QP solves and iterations in `res`.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn relax_node(
+        &mut self,
+        p: &Miqp,
+        ctx: &Ctx,
+        root: &Root,
+        fix: &[i8],
+        level: f64,
+        res: &mut MiqpResult,
+        x: &mut Vec<f64>,
+    ) -> Relaxed {
+        self.apply_bounds(ctx, fix, &root.base_lo, &root.base_hi);
+        // re-centered costs (below) give no bound by the QP's own value: no cutoff then
+        let centered = self.qp.is_centered();
+        let cutoff = if level.is_finite() && !centered {
+            level - p.c
+        } else {
+            f64::INFINITY
+        };
+        let mut st = self.qp.solve_rows(cutoff);
+        res.nodes += 1;
+        res.qp_solves += 1;
+        res.qp_iterations += self.qp.iterations();
+        if matches!(st, LdpStatus::IterationLimit | LdpStatus::NumericalError) {
+            self.qp.clear_working_set();
+            st = self.qp.solve_rows(cutoff);
+            res.qp_solves += 1;
+            res.qp_iterations += self.qp.iterations();
+        }
+        match st {
+            LdpStatus::Optimal => {}
+            LdpStatus::Infeasible => return Relaxed::Infeasible,
+            LdpStatus::Cutoff => return Relaxed::Cutoff,
+            LdpStatus::Unbounded => return Relaxed::Unbounded,
+            LdpStatus::IterationLimit | LdpStatus::NumericalError => {}
+        }
+        x.clear();
+        if st == LdpStatus::Optimal {
+            let relax = if centered {
+                f64::NEG_INFINITY
+            } else {
+                self.qp.ldp_objective() + p.c
+            };
+            x.extend_from_slice(self.qp.x());
+            let (relax, lin_bound) = self.bound_rounds(p, ctx, level, relax, res, x);
+            Relaxed::Solved { relax, lin_bound }
+        } else {
+            self.fallback_relax(p, ctx, res, x)
+        }
+    }
+
+    /// Raise a node's bound `relax` by the Lagrangian bound with `x^2 = x` on the binaries and,
+    /// while the node is not pruned, by proximal re-centerings of the binaries' `c/2 (d^2 - d)`
+    /// term at the node's point, a warm re-solve and the Lagrangian bound at its multipliers:
+    /// the bound approaches the relaxation of the MIQP's own objective (on the UAV MPC one
+    /// round takes median nodes from 267 to 10). The costs stay re-centered for the next
+    /// nodes, whose solves are then proximal steps from their parent's point (also before an
+    /// incumbent exists: measured, median QP iterations 465 -> 160 against re-centering only
+    /// once there is one).
+    fn bound_rounds(
+        &mut self,
+        p: &Miqp,
+        ctx: &Ctx,
+        level: f64,
+        mut relax: f64,
+        res: &mut MiqpResult,
+        x: &mut Vec<f64>,
+    ) -> (f64, Option<f64>) {
+        if !self.settings.linearized_bound {
+            return (relax, None);
+        }
+        let Some(lb) = self.qp.linearized_binary_bound(&ctx.is_bin) else {
+            return (relax, None);
+        };
+        relax = relax.max(lb + p.c);
+        let mut lin_bound = Some(lb + p.c);
+        for _ in 0..self.settings.bound_rounds {
+            if relax >= level {
+                break;
+            }
+            self.qp.recenter_binaries(&ctx.is_bin);
+            let st2 = self.qp.solve_rows(f64::INFINITY);
+            res.qp_solves += 1;
+            res.qp_iterations += self.qp.iterations();
+            if st2 != LdpStatus::Optimal {
+                // keep this node's bound and point; plain costs from here
+                self.qp.uncenter();
+                self.qp.clear_working_set();
+                break;
+            }
+            // `lin_bound` goes with the latest reduced costs (for the fixing)
+            lin_bound = self
+                .qp
+                .linearized_binary_bound(&ctx.is_bin)
+                .map(|lb| lb + p.c);
+            if let Some(v) = lin_bound {
+                relax = relax.max(v);
+            }
+            x.clear();
+            x.extend_from_slice(self.qp.x());
+        }
+        (relax, lin_bound)
+    }
+
+    /// The node's relaxation by the interior-point reference solver, where the active-set QP
+    /// failed twice (e.g. cycling on a degenerate infeasible node).
+    fn fallback_relax(
+        &mut self,
+        p: &Miqp,
+        ctx: &Ctx,
+        res: &mut MiqpResult,
+        x: &mut Vec<f64>,
+    ) -> Relaxed {
+        let n = ctx.lb.len();
+        self.qp.clear_working_set();
+        let (lo, hi) = (self.qp.row_lower(), self.qp.row_upper());
+        let node_qp = DenseQp {
+            H: nalgebra::DMatrix::from_column_slice(n, n, &self.h),
+            f: DVector::from_column_slice(&self.f),
+            A: ctx.dense_a(),
+            bl: DVector::from_column_slice(&lo[n..]),
+            bu: DVector::from_column_slice(&hi[n..]),
+            lb: DVector::from_column_slice(&lo[..n]),
+            ub: DVector::from_column_slice(&hi[..n]),
+        };
+        let c = ClarabelQp::new().solve(&node_qp);
+        res.qp_solves += 1;
+        res.fallback_solves += 1;
+        match c.status {
+            QpStatus::Optimal => {
+                x.extend_from_slice(c.x.as_slice());
+                Relaxed::Solved {
+                    relax: c.objective + p.c,
+                    lin_bound: None,
+                }
+            }
+            QpStatus::Infeasible => Relaxed::Infeasible,
+            _ => Relaxed::Failed,
+        }
+    }
+
+    /// Reduced-cost fixing: a free binary whose flip alone lifts the Lagrangian bound
+    /// `lin_bound` to the pruning level keeps its preferred end in this subtree. True when the
+    /// point `x` no longer satisfies the fixings.
+    pub(super) fn reduced_cost_fixing(
+        &self,
+        ctx: &Ctx,
+        fix: &mut [i8],
+        lin_bound: Option<f64>,
+        level: f64,
+        x: &[f64],
+        res: &mut MiqpResult,
+    ) -> bool {
+        let Some(lb) = lin_bound.filter(|_| level.is_finite()) else {
+            return false;
+        };
+        let mut moved = false;
+        let cs = self.qp.linearized_costs();
+        for (k, &j) in ctx.bins.iter().enumerate() {
+            let c = cs[j];
+            if fix[k] < 0 && c != 0.0 && lb + c.abs() >= level {
+                let v: i8 = if c > 0.0 { 0 } else { 1 };
+                fix[k] = v;
+                res.reduced_cost_fixings += 1;
+                moved |= (x[j] - f64::from(v)).abs() > self.settings.int_tol;
+            }
+        }
+        moved
     }
 }

@@ -1,6 +1,7 @@
 //! Settings, statuses and results of the branch-and-bound.
 
-use super::*;
+use crate::miqp::presolve::PresolveStats;
+use crate::qp::ActiveSetSettings;
 
 /// Branching rule.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
