@@ -294,7 +294,9 @@ fn miqp_random_vs_brute_force() {
                     }
                 })
                 .collect();
-            let r = miqp::solve_with_hint(&p, &s, Some(&hint)).unwrap();
+            let r = miqp::MiqpSolver::new(s.clone())
+                .solve(&p, Some(&hint))
+                .unwrap();
             assert_eq!(
                 r.status == MiqpStatus::Optimal,
                 reference.is_some(),

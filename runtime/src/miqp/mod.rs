@@ -13,9 +13,7 @@ pub mod bnb;
 pub mod lp_format;
 pub mod presolve;
 
-pub use bnb::{
-    solve, solve_with_hint, Branching, MiqpResult, MiqpSettings, MiqpSolver, MiqpStatus,
-};
+pub use bnb::{solve, Branching, MiqpResult, MiqpSettings, MiqpSolver, MiqpStatus};
 
 use nalgebra::{DMatrix, DVector};
 use std::collections::BTreeMap;

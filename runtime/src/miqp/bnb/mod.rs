@@ -49,7 +49,7 @@ mod settings;
 
 pub use settings::{Branching, MiqpResult, MiqpSettings, MiqpStatus};
 
-use super::presolve::{presolve_validated, PresolveOutcome, PresolveSettings};
+use super::presolve::{presolve_validated, PresolveOutcome};
 use super::{Miqp, MiqpError};
 use crate::qp::ActiveSetSolver;
 use ctx::Ctx;
@@ -59,18 +59,10 @@ use propagate::PropScratch;
 use search::{Flow, Search};
 use std::time::Instant;
 
-/// Solve `p` by branch-and-bound (a fresh solver; see `MiqpSolver` to reuse workspaces).
+/// Solve `p` by branch-and-bound: shorthand for `MiqpSolver::new(settings).solve(p, None)`, the
+/// one solve entry (which takes the warm-start hint and reuses workspaces across solves).
 pub fn solve(p: &Miqp, settings: &MiqpSettings) -> Result<MiqpResult, MiqpError> {
     MiqpSolver::new(settings.clone()).solve(p, None)
-}
-
-/// Solve `p` with a warm-start binary assignment `hint` (one value per binary, in variable order).
-pub fn solve_with_hint(
-    p: &Miqp,
-    settings: &MiqpSettings,
-    hint: Option<&[f64]>,
-) -> Result<MiqpResult, MiqpError> {
-    MiqpSolver::new(settings.clone()).solve(p, hint)
 }
 
 /// A reusable branch-and-bound solver (keeps the QP workspace and factorization across solves
@@ -119,7 +111,7 @@ impl MiqpSolver {
         if !self.settings.presolve {
             return self.solve_tightened(p, hint, t0);
         }
-        let pre = match presolve_validated(p, &PresolveSettings::default(), false)? {
+        let pre = match presolve_validated(p, &self.settings.presolve_settings, false)? {
             PresolveOutcome::Infeasible { .. } => {
                 let res = MiqpResult::empty();
                 return Ok(self.finish(res, t0));

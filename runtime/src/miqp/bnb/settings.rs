@@ -1,6 +1,6 @@
 //! Settings, statuses and results of the branch-and-bound.
 
-use crate::miqp::presolve::PresolveStats;
+use crate::miqp::presolve::{PresolveSettings, PresolveStats};
 use crate::qp::ActiveSetSettings;
 
 /// Branching rule.
@@ -38,6 +38,8 @@ pub struct MiqpSettings {
     pub propagate: bool,
     /// Presolve (`miqp::presolve`) before branch-and-bound; solutions are mapped back.
     pub presolve: bool,
+    /// Settings of that presolve.
+    pub presolve_settings: PresolveSettings,
     /// Node bound also from the Lagrangian of the relaxation with `x^2 = x` on decoupled
     /// binaries (`ActiveSetSolver::linearized_binary_bound`): removes the weakening by a
     /// `c/2 (d^2 - d)` regularization at fractional binaries that no active row holds.
@@ -117,6 +119,7 @@ impl Default for MiqpSettings {
             branching: Branching::EarliestIndex,
             propagate: true,
             presolve: true,
+            presolve_settings: PresolveSettings::default(),
             linearized_bound: true,
             bound_rounds: 1,
             rounding: true,
@@ -150,6 +153,7 @@ impl MiqpSettings {
         if self.node_limit == 0 {
             return Err("node_limit must be positive".into());
         }
+        self.presolve_settings.validate()?;
         self.qp.validate()
     }
 }
