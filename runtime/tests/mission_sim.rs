@@ -15,7 +15,11 @@ fn reference() -> Scenario {
         "/../models/formation.toml"
     ))
     .unwrap();
-    Scenario::from_toml(&text).unwrap()
+    let mut sc = Scenario::from_toml(&text).unwrap();
+    // a debug build on a loaded machine can take longer than Thyb per solve: the outcome of
+    // these tests must not depend on timing (the time limit's own test sets its own)
+    sc.hybrid.time_limit = Some(600.0);
+    sc
 }
 
 fn models_dir() -> std::path::PathBuf {
