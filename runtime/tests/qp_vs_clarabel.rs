@@ -118,7 +118,9 @@ fn make_infeasible(rng: &mut SmallRng, qp: &mut DenseQp) {
 
 /// A condensed MPC QP for a chain of double integrators: inputs u_0..u_{N-1} (nu each),
 /// x_{k+1} = Ad x_k + Bd u_k, box on inputs, states within bounds, terminal box.
-pub fn mpc_qp(rng: &mut SmallRng, nx2: usize, N: usize) -> DenseQp {
+/// `inside`: start well inside the state box (all 60 seeded cases of `qp_mpc_vs_clarabel` are
+/// then feasible, and that test requires it); else anywhere (some are infeasible).
+pub fn mpc_qp(rng: &mut SmallRng, nx2: usize, N: usize, inside: bool) -> DenseQp {
     let nx = 2 * nx2;
     let nu = nx2;
     let dt = 0.1;
@@ -129,7 +131,14 @@ pub fn mpc_qp(rng: &mut SmallRng, nx2: usize, N: usize) -> DenseQp {
         Bd[(2 * i, i)] = 0.5 * dt * dt;
         Bd[(2 * i + 1, i)] = dt;
     }
-    let x0 = DVector::from_fn(nx, |_, _| 3.0 * randn(rng));
+    let x0 = DVector::from_fn(nx, |_, _| {
+        let v = randn(rng);
+        if inside {
+            (1.5 * v).clamp(-2.5, 2.5)
+        } else {
+            3.0 * v
+        }
+    });
     let n = nu * N;
     // prediction: x_k = Ad^k x0 + sum_j Ad^{k-1-j} Bd u_j
     let mut S = DMatrix::<f64>::zeros(nx * N, n);
@@ -247,8 +256,10 @@ fn qp_mpc_vs_clarabel() {
     for case in 0..60 {
         let nx2 = rng.random_range(1..=3);
         let N = rng.random_range(3..=12);
-        let qp = mpc_qp(&mut rng, nx2, N);
-        compare(&qp, &mut ours, &format!("mpc case {case}"));
+        let qp = mpc_qp(&mut rng, nx2, N, true);
+        // every MPC QP here is feasible: agreeing on a failure would prove nothing
+        let st = compare(&qp, &mut ours, &format!("mpc case {case}"));
+        assert_eq!(st, QpStatus::Optimal, "mpc case {case}");
     }
 }
 
@@ -256,7 +267,7 @@ fn qp_mpc_vs_clarabel() {
 fn qp_warm_start_sequence_matches_cold() {
     // Receding-horizon-like sequence: same H and A, changing f and bounds.
     let mut rng = SmallRng::seed_from_u64(4);
-    let base = mpc_qp(&mut rng, 2, 10);
+    let base = mpc_qp(&mut rng, 2, 10, false);
     let mut warm = ActiveSetSolver::default();
     let mut cold = ActiveSetSolver::new(ActiveSetSettings {
         warm_start: false,
