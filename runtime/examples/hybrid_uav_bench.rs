@@ -8,7 +8,7 @@
 //!
 //! Run: `cargo run --release -p runtime --example hybrid_uav_bench -- [--steps K] [--dump DIR]
 //! [--time-limit S] [--csv FILE] [--verbose] [--branching B] [--breg C] [--rel-gap G]
-//! [--bound-rounds K] [--no-presolve] [--repeat-step K --repeat R]`; `--repeat-step K`
+//! [--bound-rounds K] [--no-presolve] [--formulation condensed|sparse] [--repeat-step K --repeat R]`; `--repeat-step K`
 //! solves step K R more times on copies of the controller and prints their median time (to
 //! profile one solve).
 #![allow(non_snake_case)]
@@ -16,7 +16,9 @@
 use compiler::mld::Mld;
 use runtime::miqp::lp_format::write_lp;
 use runtime::miqp::MiqpStatus;
-use runtime::mpc::hybrid::{HybridConfig, HybridMpc, Reference, References, Weight, Weights};
+use runtime::mpc::hybrid::{
+    Formulation, HybridConfig, HybridMpc, Reference, References, Weight, Weights,
+};
 
 const A_OBS: [[f64; 3]; 4] = [
     [0.0, 0.0, -1.0],
@@ -153,6 +155,11 @@ fn main() {
     }
     if let Some(k) = arg("--bound-rounds") {
         cfg.solver.bound_rounds = k.parse().expect("--bound-rounds K");
+    }
+    match arg("--formulation").as_deref() {
+        Some("sparse") => cfg.formulation = Formulation::Sparse,
+        Some("condensed") | None => {}
+        Some(other) => panic!("--formulation: condensed or sparse, not {other}"),
     }
     if args.iter().any(|a| a == "--no-presolve") {
         cfg.solver.presolve = false;

@@ -9,8 +9,8 @@ use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
 use runtime::miqp::{Miqp, MiqpStatus};
 use runtime::mpc::hybrid::{
-    run_closed_loop, Applied, Bounds, HybridConfig, HybridError, HybridMpc, Reference, References,
-    Terminal, Weight, Weights,
+    run_closed_loop, Applied, Bounds, Formulation, HybridConfig, HybridError, HybridMpc, Reference,
+    References, Terminal, Weight, Weights,
 };
 use runtime::qp::{ClarabelQp, QpSolver, QpStatus};
 
@@ -473,4 +473,77 @@ fn closed_loop_tracks_and_reports() {
         assert!(r.objective.is_finite());
         assert!(r.u[0].abs() <= 1.0 + 1e-7);
     }
+}
+
+/// The sparse formulation (states as variables with equality rows) poses the same problem as
+/// the condensed one: the same status and the same objective of eq. (13) on random PWA systems,
+/// with Boolean states, increment bounds and terminal sets.
+#[test]
+fn sparse_formulation_matches_condensed_on_random_pwa_systems() {
+    let mut rng = SmallRng::seed_from_u64(11);
+    let mut optimal = 0;
+    for case in 0..12 {
+        let nxr = 1 + case % 2;
+        let ns = 1 + (case / 2) % 2;
+        let boolean = case % 3 == 0;
+        let m = random_pwa(&mut rng, nxr, 1, ns, boolean);
+        let mut cfg = config(&m, 3);
+        if case % 4 == 1 {
+            cfg.bounds.du_min = Some(vec![-0.5]);
+            cfg.bounds.du_max = Some(vec![0.5]);
+        }
+        if case % 5 == 2 {
+            cfg.terminal = Some(Terminal {
+                H: vec![
+                    (0..m.nx).map(|i| f64::from(u8::from(i == 0))).collect(),
+                    (0..m.nx).map(|i| -f64::from(u8::from(i == 0))).collect(),
+                ],
+                h: vec![0.05, 0.05],
+            });
+        }
+        let mut condensed = HybridMpc::new(&m, cfg.clone()).expect("valid config");
+        cfg.formulation = Formulation::Sparse;
+        let mut sparse = HybridMpc::new(&m, cfg).expect("valid config");
+        // states are variables: at least one per real state and step
+        assert!(
+            sparse.miqp().n() >= condensed.miqp().n() + 3 * m.nxr,
+            "case {case}"
+        );
+        for trial in 0..2 {
+            let mut x0: Vec<f64> = (0..m.nxr).map(|_| rng.random_range(-4.0..4.0)).collect();
+            if boolean {
+                x0.push(f64::from(u8::from(trial == 1)));
+            }
+            let refs = References {
+                y: Some(Reference::Constant(
+                    (0..m.ny).map(|_| rng.random_range(-2.0..2.0)).collect(),
+                )),
+                ..Default::default()
+            };
+            let u_prev = vec![0.0; m.nu];
+            let a = condensed.solve(&x0, &u_prev, &refs).expect("posed");
+            let b = sparse.solve(&x0, &u_prev, &refs).expect("posed");
+            assert_eq!(a.status, b.status, "case {case}/{trial}");
+            if a.status == MiqpStatus::Optimal {
+                assert!(
+                    rel_close(a.objective, b.objective, 1e-5),
+                    "case {case}/{trial}: condensed {} sparse {}",
+                    a.objective,
+                    b.objective
+                );
+                // the sparse plan's predicted states satisfy the MLD's dynamics
+                for k in 0..3 {
+                    let x = m.next_state(&b.x[k], &b.u[k], &b.d[k], &b.z[k]);
+                    for (p, q) in x.iter().zip(&b.x[k + 1]) {
+                        assert!(
+                            (p - q).abs() <= 1e-6 * (1.0 + p.abs()),
+                            "case {case}/{trial}"
+                        );
+                    }
+                }
+                optimal += 1;
+            }
+        }
+    }
+    assert!(optimal >= 12, "only {optimal} optimal cases");
 }

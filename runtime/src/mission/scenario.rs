@@ -3,6 +3,7 @@
 //! the value of `../shared/spec/scenario.md` (the reference mission), so an empty file is the
 //! reference mission. Unknown fields are errors (a typo must not silently fall back to a default).
 
+use crate::mpc::hybrid::Formulation;
 use crate::mpc::linear::LmpcSettings;
 use crate::plant::QuadParams;
 use serde::{Deserialize, Serialize};
@@ -115,6 +116,10 @@ pub struct HybridSettings {
     /// Time limit of one hybrid solve (s, positive); `None`: `thyb` (a real-time step).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub time_limit: Option<f64>,
+    /// How each hybrid MIQP is posed: `"condensed"` (default) or `"sparse"` (states as
+    /// variables with equality rows, as a YALMIP or CPLEX-API user writes it; for comparison
+    /// and benchmarks, e.g. with `--dump-miqp`).
+    pub formulation: Formulation,
 }
 
 impl Default for HybridSettings {
@@ -137,6 +142,7 @@ impl Default for HybridSettings {
             vehicle_model: None,
             formation_model: None,
             time_limit: None,
+            formulation: Formulation::Condensed,
         }
     }
 }

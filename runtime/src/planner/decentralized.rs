@@ -70,6 +70,7 @@ pub(crate) fn hybrid_config(sc: &Scenario, m: &Mld) -> HybridConfig {
         ..Default::default()
     };
     cfg.solver.time_limit_s = h.time_limit.unwrap_or(h.thyb);
+    cfg.formulation = h.formulation;
     cfg
 }
 

@@ -155,6 +155,8 @@ impl Acc {
 pub(super) struct Condenser<'a> {
     mld: &'a Mld,
     b: &'a Bounds,
+    /// States as variables with equality rows (`Formulation::Sparse`).
+    sparse: bool,
     pub(super) miqp: Miqp,
     acc: Acc,
     pub(super) steps: Vec<StepVars>,
@@ -183,7 +185,7 @@ fn name_of(v: &[String], i: usize, p: &str) -> String {
 }
 
 impl<'a> Condenser<'a> {
-    pub(super) fn new(mld: &'a Mld, b: &'a Bounds, N: usize) -> Self {
+    pub(super) fn new(mld: &'a Mld, b: &'a Bounds, N: usize, sparse: bool) -> Self {
         let (nx, nu, nd, nz) = (mld.nx, mld.nu, mld.nd, mld.nz);
         let nth = nx + nu;
         let nmax = N * (nu + nd + nz + nx);
@@ -198,6 +200,7 @@ impl<'a> Condenser<'a> {
         Condenser {
             mld,
             b,
+            sparse,
             miqp: Miqp::new(format!("hybrid_mpc_{}", mld.name)),
             acc: Acc::new(nmax, nth),
             steps: Vec::with_capacity(N),
@@ -265,8 +268,12 @@ impl<'a> Condenser<'a> {
         self.steps.push(s);
         let s = &self.steps[j];
         let mut next = self.next_state(j, s.u, s.d, s.z);
-        self.boolean_states(j, &mut next);
-        self.state_bounds(j, &next);
+        if self.sparse {
+            self.state_variables(j, &mut next);
+        } else {
+            self.boolean_states(j, &mut next);
+            self.state_bounds(j, &next);
+        }
         self.xs.push(next);
         for i in 0..self.mld.nu {
             let lo = pick(&self.b.du_min, i, f64::NEG_INFINITY);
@@ -407,6 +414,34 @@ impl<'a> Condenser<'a> {
             let mut e = next[i].clone();
             e.w.push((v, -1.0));
             self.add_row(format!("xbool{}[{}]", i + 1, j + 1), &e, 0.0, 0.0);
+            next[i] = var_aff(v);
+        }
+    }
+
+    /// Sparse form: `x(j+1)` as variables within the MLD's and the configuration's state
+    /// bounds (Boolean states as binaries), each tied to its affine expression by an equality
+    /// row.
+    fn state_variables(&mut self, j: usize, next: &mut [Aff]) {
+        let (mld, b) = (self.mld, self.b);
+        let (nu, nd, nx) = (mld.nu, mld.nd, mld.nx);
+        for i in 0..nx {
+            let name = format!("{}[{}]", name_of(&mld.names.x, i, "x"), j + 1);
+            let v = if i >= mld.nxr {
+                let v = self.miqp.add_binary(name);
+                self.bin_keys.push((j, nu + nd + i));
+                self.bin_table[j][nu + nd + i] = Some(v);
+                let var = &mut self.miqp.vars[v];
+                var.lb = mld.xl[i].max(pick(&b.x_min, i, 0.0)).max(0.0);
+                var.ub = mld.xu[i].min(pick(&b.x_max, i, 1.0)).min(1.0);
+                v
+            } else {
+                let lo = mld.xl[i].max(pick(&b.x_min, i, f64::NEG_INFINITY));
+                let hi = mld.xu[i].min(pick(&b.x_max, i, f64::INFINITY));
+                self.miqp.add_var(name, lo, hi)
+            };
+            let mut e = next[i].clone();
+            e.w.push((v, -1.0));
+            self.add_row(format!("dyn{}[{}]", i + 1, j + 1), &e, 0.0, 0.0);
             next[i] = var_aff(v);
         }
     }

@@ -173,14 +173,30 @@ pub struct HybridConfig {
     /// Optional terminal polyhedron.
     pub terminal: Option<Terminal>,
     /// `c` of `c/2 d^2 - c/2 d` on binaries without cost; `None`: 1e-4 times the largest
-    /// diagonal entry of the cost Hessian (at least 1e-6).
+    /// diagonal entry of the cost Hessian on a continuous variable (at least 1e-8).
     pub binary_regularization: Option<f64>,
     /// `eps` of `eps z^2` added on every real auxiliary when the Hessian is singular
     /// otherwise; `None`: 1e-5 times the largest diagonal entry of the cost Hessian if needed,
     /// else 0; `Some(0.0)`: never (the QP then runs proximal iterations).
     pub aux_regularization: Option<f64>,
+    /// How the MIQP is posed (condensed: states eliminated; sparse: states as variables).
+    pub formulation: Formulation,
     /// Branch-and-bound settings.
     pub solver: MiqpSettings,
+}
+
+/// How the hybrid MPC poses its MIQP.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Formulation {
+    /// States eliminated: every predicted state is an affine function of `x(0)`, `u(-1)` and
+    /// the decisions (see the module docs for why this is the default).
+    #[default]
+    Condensed,
+    /// States `x(1)..x(N)` as variables (Boolean states as binaries) within their bounds, tied
+    /// by equality rows `x(j+1) = A x(j) + B1 u(j) + B2 d(j) + B3 z(j) + B5`: the form a YALMIP
+    /// or CPLEX-API user writes, for comparison and benchmarks.
+    Sparse,
 }
 
 pub(super) fn check_vec(v: &Option<Vec<f64>>, dim: usize, what: &str) -> Result<(), HybridError> {
@@ -211,6 +227,7 @@ impl Default for HybridConfig {
             terminal: None,
             binary_regularization: None,
             aux_regularization: None,
+            formulation: Formulation::Condensed,
             solver: MiqpSettings::default(),
         }
     }

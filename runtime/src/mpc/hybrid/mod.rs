@@ -40,6 +40,11 @@
 //! * **Size:** the QP is dense, and states that no decision influences (obstacle right-hand
 //!   sides, `C(k+1) = C(k)`) disappear into the right-hand sides.
 //!
+//! `Formulation::Sparse` poses the same problem with `x(1)..x(N)` as variables (within their
+//! bounds; Boolean states as binaries) and equality rows for the dynamics, as a YALMIP or
+//! CPLEX-API user writes it: the same optima (tested against the condensed form), for comparing
+//! and benchmarking the solver on both forms.
+//!
 //! Boolean states must stay 0/1: where a predicted Boolean state is not an integer combination
 //! of binaries (and of Boolean entries of `x(0)`), a binary variable with an equality row is
 //! added for it. Rows without any variable (conditions on `x(0)` alone) are checked per solve;
@@ -85,7 +90,9 @@ mod condense;
 mod config;
 mod pose;
 pub use closed_loop::{run_closed_loop, Applied, ClosedLoopResult, StepRecord};
-pub use config::{Bounds, HybridConfig, Reference, References, Terminal, Weight, Weights};
+pub use config::{
+    Bounds, Formulation, HybridConfig, Reference, References, Terminal, Weight, Weights,
+};
 
 use condense::{du_aff, mat_nonfinite, Aff, CheckRow, Condenser, ParamRow, StepVars};
 use config::{check_vec, pick};
@@ -196,7 +203,8 @@ impl HybridMpc {
         let N = cfg.horizon;
         let (nx, nu, nz) = (mld.nx, mld.nu, mld.nz);
         let nth = nx + nu;
-        let mut c = Condenser::new(mld, &cfg.bounds, N);
+        let sparse = cfg.formulation == Formulation::Sparse;
+        let mut c = Condenser::new(mld, &cfg.bounds, N, sparse);
         for j in 0..N {
             c.step(j);
         }
