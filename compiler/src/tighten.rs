@@ -10,13 +10,14 @@
 //! Ranges given in the source (`[min, max, eps]`) are left alone.
 
 use crate::bounds::Interval;
-use crate::lower::{BigM, LowerOutput};
+use crate::ir::Model;
+use crate::lower::{BigM, LowerOptions, LowerOutput, Overrides};
 use crate::mld::{ColumnOrigin, Mld, VecKind};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT::NonnegativeConeT,
 };
-use std::collections::HashMap;
+use dsl::diagnostic::Diagnostic;
 
 /// Relative safety margin added outwards to every LP bound.
 pub const MARGIN: f64 = 1e-6;
@@ -234,12 +235,24 @@ fn minimize(rel: &Relaxation, q: &[f64], c: f64) -> LpResult {
     }
 }
 
+/// Lower `model`, tighten every big-M site of that first lowering by LP, and lower again with
+/// the tighter ranges: the second lowering and the report.
+pub fn lower_tightened(
+    model: &Model,
+    opts: &LowerOptions,
+) -> Result<(LowerOutput, Report), Vec<Diagnostic>> {
+    let first = crate::lower::build_mld(model, opts)?;
+    let (overrides, report) = tighten(&first);
+    let out = crate::lower::lower_with(model, opts, &overrides)?;
+    Ok((out, report))
+}
+
 /// Tighten every big-M site of a first lowering. Returns the overrides for the second
 /// lowering (keyed by `(item, ordinal)`) and the report.
-pub fn tighten(first: &LowerOutput) -> (HashMap<(usize, usize), Interval>, Report) {
+pub fn tighten(first: &LowerOutput) -> (Overrides, Report) {
     let mld = &first.mld;
     let rel = relaxation(mld);
-    let mut overrides = HashMap::new();
+    let mut overrides = Overrides::new();
     let mut report = Report::default();
     // Feasibility of the relaxation at all.
     if let LpResult::Infeasible = minimize(&rel, &vec![0.0; rel.n], 0.0) {

@@ -2,13 +2,13 @@
 //! the MATLAB/Octave script (read back by a small reader of the subset it uses, and by Octave
 //! itself when it is installed), and the text listing.
 
-mod core_util;
+mod common;
 
+use common::*;
 use compiler::export::{json, matlab, text};
 use compiler::ir::{BoolExpr, ItemKind, Rel, VarKind as K, VarType};
 use compiler::lower::{build_mld, LowerOptions};
 use compiler::mld::Mld;
-use core_util::*;
 use dsl::ast::SectionKind as S;
 use serde_json::Value;
 use std::collections::BTreeMap;

@@ -1,11 +1,11 @@
 //! Each lowering against rows derived by hand from language.md's formulas.
 
-mod core_util;
+mod common;
 
+use common::*;
 use compiler::ir::{BoolExpr, BoundsOverride, ItemKind, Rel, VarKind as K};
 use compiler::lower::{build_mld, LowerOptions};
 use compiler::mld::{ColumnOrigin, VecKind};
-use core_util::*;
 use dsl::ast::SectionKind as S;
 
 const EPS: f64 = 1e-6;

@@ -1,30 +1,10 @@
 //! Every model in models/ compiles; insta snapshots of the `text` listing of each, so a
 //! reviewer sees every change to the generated matrices; the JSON export of each reads back.
 
-use std::collections::BTreeMap;
+mod common;
+
+use common::*;
 use std::path::PathBuf;
-
-fn models_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models")
-}
-
-fn params_for(stem: &str) -> BTreeMap<String, compiler::params::ParamValue> {
-    let p = models_dir().join("params").join(format!("{stem}.toml"));
-    match std::fs::read_to_string(p) {
-        Ok(t) => compiler::params::parse_toml(&t).expect("valid params file"),
-        Err(_) => BTreeMap::new(),
-    }
-}
-
-fn model_files() -> Vec<PathBuf> {
-    let mut v: Vec<PathBuf> = std::fs::read_dir(models_dir())
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().and_then(|e| e.to_str()) == Some("hys"))
-        .collect();
-    v.sort();
-    v
-}
 
 fn compile(path: &PathBuf) -> (compiler::Compiled, String) {
     compile_with(path, false)
@@ -33,27 +13,14 @@ fn compile(path: &PathBuf) -> (compiler::Compiled, String) {
 fn compile_with(path: &PathBuf, tighten: bool) -> (compiler::Compiled, String) {
     let src = std::fs::read_to_string(path).unwrap();
     let file = format!("models/{}", path.file_name().unwrap().to_string_lossy());
-    let out = dsl::parse(&src, &file);
-    let ast = out.ast.unwrap_or_else(|| {
-        panic!(
-            "{}",
-            dsl::diagnostic::render(&out.diagnostics, &file, &src, false)
-        )
-    });
-    let stem = path.file_stem().unwrap().to_str().unwrap().to_string();
-    let mut opts = compiler::Options {
-        params: params_for(&stem),
-        source: Some(src.clone()),
+    let opts = compiler::Options {
+        params: params_of(path),
+        tighten,
         ..Default::default()
     };
-    opts.tighten = tighten;
-    match compiler::compile(&ast, &opts) {
-        Ok(c) => {
-            let w = dsl::diagnostic::render(&c.warnings, &file, &src, false);
-            (c, w)
-        }
-        Err(d) => panic!("{}", dsl::diagnostic::render(&d, &file, &src, false)),
-    }
+    let c = compile_ok(&src, &file, &opts);
+    let w = dsl::diagnostic::render(&c.warnings, &file, &src, false);
+    (c, w)
 }
 
 #[test]

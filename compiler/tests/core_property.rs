@@ -4,16 +4,17 @@
 //! from the IR (independently of `compiler::eval`); every d in {0,1}^nd is enumerated and z is
 //! pinned down by LP (clarabel) for the d that pass the z-free rows.
 
-mod core_util;
+mod common;
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT::NonnegativeConeT,
 };
+use common::*;
 use compiler::ir::{Affine, BoolExpr, ItemKind, Model, Rel, VarId, VarKind as K, VarType};
 use compiler::lower::{build_mld, LowerOptions};
 use compiler::mld::{Mld, VecKind};
-use core_util::*;
+use compiler::tighten::lower_tightened;
 use dsl::ast::SectionKind as S;
 use proptest::prelude::*;
 use rand::rngs::SmallRng;
@@ -330,11 +331,13 @@ fn mld_vectors(mld: &Mld, vals: &[f64]) -> (Vec<f64>, Vec<f64>) {
 
 fn check_model(seed: u64, tighten: bool) -> Result<usize, String> {
     let model = random_model(seed);
-    let opts = LowerOptions {
-        tighten,
-        ..LowerOptions::default()
+    let opts = LowerOptions::default();
+    let built = if tighten {
+        lower_tightened(&model, &opts).map(|(out, _)| out)
+    } else {
+        build_mld(&model, &opts)
     };
-    let out = match build_mld(&model, &opts) {
+    let out = match built {
         Ok(o) => o,
         // a random MUST can be a contradiction (rejected by truth table): nothing to sample
         Err(e) if e.iter().any(|d| d.message.contains("always false")) => return Ok(0),

@@ -1,11 +1,12 @@
 //! `--tighten`: LP over the model's own constraints shrinks big-Ms, reports before/after, and
 //! leaves given bounds alone.
 
-mod core_util;
+mod common;
 
+use common::*;
 use compiler::ir::{BoundsOverride, ItemKind, Rel, VarKind as K};
 use compiler::lower::{build_mld, LowerOptions};
-use core_util::*;
+use compiler::tighten::lower_tightened;
 use dsl::ast::SectionKind as S;
 
 fn model(given: bool) -> Builder {
@@ -53,15 +54,7 @@ fn model(given: bool) -> Builder {
 fn lp_tightens_big_m_and_reports_it() {
     let b = model(true);
     let plain = build_mld(&b.m, &LowerOptions::default()).unwrap();
-    let t = build_mld(
-        &b.m,
-        &LowerOptions {
-            tighten: true,
-            ..Default::default()
-        },
-    )
-    .unwrap();
-    let rep = t.tighten.as_ref().unwrap();
+    let (t, rep) = lower_tightened(&b.m, &LowerOptions::default()).unwrap();
     assert_eq!(rep.entries.len(), 2);
     let e = &rep.entries[0];
     assert_eq!(e.text, "d = x - 1 <= 0");
@@ -94,15 +87,10 @@ fn lp_tightens_big_m_and_reports_it() {
 fn tightened_model_keeps_the_behaviour_on_a_grid() {
     let b = model(false);
     let plain = build_mld(&b.m, &LowerOptions::default()).unwrap().mld;
-    let t = build_mld(
-        &b.m,
-        &LowerOptions {
-            tighten: true,
-            ..Default::default()
-        },
-    )
-    .unwrap()
-    .mld;
+    let t = lower_tightened(&b.m, &LowerOptions::default())
+        .unwrap()
+        .0
+        .mld;
     // For every (x, u) on a grid: the set of feasible d vectors is the same.
     for i in 0..=80 {
         let x = -10.0 + 0.25 * i as f64 + 0.01;

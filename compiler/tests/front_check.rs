@@ -1,52 +1,24 @@
 //! `check` on every model in models/: the MLD must mean the model.
 
 use compiler::check::{check, CheckOptions};
-use std::collections::BTreeMap;
-use std::path::PathBuf;
+mod common;
 
-fn models_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models")
-}
-
-fn params_for(stem: &str) -> BTreeMap<String, compiler::params::ParamValue> {
-    let p = models_dir().join("params").join(format!("{stem}.toml"));
-    match std::fs::read_to_string(p) {
-        Ok(t) => compiler::params::parse_toml(&t).expect("valid params file"),
-        Err(_) => BTreeMap::new(),
-    }
-}
+use common::*;
 
 fn compile_model(path: &std::path::Path) -> compiler::Compiled {
     let src = std::fs::read_to_string(path).unwrap();
-    let file = path.display().to_string();
-    let out = dsl::parse(&src, &file);
-    let ast = out.ast.unwrap_or_else(|| {
-        panic!(
-            "{}",
-            dsl::diagnostic::render(&out.diagnostics, &file, &src, false)
-        )
-    });
-    let stem = path.file_stem().unwrap().to_str().unwrap();
     let opts = compiler::Options {
-        params: params_for(stem),
-        source: Some(src.clone()),
+        params: params_of(path),
         ..Default::default()
     };
-    compiler::compile(&ast, &opts)
-        .unwrap_or_else(|d| panic!("{}", dsl::diagnostic::render(&d, &file, &src, false)))
+    compile_ok(&src, &path.display().to_string(), &opts)
 }
 
 #[test]
 fn every_model_passes_check() {
     let mut failures = Vec::new();
     let mut n = 0;
-    let mut paths: Vec<PathBuf> = std::fs::read_dir(models_dir())
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().and_then(|e| e.to_str()) == Some("hys"))
-        .collect();
-    paths.sort();
-    for path in paths {
+    for path in model_files() {
         let c = compile_model(&path);
         let opts = CheckOptions {
             samples: 60,
@@ -142,14 +114,7 @@ fn corrupted_mlds_fail_the_check() {
 }
 
 fn compile_src(src: &str) -> compiler::Compiled {
-    let out = dsl::parse(src, "t.hys");
-    let ast = out.ast.expect("parses");
-    let opts = compiler::Options {
-        source: Some(src.to_string()),
-        ..Default::default()
-    };
-    compiler::compile(&ast, &opts)
-        .unwrap_or_else(|d| panic!("{}", dsl::diagnostic::render(&d, "t.hys", src, false)))
+    compile_ok(src, "t.hys", &compiler::Options::default())
 }
 
 /// Rows that bound propagation cannot pin (each couples two unbounded z): the LP at the leaves

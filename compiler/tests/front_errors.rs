@@ -16,24 +16,16 @@ fn rendered(stem: &str) -> (bool, String) {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/errors");
     let src = std::fs::read_to_string(dir.join(format!("{stem}.hys"))).unwrap();
     let file = format!("errors/{stem}.hys");
-    let out = dsl::parse(&src, &file);
-    // Some classes (a strict inequality in MUST) are already refused by the parser.
-    let Some(ast) = out.ast else {
-        return (
-            false,
-            dsl::diagnostic::render(&out.diagnostics, &file, &src, false),
-        );
-    };
-    let opts = compiler::Options {
-        source: Some(src.clone()),
-        ..Default::default()
-    };
-    match compiler::compile(&ast, &opts) {
+    match compiler::compile_source(&src, &file, &compiler::Options::default()) {
         Ok(c) => (
             true,
             dsl::diagnostic::render(&c.warnings, &file, &src, false),
         ),
-        Err(d) => (false, dsl::diagnostic::render(&d, &file, &src, false)),
+        // Some classes (a strict inequality in MUST) are already refused by the parser.
+        Err(e) => (
+            false,
+            dsl::diagnostic::render(&e.diagnostics, &file, &src, false),
+        ),
     }
 }
 

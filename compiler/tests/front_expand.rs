@@ -1,19 +1,16 @@
 //! Expansion of HYSDEL 3 vectors, matrices, FOR loops and the normalisations ir.rs documents,
 //! on small sources, compared with hand-derived scalar items.
 
+mod common;
+
+use common::parse_ok;
 use compiler::expand::{expand, ExpandOptions};
 use compiler::ir::{Affine, BoolExpr, ItemKind, Model, Rel};
 use std::collections::BTreeMap;
 
 fn model_of(body: &str) -> (Model, Vec<String>) {
     let src = format!("SYSTEM t {{\n{body}\n}}\n");
-    let out = dsl::parse(&src, "t.hys");
-    let ast = out.ast.unwrap_or_else(|| {
-        panic!(
-            "{}",
-            dsl::diagnostic::render(&out.diagnostics, "t.hys", &src, false)
-        )
-    });
+    let ast = parse_ok(&src, "t.hys");
     let params = BTreeMap::new();
     let (m, d) = expand(
         &ast,

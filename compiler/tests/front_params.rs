@@ -14,17 +14,9 @@ fn params(list: &[(&str, ParamValue)]) -> BTreeMap<String, ParamValue> {
         .collect()
 }
 
-/// Compile `src` with `opts` (its source set here).
-fn compile_src(src: &str, mut opts: Options) -> Result<Compiled, Vec<Diagnostic>> {
-    let out = dsl::parse(src, "t.hys");
-    let ast = out.ast.unwrap_or_else(|| {
-        panic!(
-            "{}",
-            dsl::diagnostic::render(&out.diagnostics, "t.hys", src, false)
-        )
-    });
-    opts.source = Some(src.to_string());
-    compiler::compile(&ast, &opts)
+/// Compile `src` with `opts`.
+fn compile_src(src: &str, opts: Options) -> Result<Compiled, Vec<Diagnostic>> {
+    compiler::compile_source(src, "t.hys", &opts).map_err(|e| e.diagnostics)
 }
 
 fn ok(src: &str, opts: Options) -> Compiled {
@@ -298,18 +290,19 @@ IMPLEMENTATION {
 fn uav_vehicle_with_more_obstacles() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/uav_vehicle.hys");
     let src = std::fs::read_to_string(path).expect("models/uav_vehicle.hys");
-    let ast = dsl::parse(&src, path).ast.expect("parses");
     let with = |m: usize| {
         let mut k: Vec<f64> = vec![0.5, 5.0 / 11.0, 5.0 / 16.0, 11.0 / 27.0];
         k.resize(m, 0.5);
         let opts = Options {
             params: params(&[("M", (m as f64).into()), ("k", ParamValue::column(k))]),
             quiet_overrides: true,
-            source: Some(src.clone()),
             ..Default::default()
         };
-        compiler::compile(&ast, &opts).unwrap_or_else(|d| {
-            panic!("{}", dsl::diagnostic::render(&d, path, &src, false));
+        compiler::compile_source(&src, path, &opts).unwrap_or_else(|e| {
+            panic!(
+                "{}",
+                dsl::diagnostic::render(&e.diagnostics, path, &src, false)
+            );
         })
     };
     let (c6, c7, c9) = (with(6), with(7), with(9));
@@ -340,25 +333,18 @@ fn uav_vehicle_with_more_obstacles() {
         );
     }
     // With the model's own values the MLD is the default one.
-    let default = compiler::compile(
-        &ast,
-        &Options {
-            source: Some(src.clone()),
-            ..Default::default()
-        },
-    )
-    .expect("compiles");
+    let default = compiler::compile_source(&src, path, &Options::default()).expect("compiles");
     assert_eq!(default.mld.nd, c6.mld.nd);
     assert_eq!(default.mld.nx, c6.mld.nx);
     // M = 7 with the model's 6 entries of k: out of range at k(7).
     let opts = Options {
         params: params(&[("M", 7.0.into())]),
-        source: Some(src.clone()),
         ..Default::default()
     };
-    let e = compiler::compile(&ast, &opts).expect_err("k has 6 entries");
+    let e = compiler::compile_source(&src, path, &opts).expect_err("k has 6 entries");
     assert!(
-        e.iter()
+        e.diagnostics
+            .iter()
             .any(|d| d.is_error() && d.message.contains("out of range for `k`")),
         "{e:?}"
     );

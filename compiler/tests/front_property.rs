@@ -2,6 +2,9 @@
 //! their meaning (the evaluator). A failure here is a counterexample in the lowering or in the
 //! front end; proptest prints the generated source.
 
+mod common;
+
+use common::render;
 use compiler::check::{check, CheckOptions};
 use proptest::prelude::*;
 
@@ -81,11 +84,8 @@ proptest! {
         seed in 0u64..1000,
     ) {
         let src = source(a, c, k, m, logic, strict);
-        let out = dsl::parse(&src, "p.hys");
-        let ast = out.ast.expect("the generated model parses");
-        let opts = compiler::Options { source: Some(src.clone()), ..Default::default() };
-        let c = compiler::compile(&ast, &opts)
-            .unwrap_or_else(|d| panic!("{}\n{src}", dsl::diagnostic::render(&d, "p.hys", &src, false)));
+        let c = compiler::compile_source(&src, "p.hys", &compiler::Options::default())
+            .unwrap_or_else(|e| panic!("{}\n{src}", render(&e, "p.hys", &src)));
         let r = check(&c.model, &c.mld, &CheckOptions { samples: 30, seed, ..Default::default() });
         prop_assert!(r.passed(), "{}\n{}", r.to_text(), src);
     }

@@ -1,9 +1,11 @@
 //! Robustness: small random edits of every model (names swapped, numbers changed, operators
 //! replaced) never make `compile` panic; whatever parses either compiles or reports errors.
 
+mod common;
+
+use common::model_files;
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
-use std::path::PathBuf;
 
 const SWAPS: [&str; 22] = [
     "x", "u", "d", "z", "0", "1", "-1", "1e400", "0/0", "*", "/", "+", "&", "|", "->", "<=", ">=",
@@ -12,16 +14,9 @@ const SWAPS: [&str; 22] = [
 
 #[test]
 fn random_edits_never_panic() {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models");
     let mut rng = SmallRng::seed_from_u64(7);
     let mut parsed = 0;
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().and_then(|e| e.to_str()) == Some("hys"))
-        .collect();
-    files.sort();
-    for path in files {
+    for path in model_files() {
         let src = std::fs::read_to_string(&path).unwrap();
         // Token boundaries: positions where a word or operator starts.
         let starts: Vec<usize> = src
@@ -40,24 +35,22 @@ fn random_edits_never_panic() {
                 .unwrap_or(src.len());
             let mut s = src.clone();
             s.replace_range(i..end, SWAPS[rng.random_range(0..SWAPS.len())]);
-            let out = dsl::parse(&s, "m.hys");
-            if let Some(ast) = out.ast {
-                parsed += 1;
-                let opts = compiler::Options {
-                    params: [
-                        ("Ts", 0.1),
-                        ("L", 1e-3),
-                        ("C", 1e-3),
-                        ("R", 10.0),
-                        ("rL", 0.1),
-                    ]
-                    .into_iter()
-                    .map(|(k, v)| (k.to_string(), v.into()))
-                    .collect(),
-                    source: Some(s.clone()),
-                    ..Default::default()
-                };
-                let _ = compiler::compile(&ast, &opts);
+            let opts = compiler::Options {
+                params: [
+                    ("Ts", 0.1),
+                    ("L", 1e-3),
+                    ("C", 1e-3),
+                    ("R", 10.0),
+                    ("rL", 0.1),
+                ]
+                .into_iter()
+                .map(|(k, v)| (k.to_string(), v.into()))
+                .collect(),
+                ..Default::default()
+            };
+            match compiler::compile_source(&s, "m.hys", &opts) {
+                Err(e) if e.stage == compiler::Stage::Parse => {}
+                _ => parsed += 1,
             }
         }
     }

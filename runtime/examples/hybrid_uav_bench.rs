@@ -39,13 +39,7 @@ const OFFSETS: [[f64; 3]; 2] = [[6.0, 1.0, 0.0], [1.0, 6.0, 0.0]];
 fn load_mld() -> Mld {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/uav_vehicle.hys");
     let src = std::fs::read_to_string(path).expect("models/uav_vehicle.hys");
-    let out = dsl::parse(&src, path);
-    let ast = out.ast.expect("uav_vehicle.hys parses");
-    let opts = compiler::Options {
-        source: Some(src.clone()),
-        ..Default::default()
-    };
-    compiler::compile(&ast, &opts)
+    compiler::compile_source(&src, path, &compiler::Options::default())
         .expect("uav_vehicle.hys compiles")
         .mld
 }

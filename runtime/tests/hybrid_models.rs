@@ -16,7 +16,6 @@ fn compile(name: &str, params: Option<&str>) -> Mld {
     let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/");
     let path = format!("{root}{name}.hys");
     let src = std::fs::read_to_string(&path).expect("model file");
-    let ast = dsl::parse(&src, &path).ast.expect("model parses");
     let mut values = BTreeMap::new();
     if let Some(p) = params {
         let text = std::fs::read_to_string(format!("{root}params/{p}.toml")).expect("params");
@@ -24,14 +23,13 @@ fn compile(name: &str, params: Option<&str>) -> Mld {
     }
     let opts = compiler::Options {
         params: values,
-        source: Some(src.clone()),
         ..Default::default()
     };
-    match compiler::compile(&ast, &opts) {
+    match compiler::compile_source(&src, &path, &opts) {
         Ok(c) => c.mld,
-        Err(d) => panic!(
+        Err(e) => panic!(
             "{name} does not compile: {:?}",
-            d.first().map(|d| &d.message)
+            e.diagnostics.first().map(|d| &d.message)
         ),
     }
 }

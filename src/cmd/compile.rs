@@ -1,7 +1,7 @@
 //! `hysc compile FILE.hys [-o OUT] [--format json|m|text] [--param NAME=VALUE]... [--params FILE]
 //! [--tighten]`: compile a model to its MLD and export it.
 
-use super::parse::{load, stderr_color};
+use super::parse::stderr_color;
 use super::{read_file, write_atomic, Failure};
 use compiler::params::ParamValue;
 use std::collections::BTreeMap;
@@ -78,37 +78,30 @@ pub fn compile_file(
     tighten: bool,
 ) -> Result<compiler::Compiled, Failure> {
     let values = params.values()?;
-    let (ast, source) = load(file)?;
+    let bytes = read_file(file)?;
     let name = file.display().to_string();
     let opts = compiler::Options {
         params: values,
         quiet_overrides: false,
         tighten,
-        source: Some(source.clone()),
+        source: None,
     };
-    match compiler::compile(&ast, &opts) {
-        Ok(c) => {
-            if !c.warnings.is_empty() {
-                eprint!(
-                    "{}",
-                    dsl::diagnostic::render(&c.warnings, &name, &source, stderr_color())
-                );
-            }
-            Ok(c)
-        }
-        Err(diags) => {
-            eprint!(
-                "{}",
-                dsl::diagnostic::render(&diags, &name, &source, stderr_color())
-            );
-            let n = diags.iter().filter(|d| d.is_error()).count();
-            eprintln!(
-                "error: {name}: {n} error{} found while compiling",
-                if n == 1 { "" } else { "s" }
-            );
-            Err(Failure::reported())
-        }
+    let result = compiler::compile_bytes(&bytes, &name, &opts);
+    let diags = match &result {
+        Ok(c) => c.all_warnings(),
+        Err(e) => e.all_diagnostics(),
+    };
+    if !diags.is_empty() {
+        let text = String::from_utf8_lossy(&bytes);
+        eprint!(
+            "{}",
+            dsl::diagnostic::render(&diags, &name, &text, stderr_color())
+        );
     }
+    result.map_err(|e| {
+        eprintln!("error: {name}: {e}");
+        Failure::reported()
+    })
 }
 
 /// Runs `hysc compile`.

@@ -31,8 +31,6 @@ pub struct LowerOptions {
     /// Most clauses the distribution of one disjunction may give before sub-formulas get
     /// Tseitin auxiliaries (at least 1).
     pub max_clauses: usize,
-    /// Tighten big-M constants by LP over the model's own constraints ([`crate::tighten`]).
-    pub tighten: bool,
 }
 
 impl Default for LowerOptions {
@@ -40,7 +38,6 @@ impl Default for LowerOptions {
         LowerOptions {
             epsilon: None,
             max_clauses: 16,
-            tighten: false,
         }
     }
 }
@@ -88,9 +85,11 @@ pub struct LowerOutput {
     pub warnings: Vec<Diagnostic>,
     /// Every big-M site with the range used.
     pub big_m: Vec<BigM>,
-    /// With [`LowerOptions::tighten`]: the big-M ranges before and after tightening.
-    pub tighten: Option<crate::tighten::Report>,
 }
+
+/// Big-M ranges that replace the interval-arithmetic ones, per `(item, ordinal)` site of
+/// [`BigM`] (what [`crate::tighten`] finds).
+pub type Overrides = HashMap<(usize, usize), Interval>;
 
 /// A binary added by the compiler.
 #[derive(Debug, Clone)]
@@ -127,7 +126,7 @@ pub(crate) struct Ctx<'m> {
     n_tseitin: usize,
     n_cmp: usize,
     sites: Vec<BigM>,
-    overrides: HashMap<(usize, usize), Interval>,
+    overrides: Overrides,
     /// Variables of cycles already reported as errors (to skip the warning).
     cycle_errors: HashSet<VarId>,
 }
@@ -701,28 +700,21 @@ pub fn section_name(s: dsl::ast::SectionKind) -> &'static str {
 /// Lower `model` to an MLD. All errors of the stage are reported at once (with the warnings);
 /// on success the warnings come with the result.
 pub fn build_mld(model: &Model, opts: &LowerOptions) -> Result<LowerOutput, Vec<Diagnostic>> {
+    lower_with(model, opts, &Overrides::new())
+}
+
+/// [`build_mld`] with big-M ranges overridden per `(item, ordinal)` site.
+pub fn lower_with(
+    model: &Model,
+    opts: &LowerOptions,
+    overrides: &Overrides,
+) -> Result<LowerOutput, Vec<Diagnostic>> {
     if let Err(e) = opts.validate() {
         return Err(vec![Diagnostic::error(
             format!("invalid compiler settings: {e}"),
             Default::default(),
         )]);
     }
-    let first = lower_once(model, opts, &HashMap::new())?;
-    if !opts.tighten {
-        return Ok(first);
-    }
-    let (overrides, report) = crate::tighten::tighten(&first);
-    let mut out = lower_once(model, opts, &overrides)?;
-    out.tighten = Some(report);
-    Ok(out)
-}
-
-/// One lowering pass with big-M ranges overridden per `(item, ordinal)` site.
-pub(crate) fn lower_once(
-    model: &Model,
-    opts: &LowerOptions,
-    overrides: &HashMap<(usize, usize), Interval>,
-) -> Result<LowerOutput, Vec<Diagnostic>> {
     let mut ctx = Ctx::new(model, opts);
     ctx.overrides = overrides.clone();
     for (i, v) in model.vars.iter().enumerate() {
@@ -745,6 +737,5 @@ pub(crate) fn lower_once(
         mld,
         warnings: ctx.diags,
         big_m: ctx.sites,
-        tighten: None,
     })
 }

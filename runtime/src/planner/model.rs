@@ -67,25 +67,18 @@ pub fn compile_model(
     src: &ModelSource,
     params: BTreeMap<String, ParamValue>,
 ) -> Result<Mld, PlannerError> {
-    let out = dsl::parse(&src.text, &src.file);
-    let fail = |diagnostics| PlannerError::Model {
-        file: src.file.clone(),
-        source: src.text.clone(),
-        diagnostics,
-    };
-    let Some(ast) = out.ast else {
-        return Err(fail(out.diagnostics));
-    };
-    if out.diagnostics.iter().any(|d| d.is_error()) {
-        return Err(fail(out.diagnostics));
-    }
     let opts = compiler::Options {
         params,
         quiet_overrides: true,
-        source: Some(src.text.clone()),
         ..Default::default()
     };
-    compiler::compile(&ast, &opts).map(|c| c.mld).map_err(fail)
+    compiler::compile_source(&src.text, &src.file, &opts)
+        .map(|c| c.mld)
+        .map_err(|e| PlannerError::Model {
+            file: src.file.clone(),
+            source: src.text.clone(),
+            diagnostics: e.diagnostics,
+        })
 }
 
 /// The rectangular mission area `[lo, hi]` the models declare for positions.

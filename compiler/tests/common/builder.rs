@@ -1,5 +1,4 @@
-//! Helpers shared by the `core_*` tests: hand-built IR models and MLD row inspection.
-#![allow(dead_code)]
+//! Hand-built IR models and MLD row inspection (the `core_*` tests).
 
 use compiler::ir::{Affine, BoolExpr, Item, ItemKind, Model, Source, Var, VarId, VarKind, VarType};
 use compiler::mld::Mld;
