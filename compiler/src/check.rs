@@ -157,12 +157,7 @@ impl CheckReport {
 }
 
 fn row_text(r: &RowSource) -> String {
-    format!(
-        "{}  [{}, line {}]",
-        r.text,
-        crate::expand::section_name(r.section),
-        r.line
-    )
+    format!("{}  [{}, line {}]", r.text, r.section.keyword(), r.line)
 }
 
 /// One row `sum a_j v_j <= b` over the mixed vector `v = (d, z)`.
@@ -608,12 +603,7 @@ fn thresholds(model: &Model) -> Vec<Threshold> {
 
 fn item_text(model: &Model, i: usize) -> String {
     let s = &model.items[i].source;
-    format!(
-        "{}  [{}, line {}]",
-        s.text,
-        crate::expand::section_name(s.section),
-        s.line
-    )
+    format!("{}  [{}, line {}]", s.text, s.section.keyword(), s.line)
 }
 
 /// Check `mld` against the meaning of `model`.

@@ -12,8 +12,8 @@ use crate::ir::{
 use crate::params::ParamValue;
 use crate::resolve::{self, SymbolKind, Symbols};
 use dsl::ast::{
-    Ast, BinaryOp, DeclVar, Expr, ExprKind, Item, LValue, LegacyBounds, ScalarType, SectionBody,
-    SectionKind, Span, Stmt, UnaryOp,
+    Ast, BinaryOp, DeclVar, Expr, ExprKind, ExprStyle, Item, LValue, LegacyBounds, ScalarType,
+    SectionBody, SectionKind, Span, Stmt, UnaryOp,
 };
 use dsl::diagnostic::Diagnostic;
 use std::collections::{BTreeMap, HashSet};
@@ -303,174 +303,14 @@ pub fn fmt_bool(b: &BoolExpr, vars: &[ir::Var]) -> String {
     }
 }
 
-/// Source-like text of an AST expression (for messages).
+/// Source-like text of an AST expression (for messages): [`Expr::display`] in the item style.
 pub fn expr_text(e: &Expr) -> String {
-    use dsl::op_text as bin;
-    match &e.kind {
-        ExprKind::Number { text, .. } => text.clone(),
-        ExprKind::Bool(b) => if *b { "TRUE" } else { "FALSE" }.into(),
-        ExprKind::Name(i) => i.name.clone(),
-        ExprKind::Call { name, args } => format!(
-            "{}({})",
-            name.name,
-            args.iter().map(expr_text).collect::<Vec<_>>().join(", ")
-        ),
-        ExprKind::Unary { op, expr } => {
-            let o = match op {
-                UnaryOp::Neg => "-",
-                UnaryOp::Plus => "+",
-                UnaryOp::Not => "~",
-            };
-            format!("{o}{}", expr_text(expr))
-        }
-        ExprKind::Binary { op, lhs, rhs } => {
-            let sp = if matches!(op, BinaryOp::Mul | BinaryOp::Div | BinaryOp::Pow) {
-                ""
-            } else {
-                " "
-            };
-            format!("{}{sp}{}{sp}{}", expr_text(lhs), bin(*op), expr_text(rhs))
-        }
-        ExprKind::Cast { ty, expr } => format!(
-            "({} {})",
-            if *ty == ScalarType::Real {
-                "REAL"
-            } else {
-                "BOOL"
-            },
-            expr_text(expr)
-        ),
-        ExprKind::Paren(x) => format!("({})", expr_text(x)),
-        ExprKind::Matrix(rows) => format!(
-            "[{}]",
-            rows.iter()
-                .map(|r| r.iter().map(expr_text).collect::<Vec<_>>().join(", "))
-                .collect::<Vec<_>>()
-                .join("; ")
-        ),
-        ExprKind::Range { start, step, end } => match step {
-            Some(s) => format!("{}:{}:{}", expr_text(start), expr_text(s), expr_text(end)),
-            None => format!("{}:{}", expr_text(start), expr_text(end)),
-        },
-        ExprKind::IfThenElse {
-            cond,
-            then,
-            otherwise,
-            ..
-        } => match otherwise {
-            Some(o) => format!(
-                "{{ IF {} THEN {} ELSE {} }}",
-                expr_text(cond),
-                expr_text(then),
-                expr_text(o)
-            ),
-            None => format!("{{ IF {} THEN {} }}", expr_text(cond), expr_text(then)),
-        },
-    }
-}
-
-/// Visit `e` and every sub-expression (legacy bound lists included).
-pub fn walk_expr<'e>(e: &'e Expr, f: &mut dyn FnMut(&'e Expr)) {
-    f(e);
-    match &e.kind {
-        ExprKind::Number { .. } | ExprKind::Bool(_) | ExprKind::Name(_) => {}
-        ExprKind::Call { args, .. } => args.iter().for_each(|a| walk_expr(a, f)),
-        ExprKind::Unary { expr, .. } | ExprKind::Cast { expr, .. } | ExprKind::Paren(expr) => {
-            walk_expr(expr, f)
-        }
-        ExprKind::Binary { lhs, rhs, .. } => {
-            walk_expr(lhs, f);
-            walk_expr(rhs, f);
-        }
-        ExprKind::Matrix(rows) => rows.iter().flatten().for_each(|a| walk_expr(a, f)),
-        ExprKind::Range { start, step, end } => {
-            walk_expr(start, f);
-            if let Some(s) = step {
-                walk_expr(s, f);
-            }
-            walk_expr(end, f);
-        }
-        ExprKind::IfThenElse {
-            cond,
-            then,
-            then_bounds,
-            otherwise,
-            else_bounds,
-        } => {
-            walk_expr(cond, f);
-            walk_expr(then, f);
-            if let Some(o) = otherwise {
-                walk_expr(o, f);
-            }
-            for lb in [then_bounds, else_bounds].into_iter().flatten() {
-                walk_legacy(lb, f);
-            }
-        }
-    }
-}
-
-fn walk_legacy<'e>(lb: &'e LegacyBounds, f: &mut dyn FnMut(&'e Expr)) {
-    walk_expr(&lb.min, f);
-    walk_expr(&lb.max, f);
-    if let Some(e) = &lb.eps {
-        walk_expr(e, f);
-    }
-}
-
-/// Every expression of the file, in source order of their roots.
-pub fn all_exprs<'x>(ast: &'x Ast) -> Vec<&'x Expr> {
-    let mut out: Vec<&'x Expr> = Vec::new();
-    fn decl<'e>(v: &'e DeclVar, f: &mut dyn FnMut(&'e Expr)) {
-        v.dims.iter().for_each(|e| walk_expr(e, f));
-        if let Some(b) = &v.bounds {
-            for (lo, hi) in &b.rows {
-                walk_expr(lo, f);
-                walk_expr(hi, f);
-            }
-        }
-        if let Some(e) = &v.value {
-            walk_expr(e, f);
-        }
-    }
-    fn stmts<'e>(ss: &'e [Stmt], f: &mut dyn FnMut(&'e Expr)) {
-        for s in ss {
-            match s {
-                Stmt::For(l) => {
-                    walk_expr(&l.range, f);
-                    stmts(&l.body, f);
-                }
-                Stmt::Item(Item::Assign(a)) => {
-                    a.lhs.indices.iter().for_each(|e| walk_expr(e, f));
-                    walk_expr(&a.rhs, f);
-                    if let Some(lb) = &a.legacy_bounds {
-                        walk_legacy(lb, f);
-                    }
-                }
-                Stmt::Item(Item::Must(m)) => walk_expr(&m.expr, f),
-            }
-        }
-    }
-    let mut f = |e: &'x Expr| out.push(e);
-    for sec in &ast.system.interface {
-        for d in &sec.decls {
-            d.vars.iter().for_each(|v| decl(v, &mut f));
-        }
-    }
-    for sec in &ast.system.implementation {
-        match &sec.body {
-            SectionBody::Decls(ds) => ds
-                .iter()
-                .flat_map(|d| &d.vars)
-                .for_each(|v| decl(v, &mut f)),
-            SectionBody::Stmts(ss) => stmts(ss, &mut f),
-        }
-    }
-    out
+    e.display(ExprStyle::Item).to_string()
 }
 
 /// The HYSDEL 2.0.5 misreading of `1E-1` (as `1 - 1`): warnings where a number is written so.
 fn exponent_warnings(ast: &Ast, diags: &mut Vec<Diagnostic>) {
-    for e in all_exprs(ast) {
+    for e in ast.exprs() {
         if let ExprKind::Number { text, value } = &e.kind {
             if let Some(pos) = text.find(['E']) {
                 let rest = &text[pos + 1..];
@@ -1674,7 +1514,7 @@ impl<'a> Expander<'a> {
                 }
                 self.need_real(&a, le)?;
                 self.need_real(&b, re)?;
-                let (r, c) = self.broadcast(dsl::op_text(op), &a, &b, e, le, re)?;
+                let (r, c) = self.broadcast(op.symbol(), &a, &b, e, le, re)?;
                 let rel = match op {
                     Le => Rel::Le,
                     Ge => Rel::Ge,
@@ -1697,7 +1537,7 @@ impl<'a> Expander<'a> {
                 let rb = self.need_bool(&b, re);
                 ra?;
                 rb?;
-                let (r, c) = self.broadcast(dsl::op_text(op), &a, &b, e, le, re)?;
+                let (r, c) = self.broadcast(op.symbol(), &a, &b, e, le, re)?;
                 let d = (0..r * c)
                     .map(|k| {
                         let x = bool_at(&a, k).clone();
@@ -2173,7 +2013,7 @@ impl<'a> Expander<'a> {
                         Diagnostic::error(
                             format!(
                                 "a {} item must be an assignment `lhs = ...;`",
-                                section_name(section)
+                                section.keyword()
                             ),
                             m.span,
                         )
@@ -2247,7 +2087,7 @@ impl<'a> Expander<'a> {
                 .with_secondary(symbol.span, "declared as a parameter")
                 .with_note(format!(
                     "{} defines {}",
-                    section_name(section),
+                    section.keyword(),
                     expected_lhs(section)
                 )),
             );
@@ -2281,7 +2121,7 @@ impl<'a> Expander<'a> {
             )
             .with_label(format!(
                 "{} defines {}",
-                section_name(section),
+                section.keyword(),
                 expected_lhs(section)
             ))
             .with_secondary(symbol.span, format!("declared here as a {what}"));
@@ -2334,7 +2174,7 @@ impl<'a> Expander<'a> {
             let name = self.vars[v].name.clone();
             self.err(
                 Diagnostic::error(format!("`{name}` is defined twice"), span)
-                    .with_label(format!("defined again here ({})", section_name(section)))
+                    .with_label(format!("defined again here ({})", section.keyword()))
                     .with_secondary(first, "first defined here")
                     .with_note("a variable is defined by exactly one item"),
             );
@@ -2603,7 +2443,7 @@ impl<'a> Expander<'a> {
         let (fv, gv, given) = (fv?, gv?, given?);
         self.need_real(&fv, f)?;
         self.need_real(&gv, g)?;
-        let (hr, hc) = self.broadcast(dsl::op_text(*op), &fv, &gv, rhs, f, g)?;
+        let (hr, hc) = self.broadcast(op.symbol(), &fv, &gv, rhs, f, g)?;
         let hv = Val {
             r: hr,
             c: hc,
@@ -2757,7 +2597,7 @@ impl<'a> Expander<'a> {
                         Diagnostic::error(
                             format!(
                                 "a strict inequality `{}` cannot be a MUST constraint",
-                                dsl::op_text(ops[k])
+                                ops[k].symbol()
                             ),
                             top.span,
                         )
@@ -2769,7 +2609,7 @@ impl<'a> Expander<'a> {
                 for (k, op) in ops.iter().enumerate() {
                     let (a, b) = (&vals[k], &vals[k + 1]);
                     let (r, c) =
-                        self.broadcast(dsl::op_text(*op), a, b, top, operands[k], operands[k + 1])?;
+                        self.broadcast(op.symbol(), a, b, top, operands[k], operands[k + 1])?;
                     for i in 0..r * c {
                         let diff = real_at(a, i).clone().add_scaled(real_at(b, i), -1.0);
                         let (f, rel) = match op {
@@ -2897,21 +2737,6 @@ fn elem_name(name: &str, r: usize, c: usize, k: usize) -> String {
         format!("{name}({})", k + 1)
     } else {
         format!("{name}({},{})", k / c + 1, k % c + 1)
-    }
-}
-
-/// Upper-case section keyword.
-pub fn section_name(s: SectionKind) -> &'static str {
-    match s {
-        SectionKind::Aux => "AUX",
-        SectionKind::Ad => "AD",
-        SectionKind::Da => "DA",
-        SectionKind::Logic => "LOGIC",
-        SectionKind::Linear => "LINEAR",
-        SectionKind::Continuous => "CONTINUOUS",
-        SectionKind::Automata => "AUTOMATA",
-        SectionKind::Must => "MUST",
-        SectionKind::Output => "OUTPUT",
     }
 }
 

@@ -277,13 +277,7 @@ pub fn tighten(first: &LowerOutput) -> (Overrides, Report) {
             .rows
             .iter()
             .find(|r| r.item == Some(site.item))
-            .map(|r| {
-                (
-                    crate::lower::section_name(r.section).to_string(),
-                    r.line,
-                    r.text.clone(),
-                )
-            })
+            .map(|r| (r.section.keyword().to_string(), r.line, r.text.clone()))
             .unwrap_or_default();
         report.entries.push(Entry {
             item: site.item,

@@ -2,9 +2,16 @@
 //! [`Span`] into the source. pest's types never appear here.
 //!
 //! This module is the contract between the parser (dsl) and the compiler: change it only by
-//! adding (new variants or fields documented here), never by renaming.
+//! adding (new variants or fields documented here), never by renaming. It owns the language's
+//! vocabulary: keywords ([`SectionKind::keyword`]), operator symbols ([`BinaryOp::symbol`]),
+//! the text of an expression ([`display`]) and walks over expressions ([`walk`]).
 
 use serde::{Deserialize, Serialize};
+
+pub mod display;
+pub mod walk;
+
+pub use display::{ExprStyle, Styled};
 
 /// A half-open byte range `start..end` into the source text.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]

@@ -4,143 +4,9 @@
 //! Every comment is kept: comments between items stay on their own lines, a comment after an item
 //! on the same line stays there, a comment inside an item moves to the line after it.
 
+use crate::ast::display::{write_expr, write_legacy, write_list};
 use crate::ast::*;
 use crate::lexer::{lex, Tok};
-use crate::parser::{op_text, section_name};
-
-/// The canonical text of one expression (parentheses as in the tree, no others).
-pub fn expr_to_string(e: &Expr) -> String {
-    let mut s = String::new();
-    write_expr(&mut s, e);
-    s
-}
-
-fn tight(op: BinaryOp) -> bool {
-    matches!(
-        op,
-        BinaryOp::Mul
-            | BinaryOp::Div
-            | BinaryOp::Pow
-            | BinaryOp::ElemMul
-            | BinaryOp::ElemDiv
-            | BinaryOp::ElemPow
-    )
-}
-
-fn write_expr(s: &mut String, e: &Expr) {
-    match &e.kind {
-        ExprKind::Number { text, .. } => s.push_str(text),
-        ExprKind::Bool(b) => s.push_str(if *b { "TRUE" } else { "FALSE" }),
-        ExprKind::Name(id) => s.push_str(&id.name),
-        ExprKind::Call { name, args } => {
-            s.push_str(&name.name);
-            s.push('(');
-            write_list(s, args);
-            s.push(')');
-        }
-        ExprKind::Unary { op, expr } => {
-            s.push(match op {
-                UnaryOp::Neg => '-',
-                UnaryOp::Plus => '+',
-                UnaryOp::Not => '~',
-            });
-            write_expr(s, expr);
-        }
-        ExprKind::Binary { op, lhs, rhs } => {
-            write_expr(s, lhs);
-            if tight(*op) {
-                // `5./2` would read as `5 ./ 2`: keep a number's trailing `.` apart.
-                if s.ends_with('.') {
-                    s.push(' ');
-                }
-                s.push_str(op_text(*op));
-            } else {
-                s.push(' ');
-                s.push_str(op_text(*op));
-                s.push(' ');
-            }
-            write_expr(s, rhs);
-        }
-        ExprKind::Cast { ty, expr } => {
-            s.push_str(match ty {
-                ScalarType::Real => "(REAL ",
-                ScalarType::Bool => "(BOOL ",
-            });
-            write_expr(s, expr);
-            s.push(')');
-        }
-        ExprKind::Paren(inner) => {
-            s.push('(');
-            write_expr(s, inner);
-            s.push(')');
-        }
-        ExprKind::Matrix(rows) => {
-            s.push('[');
-            for (i, r) in rows.iter().enumerate() {
-                if i > 0 {
-                    s.push_str("; ");
-                }
-                write_list(s, r);
-            }
-            s.push(']');
-        }
-        ExprKind::Range { start, step, end } => {
-            write_expr(s, start);
-            s.push(':');
-            if let Some(st) = step {
-                write_expr(s, st);
-                s.push(':');
-            }
-            write_expr(s, end);
-        }
-        ExprKind::IfThenElse {
-            cond,
-            then,
-            then_bounds,
-            otherwise,
-            else_bounds,
-        } => {
-            s.push_str("{ IF ");
-            write_expr(s, cond);
-            s.push_str(" THEN ");
-            write_expr(s, then);
-            if let Some(lb) = then_bounds {
-                s.push(' ');
-                write_legacy(s, lb);
-            }
-            if let Some(o) = otherwise {
-                s.push_str(" ELSE ");
-                write_expr(s, o);
-                if let Some(lb) = else_bounds {
-                    s.push(' ');
-                    write_legacy(s, lb);
-                }
-            }
-            s.push_str(" }");
-        }
-    }
-}
-
-fn write_list(s: &mut String, es: &[Expr]) {
-    for (i, a) in es.iter().enumerate() {
-        if i > 0 {
-            s.push_str(", ");
-        }
-        write_expr(s, a);
-    }
-}
-
-fn write_legacy(s: &mut String, lb: &LegacyBounds) {
-    s.push('[');
-    write_expr(s, &lb.min);
-    s.push_str(", ");
-    write_expr(s, &lb.max);
-    if let Some(e) = &lb.eps {
-        s.push_str(", ");
-        write_expr(s, e);
-    }
-    s.push(']');
-}
 
 fn decl_to_string(d: &Decl) -> String {
     let mut s = String::from(match d.ty {
@@ -376,7 +242,7 @@ impl Fmt<'_> {
                     self.unit(sp, &item_to_string(it));
                 }
                 Stmt::For(f) => {
-                    let head = format!("FOR ({} = {})", f.var.name, expr_to_string(&f.range));
+                    let head = format!("FOR ({} = {})", f.var.name, f.range);
                     self.open(f.span.start, &head);
                     self.stmts(&f.body);
                     self.close(f.span.end.saturating_sub(1));
@@ -448,7 +314,7 @@ pub fn format(ast: &Ast, source: &str) -> String {
         );
         f.open(start, "IMPLEMENTATION");
         for s in &sys.implementation {
-            let head = section_name(s.kind);
+            let head = s.kind.keyword();
             match &s.body {
                 SectionBody::Decls(d) => f.decls(head, s.span, d),
                 SectionBody::Stmts(st) => {

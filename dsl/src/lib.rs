@@ -10,7 +10,7 @@ mod parser;
 mod recover;
 
 pub use lexer::MAX_NESTING;
-pub use parser::{op_text, section_name, walk, MAX_EXPR_DEPTH};
+pub use parser::MAX_EXPR_DEPTH;
 
 use ast::{Ast, Span};
 use diagnostic::Diagnostic;

@@ -2,6 +2,7 @@
 //! checks that only the syntax can make (bounds on a BOOL, `==` outside MUST, nested IF, ...) and
 //! the `|`/`->` precedence warning.
 
+use crate::ast::walk::walk_with_parent;
 use crate::ast::*;
 use crate::diagnostic::Diagnostic;
 use pest::iterators::Pair;
@@ -255,7 +256,7 @@ impl<'s> Builder<'s> {
             .next()
             .map(|k| k.as_str().to_string())
             .unwrap_or_default();
-        let kind = section_kind(&kw).unwrap_or(SectionKind::Must);
+        let kind = SectionKind::from_keyword(&kw).unwrap_or(SectionKind::Must);
         let (span, stray_semicolon) = self.section_span(&p, &kw);
         let body = if rule == Rule::aux_section {
             SectionBody::Decls(
@@ -451,7 +452,7 @@ impl<'s> Builder<'s> {
                                     Diagnostic::error(
                                         format!(
                                             "`{{ IF ... }}` is not allowed in {}",
-                                            section_name(kind)
+                                            kind.keyword()
                                         ),
                                         e.span,
                                     )
@@ -468,7 +469,7 @@ impl<'s> Builder<'s> {
                                     Diagnostic::error(
                                         format!(
                                             "a `[min, max, eps]` list is not allowed after a {} item",
-                                            section_name(kind)
+                                            kind.keyword()
                                         ),
                                         lb.span,
                                     )
@@ -492,7 +493,7 @@ impl<'s> Builder<'s> {
                 if kind == SectionKind::Ad {
                     self.check_eq_ad(&rhs);
                 } else {
-                    self.check_eq(&rhs, &format!("a {} item", section_name(kind)));
+                    self.check_eq(&rhs, &format!("a {} item", kind.keyword()));
                 }
                 self.warn_precedence(&rhs);
                 Stmt::Item(Item::Assign(Assign {
@@ -835,7 +836,7 @@ impl<'s> Builder<'s> {
     /// Relations (and logic) are not allowed in dimensions, bounds, legacy lists.
     fn no_relations(&mut self, e: &Expr, what: &str) {
         let mut found = None;
-        walk(e, &mut |x| {
+        e.walk(&mut |x| {
             if found.is_none() {
                 if let ExprKind::Binary { op, .. } = &x.kind {
                     if is_relational(*op) {
@@ -856,10 +857,10 @@ impl<'s> Builder<'s> {
     fn op_spans(&self, e: &Expr, which: &[BinaryOp]) -> Vec<(BinaryOp, Span)> {
         let src = self.src;
         let mut out = Vec::new();
-        walk(e, &mut |x| {
+        e.walk(&mut |x| {
             if let ExprKind::Binary { op, lhs, rhs } = &x.kind {
                 if which.contains(op) {
-                    out.push((*op, op_span(src, lhs, rhs, op_text(*op))));
+                    out.push((*op, op_span(src, lhs, rhs, op.symbol())));
                 }
             }
         });
@@ -922,7 +923,7 @@ impl<'s> Builder<'s> {
             {
                 if or_chain_has_implication(x) {
                     hits.push(x.span);
-                    readings.push(crate::format::expr_to_string(&parenthesise_implications(x)));
+                    readings.push(parenthesise_implications(x).to_string());
                 }
             }
         });
@@ -1052,30 +1053,6 @@ fn op_span(src: &str, lhs: &Expr, rhs: &Expr, op: &str) -> Span {
     }
 }
 
-/// The canonical text of an operator.
-pub fn op_text(op: BinaryOp) -> &'static str {
-    match op {
-        BinaryOp::Add => "+",
-        BinaryOp::Sub => "-",
-        BinaryOp::Mul => "*",
-        BinaryOp::Div => "/",
-        BinaryOp::Pow => "^",
-        BinaryOp::ElemMul => ".*",
-        BinaryOp::ElemDiv => "./",
-        BinaryOp::ElemPow => ".^",
-        BinaryOp::Le => "<=",
-        BinaryOp::Ge => ">=",
-        BinaryOp::Lt => "<",
-        BinaryOp::Gt => ">",
-        BinaryOp::Eq => "==",
-        BinaryOp::And => "&",
-        BinaryOp::Or => "|",
-        BinaryOp::Implies => "->",
-        BinaryOp::ImpliedBy => "<-",
-        BinaryOp::Iff => "<->",
-    }
-}
-
 pub(crate) fn binary_op(s: &str) -> BinaryOp {
     match s {
         "+" => BinaryOp::Add,
@@ -1096,96 +1073,5 @@ pub(crate) fn binary_op(s: &str) -> BinaryOp {
         "->" => BinaryOp::Implies,
         "<-" => BinaryOp::ImpliedBy,
         _ => BinaryOp::Iff,
-    }
-}
-
-/// The section kind of a keyword.
-pub(crate) fn section_kind(kw: &str) -> Option<SectionKind> {
-    Some(match kw {
-        "AUX" => SectionKind::Aux,
-        "AD" => SectionKind::Ad,
-        "DA" => SectionKind::Da,
-        "LOGIC" => SectionKind::Logic,
-        "LINEAR" => SectionKind::Linear,
-        "CONTINUOUS" => SectionKind::Continuous,
-        "AUTOMATA" => SectionKind::Automata,
-        "MUST" => SectionKind::Must,
-        "OUTPUT" => SectionKind::Output,
-        _ => return None,
-    })
-}
-
-/// The keyword of a section kind.
-pub fn section_name(k: SectionKind) -> &'static str {
-    match k {
-        SectionKind::Aux => "AUX",
-        SectionKind::Ad => "AD",
-        SectionKind::Da => "DA",
-        SectionKind::Logic => "LOGIC",
-        SectionKind::Linear => "LINEAR",
-        SectionKind::Continuous => "CONTINUOUS",
-        SectionKind::Automata => "AUTOMATA",
-        SectionKind::Must => "MUST",
-        SectionKind::Output => "OUTPUT",
-    }
-}
-
-/// Calls `f` on `e` and every sub-expression (pre-order). Recursion depth is bounded by
-/// [`MAX_EXPR_DEPTH`] for every AST the parser returns.
-pub fn walk<'a>(e: &'a Expr, f: &mut impl FnMut(&'a Expr)) {
-    walk_with_parent(e, None, &mut |x, _| f(x));
-}
-
-fn walk_with_parent<'a>(e: &'a Expr, parent: Option<&'a Expr>, f: &mut impl FnMut(&'a Expr, bool)) {
-    let parent_is_or = matches!(
-        parent.map(|p| &p.kind),
-        Some(ExprKind::Binary {
-            op: BinaryOp::Or,
-            ..
-        })
-    );
-    f(e, parent_is_or);
-    let me = Some(e);
-    match &e.kind {
-        ExprKind::Number { .. } | ExprKind::Bool(_) | ExprKind::Name(_) => {}
-        ExprKind::Call { args, .. } => args.iter().for_each(|a| walk_with_parent(a, me, f)),
-        ExprKind::Unary { expr, .. } | ExprKind::Cast { expr, .. } | ExprKind::Paren(expr) => {
-            walk_with_parent(expr, me, f)
-        }
-        ExprKind::Binary { lhs, rhs, .. } => {
-            walk_with_parent(lhs, me, f);
-            walk_with_parent(rhs, me, f);
-        }
-        ExprKind::Matrix(rows) => rows
-            .iter()
-            .flatten()
-            .for_each(|a| walk_with_parent(a, me, f)),
-        ExprKind::Range { start, step, end } => {
-            walk_with_parent(start, me, f);
-            if let Some(s) = step {
-                walk_with_parent(s, me, f);
-            }
-            walk_with_parent(end, me, f);
-        }
-        ExprKind::IfThenElse {
-            cond,
-            then,
-            then_bounds,
-            otherwise,
-            else_bounds,
-        } => {
-            walk_with_parent(cond, me, f);
-            walk_with_parent(then, me, f);
-            for lb in [then_bounds, else_bounds].into_iter().flatten() {
-                walk_with_parent(&lb.min, me, f);
-                walk_with_parent(&lb.max, me, f);
-                if let Some(x) = &lb.eps {
-                    walk_with_parent(x, me, f);
-                }
-            }
-            if let Some(o) = otherwise {
-                walk_with_parent(o, me, f);
-            }
-        }
     }
 }

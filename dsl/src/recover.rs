@@ -5,7 +5,7 @@
 use crate::ast::{InterfaceKind, SectionKind, Span};
 use crate::diagnostic::Diagnostic;
 use crate::lexer::{Lexed, Tok, TokKind};
-use crate::parser::{describe_rule, section_kind, Builder, Ctx, HysParser, Rule};
+use crate::parser::{describe_rule, Builder, Ctx, HysParser, Rule};
 use pest::Parser as _;
 
 const IFACE: [&str; 4] = ["STATE", "INPUT", "OUTPUT", "PARAMETER"];
@@ -513,7 +513,7 @@ impl<'a> Rec<'a> {
                 "OUTPUT" => InterfaceKind::Output,
                 _ => InterfaceKind::Parameter,
             })),
-            Block::Implementation => match section_kind(name) {
+            Block::Implementation => match SectionKind::from_keyword(name) {
                 Some(SectionKind::Aux) => ItemKind::Decl(Ctx::Aux),
                 Some(SectionKind::Must) => ItemKind::Must,
                 Some(k) => ItemKind::Assign(k),

@@ -53,7 +53,7 @@ fn p(e: &Expr) -> String {
             p(expr)
         ),
         ExprKind::Binary { op, lhs, rhs } => {
-            format!("({} {} {})", p(lhs), dsl::op_text(*op), p(rhs))
+            format!("({} {} {})", p(lhs), op.symbol(), p(rhs))
         }
         ExprKind::Cast { ty, expr } => format!("cast<{ty:?}>{}", p(expr)),
         ExprKind::Paren(x) => format!("[{}]", p(x)),

@@ -99,7 +99,7 @@ fn summary(ast: &Ast) -> String {
             SectionBody::Decls(d) => d.iter().map(|d| d.vars.len()).sum(),
             SectionBody::Stmts(s) => count_items(s),
         };
-        sections.push(format!("{} {n}", dsl::section_name(sec.kind)));
+        sections.push(format!("{} {n}", sec.kind.keyword()));
     }
     out.push_str(&format!("  sections    {}\n", sections.join(", ")));
     out.push_str(&format!("  comments    {}\n", ast.comments.len()));

@@ -676,25 +676,14 @@ impl<'m> Ctx<'m> {
 pub(crate) fn section_item(it: &Item) -> String {
     format!(
         "the {} item `{}`",
-        section_name(it.source.section),
+        it.source.section.keyword(),
         it.source.text
     )
 }
 
-/// The keyword of a section.
+/// The keyword of a section: [`dsl::ast::SectionKind::keyword`] (kept for the exports).
 pub fn section_name(s: dsl::ast::SectionKind) -> &'static str {
-    use dsl::ast::SectionKind as S;
-    match s {
-        S::Aux => "AUX",
-        S::Ad => "AD",
-        S::Da => "DA",
-        S::Logic => "LOGIC",
-        S::Linear => "LINEAR",
-        S::Continuous => "CONTINUOUS",
-        S::Automata => "AUTOMATA",
-        S::Must => "MUST",
-        S::Output => "OUTPUT",
-    }
+    s.keyword()
 }
 
 /// Lower `model` to an MLD. All errors of the stage are reported at once (with the warnings);
