@@ -17,6 +17,7 @@ pub mod logic;
 pub mod lower;
 pub mod mld;
 pub mod params;
+pub mod print;
 pub mod resolve;
 pub mod tighten;
 

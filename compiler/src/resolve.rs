@@ -145,40 +145,8 @@ pub fn aux_sections(ast: &Ast) -> impl Iterator<Item = &ImplSection> {
         .filter(|s| s.kind == SectionKind::Aux)
 }
 
-/// Edit distance, for "did you mean" suggestions.
-pub fn edit_distance(a: &str, b: &str) -> usize {
-    let a: Vec<char> = a.chars().collect();
-    let b: Vec<char> = b.chars().collect();
-    let mut prev: Vec<usize> = (0..=b.len()).collect();
-    for i in 1..=a.len() {
-        let mut cur = vec![i; b.len() + 1];
-        for j in 1..=b.len() {
-            let sub = prev[j - 1] + usize::from(a[i - 1] != b[j - 1]);
-            cur[j] = sub.min(prev[j] + 1).min(cur[j - 1] + 1);
-        }
-        prev = cur;
-    }
-    prev[b.len()]
-}
-
-/// The declared name closest to `name` (distance at most 2), if any.
+/// The declared name closest to `name` (distance at most 2), if any
+/// ([`dsl::suggest::name`]).
 pub fn suggest<'s>(syms: &'s Symbols<'_>, name: &str) -> Option<&'s str> {
-    syms.list
-        .iter()
-        .map(|s| (edit_distance(&s.name, name), s.name.as_str()))
-        .filter(|(d, _)| *d <= 2 && *d < name.len())
-        .min_by_key(|(d, _)| *d)
-        .map(|(_, n)| n)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn edit_distance_basics() {
-        assert_eq!(edit_distance("kitten", "sitting"), 3);
-        assert_eq!(edit_distance("", "ab"), 2);
-        assert_eq!(edit_distance("x1", "x1"), 0);
-    }
+    dsl::suggest::name(name, syms.list.iter().map(|s| s.name.as_str()))
 }

@@ -8,6 +8,7 @@ pub mod format;
 mod lexer;
 mod parser;
 mod recover;
+pub mod suggest;
 
 pub use lexer::MAX_NESTING;
 pub use parser::MAX_EXPR_DEPTH;

@@ -6,6 +6,7 @@ use crate::ast::{InterfaceKind, SectionKind, Span};
 use crate::diagnostic::Diagnostic;
 use crate::lexer::{Lexed, Tok, TokKind};
 use crate::parser::{describe_rule, Builder, Ctx, HysParser, Rule};
+use crate::suggest::{close_to_keyword as close_to, keyword as suggest};
 use pest::Parser as _;
 
 const IFACE: [&str; 4] = ["STATE", "INPUT", "OUTPUT", "PARAMETER"];
@@ -1158,50 +1159,6 @@ fn or_list_owned(v: &[String]) -> String {
     }
 }
 
-/// Edit distance (optimal string alignment: insertions, deletions, substitutions and
-/// transpositions of neighbours), case-insensitive.
-fn distance(a: &str, b: &str) -> usize {
-    let a: Vec<char> = a.to_ascii_uppercase().chars().collect();
-    let b: Vec<char> = b.to_ascii_uppercase().chars().collect();
-    let (n, m) = (a.len(), b.len());
-    let mut d = vec![vec![0usize; m + 1]; n + 1];
-    for (i, row) in d.iter_mut().enumerate() {
-        row[0] = i;
-    }
-    for (j, x) in d[0].iter_mut().enumerate() {
-        *x = j;
-    }
-    for i in 1..=n {
-        for j in 1..=m {
-            let c = usize::from(a[i - 1] != b[j - 1]);
-            let mut v = (d[i - 1][j] + 1)
-                .min(d[i][j - 1] + 1)
-                .min(d[i - 1][j - 1] + c);
-            if i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] {
-                v = v.min(d[i - 2][j - 2] + 1);
-            }
-            d[i][j] = v;
-        }
-    }
-    d[n][m]
-}
-
-fn close_to(word: &str, kw: &str) -> bool {
-    word != kw && word.len() < 40 && distance(word, kw) <= (kw.len() / 3).max(1)
-}
-
-/// The closest keyword among `cands`, if close enough to be a likely misspelling.
-pub(crate) fn suggest(word: &str, cands: &[&'static str]) -> Option<&'static str> {
-    if word.len() > 40 {
-        return None;
-    }
-    cands
-        .iter()
-        .copied()
-        .filter(|c| close_to(word, c))
-        .min_by_key(|c| distance(word, c))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1212,6 +1169,5 @@ mod tests {
         assert_eq!(suggest("Real", &["REAL", "BOOL"]), Some("REAL"));
         assert_eq!(suggest("xyz", &IMPL), None);
         assert_eq!(suggest("INPTU", &IFACE), Some("INPUT"));
-        assert_eq!(distance("kitten", "sitting"), 3);
     }
 }

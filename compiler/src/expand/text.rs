@@ -3,6 +3,7 @@
 
 use crate::ir::{self, Affine, BoolExpr, Rel};
 use crate::params::ParamValue;
+use crate::print::{self, Style};
 use dsl::ast::{Ast, Expr, ExprKind, ExprStyle, LValue};
 use dsl::diagnostic::Diagnostic;
 
@@ -23,46 +24,14 @@ pub(super) fn fmt_given(x: &ParamValue) -> String {
     format!("[{}]", rows.join("; "))
 }
 
-/// A number as short as it reads exactly.
+/// A number as short as it reads exactly ([`crate::print`], source style).
 pub fn fmt_num(x: f64) -> String {
-    if x == x.trunc() && x.abs() < 1e15 {
-        format!("{}", x as i64)
-    } else {
-        format!("{x}")
-    }
+    print::num(x, Style::Source)
 }
 
-/// `2*x + z(2) - 1` using the model's variable names.
+/// `2*x + z(2) - 1` using the model's variable names ([`crate::print`], source style).
 pub fn fmt_affine(a: &Affine, vars: &[ir::Var]) -> String {
-    let mut s = String::new();
-    for (k, &(v, c)) in a.terms.iter().enumerate() {
-        let name = &vars[v].name;
-        let (sign, mag) = if c < 0.0 { ("-", -c) } else { ("+", c) };
-        if k == 0 {
-            if sign == "-" {
-                s.push('-');
-            }
-        } else {
-            s.push_str(&format!(" {sign} "));
-        }
-        if mag == 1.0 {
-            s.push_str(name);
-        } else {
-            s.push_str(&format!("{}*{name}", fmt_num(mag)));
-        }
-    }
-    if s.is_empty() {
-        return fmt_num(a.constant);
-    }
-    if a.constant != 0.0 {
-        let (sign, mag) = if a.constant < 0.0 {
-            ("-", -a.constant)
-        } else {
-            ("+", a.constant)
-        };
-        s.push_str(&format!(" {sign} {}", fmt_num(mag)));
-    }
-    s
+    print::affine(a, &|v| vars[v].name.clone(), Style::Source)
 }
 
 pub(super) fn rel_text(rel: Rel) -> &'static str {
