@@ -734,7 +734,10 @@ fn expected(e: &pest::error::Error<Rule>) -> Expected {
             // pest does not export the token type: keep the case-sensitive literals.
             if format!("{t:?}").starts_with("Sensitive") {
                 let token = t.to_string();
-                let noise = token.trim().is_empty() || matches!(token.as_str(), "/*" | "//");
+                // White space and comments are never what is missing; `trim` alone keeps the
+                // byte-order mark of the WHITESPACE rule (U+FEFF is not Unicode white space).
+                let blank = token.chars().all(|c| c.is_whitespace() || c == '\u{feff}');
+                let noise = blank || matches!(token.as_str(), "/*" | "//");
                 if !noise && !tokens.contains(&token) {
                     tokens.push(token);
                 }

@@ -131,3 +131,16 @@ fn not_utf8() {
     assert_eq!(out.diagnostics.len(), 1);
     insta::assert_snapshot!("not_utf8", render_bytes(&bytes));
 }
+
+/// An unclosed `{ IF ... }`: the expected tokens are in words, without the byte-order mark the
+/// grammar accepts as white space.
+#[test]
+fn unclosed_if_lists_no_byte_order_mark() {
+    let src = edit(
+        "DA { z = { IF d THEN a*x + u ELSE -x }; }",
+        "DA { z = { IF d THEN a*x + u ELSE -x ; }",
+    );
+    let text = render(&src);
+    assert!(text.contains("expected `}`"), "{text}");
+    assert!(!text.contains('\u{feff}'), "{text}");
+}

@@ -5,6 +5,24 @@ mod common;
 
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
+use std::time::{Duration, Instant};
+
+/// A parse of a mutated model slower than this (twice in a row) fails the test.
+const SLOW_PARSE: Duration = Duration::from_millis(300);
+
+/// The time one parse of `bytes` takes.
+fn timed(bytes: &[u8]) -> Duration {
+    let t0 = Instant::now();
+    let _ = dsl::parse_bytes(bytes, "m.hys");
+    t0.elapsed()
+}
+
+/// The file name of a model path without folders and extension.
+fn stem(path: &str) -> String {
+    std::path::Path::new(path)
+        .file_stem()
+        .map_or_else(|| "model".into(), |s| s.to_string_lossy().into_owned())
+}
 
 /// Parses bytes and checks the result is clean: an AST without errors, or errors without an
 /// AST; no internal error; every span inside the text; rendering works.
@@ -117,6 +135,7 @@ fn mutated_models_never_panic() {
     let mut rng = SmallRng::seed_from_u64(0x5eed);
     let mut broken = 0usize;
     let mut total = 0usize;
+    let mut slow = Vec::new();
     for (name, bytes) in &models {
         for k in 0..25 {
             let mut m = bytes.clone();
@@ -138,11 +157,14 @@ fn mutated_models_never_panic() {
                     m.swap(at, b);
                 }
             }
-            let t0 = std::time::Instant::now();
+            let t0 = Instant::now();
             let out = clean(&m, &format!("{name} mutation {k}"));
-            if t0.elapsed().as_millis() > 300 {
-                eprintln!("SLOW {name} {k} {:?}", t0.elapsed());
-                std::fs::write(format!("/tmp/dsl/slow-{name}-{k}.hys"), &m).unwrap();
+            // Slow twice in a row: the parse, not a busy machine.
+            if t0.elapsed() > SLOW_PARSE && timed(&m) > SLOW_PARSE {
+                let file = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+                    .join(format!("slow-{}-{k}.hys", stem(name)));
+                std::fs::write(&file, &m).unwrap();
+                slow.push(format!("{name} mutation {k} ({})", file.display()));
             }
             total += 1;
             if out.ast.is_none() {
@@ -150,6 +172,11 @@ fn mutated_models_never_panic() {
             }
         }
     }
+    assert!(
+        slow.is_empty(),
+        "parses slower than {SLOW_PARSE:?}: {}",
+        slow.join(", ")
+    );
     // Most mutations break a model; a test where none does would test nothing.
     assert!(
         broken * 2 > total,
