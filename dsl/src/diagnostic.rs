@@ -2,6 +2,8 @@
 //! rendered: `file:line:col`, the source line with the span underlined, notes and help.
 
 use crate::ast::Span;
+
+mod window;
 use serde::{Deserialize, Serialize};
 
 /// Error or warning.
@@ -84,10 +86,13 @@ impl Diagnostic {
 
 /// Render diagnostics as text: `file:line:col`, the source line with the span underlined, the
 /// label, secondary labels and notes (codespan-reporting). ANSI colour only when `color` is true.
+/// A source line longer than 160 characters is shown as a window of about 100 characters around
+/// the spans on it, its cut ends marked `…`.
 pub fn render(diags: &[Diagnostic], file: &str, source: &str, color: bool) -> String {
     use codespan_reporting::diagnostic as cs;
     use codespan_reporting::files::SimpleFile;
     use codespan_reporting::term;
+    use codespan_reporting::term::termcolor::{Ansi, NoColor};
 
     let files = SimpleFile::new(file, source);
     let config = term::Config::default();
@@ -104,9 +109,19 @@ pub fn render(diags: &[Diagnostic], file: &str, source: &str, color: bool) -> St
     };
     let mut buf: Vec<u8> = Vec::new();
     for d in diags {
-        let mut labels = vec![cs::Label::primary((), clamp(d.span)).with_message(&d.label)];
-        for l in &d.secondary {
-            labels.push(cs::Label::secondary((), clamp(l.span)).with_message(&l.message));
+        let ranges: Vec<std::ops::Range<usize>> = std::iter::once(d.span)
+            .chain(d.secondary.iter().map(|l| l.span))
+            .map(clamp)
+            .collect();
+        // A long line is shown as a window around the spans (line and column unchanged).
+        let windowed = window::Windowed::new(file, source, &ranges);
+        let at = |r: std::ops::Range<usize>| match &windowed {
+            Some(w) => w.map(r),
+            None => r,
+        };
+        let mut labels = vec![cs::Label::primary((), at(ranges[0].clone())).with_message(&d.label)];
+        for (l, r) in d.secondary.iter().zip(&ranges[1..]) {
+            labels.push(cs::Label::secondary((), at(r.clone())).with_message(&l.message));
         }
         let diag = match d.severity {
             Severity::Error => cs::Diagnostic::error(),
@@ -115,12 +130,11 @@ pub fn render(diags: &[Diagnostic], file: &str, source: &str, color: bool) -> St
         .with_message(&d.message)
         .with_labels(labels)
         .with_notes(d.notes.clone());
-        let res = if color {
-            let mut w = term::termcolor::Ansi::new(&mut buf);
-            term::emit(&mut w, &config, &files, &diag)
-        } else {
-            let mut w = term::termcolor::NoColor::new(&mut buf);
-            term::emit(&mut w, &config, &files, &diag)
+        let res = match (&windowed, color) {
+            (Some(f), true) => term::emit(&mut Ansi::new(&mut buf), &config, f, &diag),
+            (Some(f), false) => term::emit(&mut NoColor::new(&mut buf), &config, f, &diag),
+            (None, true) => term::emit(&mut Ansi::new(&mut buf), &config, &files, &diag),
+            (None, false) => term::emit(&mut NoColor::new(&mut buf), &config, &files, &diag),
         };
         if res.is_err() {
             // Cannot happen with a single in-memory file and clamped spans; keep the message.

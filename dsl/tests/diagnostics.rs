@@ -144,3 +144,23 @@ fn unclosed_if_lists_no_byte_order_mark() {
     assert!(text.contains("expected `}`"), "{text}");
     assert!(!text.contains('\u{feff}'), "{text}");
 }
+
+/// A 20,000-character line is shown as a window around the span, its cut ends marked `…`; the
+/// header keeps the line and column in the file.
+#[test]
+fn long_line_is_windowed() {
+    let terms = vec!["x"; 5000].join(" + ");
+    let src = edit(
+        "CONTINUOUS { x = 0.9*x + z; }",
+        &format!("CONTINUOUS {{ x = {terms} + ) + {terms}; }}"),
+    );
+    let at = src.find(')').unwrap();
+    let line_start = src[..at].rfind('\n').unwrap() + 1;
+    let text = render(&src);
+    let header = format!("demo.hys:12:{}", at - line_start + 1);
+    assert!(text.contains(&header), "{header}\n{text}");
+    let longest = text.lines().map(|l| l.chars().count()).max().unwrap();
+    assert!(longest < 140, "a line of {longest} characters:\n{text}");
+    assert!(text.contains("… x + x"), "{text}");
+    assert!(text.contains("+ x …"), "{text}");
+}
