@@ -8,9 +8,10 @@ pub mod format;
 mod lexer;
 mod parser;
 mod recover;
+pub mod suggest;
 
 pub use lexer::MAX_NESTING;
-pub use parser::{op_text, section_name, walk, MAX_EXPR_DEPTH};
+pub use parser::MAX_EXPR_DEPTH;
 
 use ast::{Ast, Span};
 use diagnostic::Diagnostic;
