@@ -88,3 +88,76 @@ pub fn compile(ast: &dsl::ast::Ast, opts: &Options) -> Result<Compiled, Vec<Diag
         }
     }
 }
+
+/// The stage at which [`compile_source`] stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stage {
+    /// The text did not parse.
+    Parse,
+    /// The model parsed but did not compile.
+    Compile,
+}
+
+/// A failed [`compile_source`]: the stage and every diagnostic found (warnings included).
+#[derive(Debug, Clone)]
+pub struct SourceError {
+    /// Where it stopped.
+    pub stage: Stage,
+    /// Every diagnostic, in the order found.
+    pub diagnostics: Vec<Diagnostic>,
+}
+
+impl SourceError {
+    /// The diagnostics rendered as `hysc` prints them, then the closing line
+    /// `error: FILE: N errors found while parsing|compiling`.
+    pub fn render(&self, file: &str, source: &str, color: bool) -> String {
+        let n = self.diagnostics.iter().filter(|d| d.is_error()).count();
+        format!(
+            "{}error: {file}: {n} error{} found while {}\n",
+            dsl::diagnostic::render(&self.diagnostics, file, source, color),
+            if n == 1 { "" } else { "s" },
+            match self.stage {
+                Stage::Parse => "parsing",
+                Stage::Compile => "compiling",
+            }
+        )
+    }
+}
+
+/// Parse `source` (named `file` in diagnostics) and [`compile`] it: the whole pipeline for
+/// library users. The parser's warnings come first in [`Compiled::warnings`]; `opts.source` is
+/// set from `source` when it is `None` (line numbers in the source map).
+pub fn compile_source(source: &str, file: &str, opts: &Options) -> Result<Compiled, SourceError> {
+    let parsed = dsl::parse(source, file);
+    let mut diags = parsed.diagnostics;
+    let Some(ast) = parsed.ast else {
+        return Err(SourceError {
+            stage: Stage::Parse,
+            diagnostics: diags,
+        });
+    };
+    let with_source;
+    let opts = if opts.source.is_none() {
+        with_source = Options {
+            source: Some(source.to_string()),
+            ..opts.clone()
+        };
+        &with_source
+    } else {
+        opts
+    };
+    match compile(&ast, opts) {
+        Ok(mut c) => {
+            diags.append(&mut c.warnings);
+            c.warnings = diags;
+            Ok(c)
+        }
+        Err(mut e) => {
+            diags.append(&mut e);
+            Err(SourceError {
+                stage: Stage::Compile,
+                diagnostics: diags,
+            })
+        }
+    }
+}

@@ -285,6 +285,30 @@ impl Mld {
         ]
     }
 
+    /// The matrices under HYSDEL 2's names, in the JSON export's order (`A, B1, B2, B3, C, D1,
+    /// D2, D3, E1, E2, E3, E4`).
+    pub fn named_matrices(&self) -> [(&'static str, &Mat); 12] {
+        [
+            ("A", &self.A),
+            ("B1", &self.B1),
+            ("B2", &self.B2),
+            ("B3", &self.B3),
+            ("C", &self.C),
+            ("D1", &self.D1),
+            ("D2", &self.D2),
+            ("D3", &self.D3),
+            ("E1", &self.E1),
+            ("E2", &self.E2),
+            ("E3", &self.E3),
+            ("E4", &self.E4),
+        ]
+    }
+
+    /// The constant vectors under HYSDEL 2's names (`B5, D5, E5`).
+    pub fn named_vectors(&self) -> [(&'static str, &[f64]); 3] {
+        [("B5", &self.B5), ("D5", &self.D5), ("E5", &self.E5)]
+    }
+
     /// The bounds under HYSDEL 2's names (`xl, xu, ul, uu, yl, yu, dl, du, zl, zu`).
     pub fn named_bounds(&self) -> [(&'static str, &[f64]); 10] {
         [

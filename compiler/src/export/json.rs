@@ -75,23 +75,10 @@ pub fn to_json(m: &Mld) -> String {
     for (k, v) in m.named_counts() {
         put(k, v.to_string());
     }
-    for (k, mat) in [
-        ("A", &m.A),
-        ("B1", &m.B1),
-        ("B2", &m.B2),
-        ("B3", &m.B3),
-        ("C", &m.C),
-        ("D1", &m.D1),
-        ("D2", &m.D2),
-        ("D3", &m.D3),
-        ("E1", &m.E1),
-        ("E2", &m.E2),
-        ("E3", &m.E3),
-        ("E4", &m.E4),
-    ] {
+    for (k, mat) in m.named_matrices() {
         put(k, matrix(mat));
     }
-    for (k, v) in [("B5", &m.B5), ("D5", &m.D5), ("E5", &m.E5)] {
+    for (k, v) in m.named_vectors() {
         put(k, vector(v));
     }
     for (k, v) in m.named_bounds() {

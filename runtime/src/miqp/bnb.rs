@@ -45,10 +45,13 @@ use crate::qp::{
 use nalgebra::DVector;
 use std::time::Instant;
 
-/// Branching rule.
+/// Branching rule; in configuration files and the Python package `"earliest"`,
+/// `"most_fractional"`, `"pseudocost"` ([`Branching::as_str`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Branching {
     /// The first fractional binary in variable order (earliest time step in MPC problems).
+    #[serde(rename = "earliest")]
     EarliestIndex,
     /// The binary whose relaxed value is closest to 1/2 (ties: earliest).
     MostFractional,
@@ -57,6 +60,17 @@ pub enum Branching {
     /// directions, among the fractional binaries in active rows and the first binary the
     /// rounding cannot place (ties: earliest).
     Pseudocost,
+}
+
+impl Branching {
+    /// The name in configuration files (`earliest`, `most_fractional`, `pseudocost`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Branching::EarliestIndex => "earliest",
+            Branching::MostFractional => "most_fractional",
+            Branching::Pseudocost => "pseudocost",
+        }
+    }
 }
 
 /// Branch-and-bound settings.

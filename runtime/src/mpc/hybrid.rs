@@ -81,7 +81,9 @@ use std::collections::HashMap;
 use std::fmt;
 
 pub mod closed_loop;
+pub mod spec;
 pub use closed_loop::{run_closed_loop, Applied, ClosedLoopResult, StepRecord};
+pub use spec::{HybridSpec, ReferenceSchedule, RunSpec, SolverSpec, StateSpec, VecOrRows};
 
 /// Why a hybrid MPC could not be built or a solve could not be posed (bad input; an infeasible
 /// step is a status, not an error).
@@ -113,8 +115,10 @@ impl fmt::Display for HybridError {
 
 impl std::error::Error for HybridError {}
 
-/// A quadratic weight: diagonal (one entry per component) or a full symmetric PSD matrix.
-#[derive(Debug, Clone, PartialEq)]
+/// A quadratic weight: diagonal (one entry per component) or a full symmetric PSD matrix
+/// (read from a vector or an array of rows).
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+#[serde(untagged)]
 pub enum Weight {
     /// `diag(w)`.
     Diag(Vec<f64>),
@@ -223,7 +227,8 @@ pub struct References {
 }
 
 /// Weights of eq. (13) (`None`: no such term).
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Weights {
     /// On outputs against their reference.
     pub qy: Option<Weight>,
@@ -242,7 +247,8 @@ pub struct Weights {
 }
 
 /// Bounds added to the MLD's own (`None`: none; entries may be infinite).
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Bounds {
     /// Input lower bounds.
     pub u_min: Option<Vec<f64>>,
@@ -263,7 +269,8 @@ pub struct Bounds {
 }
 
 /// A terminal polyhedron `H x(N) <= h`.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Terminal {
     /// Rows of `H` (each of length nx).
     pub H: Vec<Vec<f64>>,
