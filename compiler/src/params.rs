@@ -246,17 +246,10 @@ pub fn parse_toml(text: &str) -> Result<BTreeMap<String, ParamValue>, String> {
         .any(|k| matches!(table.get(*k), Some(toml::Value::Table(_))));
     let take = |t: &toml::Table, out: &mut BTreeMap<String, ParamValue>| -> Result<(), String> {
         for (k, v) in t {
-            let x = match v {
-                toml::Value::Table(_) => continue,
-                toml::Value::Boolean(b) => ParamValue::scalar(f64::from(u8::from(*b))),
-                toml::Value::Array(items) => {
-                    toml_array(items).map_err(|e| format!("parameter `{k}`: {e}"))?
-                }
-                other => ParamValue::scalar(
-                    toml_number(other).map_err(|e| format!("parameter `{k}`: {e}"))?,
-                ),
-            };
-            out.insert(k.clone(), x);
+            if matches!(v, toml::Value::Table(_)) {
+                continue;
+            }
+            out.insert(k.clone(), from_toml_value(k, v)?);
         }
         Ok(())
     };
@@ -269,6 +262,21 @@ pub fn parse_toml(text: &str) -> Result<BTreeMap<String, ParamValue>, String> {
         }
     }
     Ok(out)
+}
+
+/// One parameter's value from TOML data (also what the Python package converts its values
+/// to): a number or Boolean is a scalar, an array of numbers a column vector, an array of
+/// arrays of numbers a matrix. Messages name the parameter `name`.
+pub fn from_toml_value(name: &str, v: &toml::Value) -> Result<ParamValue, String> {
+    match v {
+        toml::Value::Boolean(b) => Ok(ParamValue::scalar(f64::from(u8::from(*b)))),
+        toml::Value::Array(items) => {
+            toml_array(items).map_err(|e| format!("parameter `{name}`: {e}"))
+        }
+        other => Ok(ParamValue::scalar(
+            toml_number(other).map_err(|e| format!("parameter `{name}`: {e}"))?,
+        )),
+    }
 }
 
 /// A finite TOML number.

@@ -203,6 +203,24 @@ fn window(rows: &Option<VecOrRows>, t0: usize, n: usize) -> Option<Reference> {
 }
 
 impl ReferenceSchedule {
+    /// The same keys read as one solve's references (not over closed-loop time): a vector is
+    /// constant over the horizon, rows are one per penalised step (exactly `N` of them).
+    pub fn horizon(&self) -> References {
+        let one = |v: &Option<VecOrRows>| {
+            v.as_ref().map(|v| match v {
+                VecOrRows::Vec(c) => Reference::Constant(c.clone()),
+                VecOrRows::Rows(r) => Reference::Trajectory(r.clone()),
+            })
+        };
+        References {
+            y: one(&self.y),
+            x: one(&self.x),
+            u: one(&self.u),
+            z: one(&self.z),
+            d: one(&self.d),
+        }
+    }
+
     /// The references of the solve at closed-loop step `k` for horizon `n`; `out_from` is
     /// `HybridMpc::first_output_step` (outputs are penalised from `y(out_from)`, states from
     /// `x(1)`, the rest from step 0).
