@@ -33,7 +33,8 @@ def bm99() -> hysc.MLD:
 
 def test_closed_loop_equals_the_cli(tmp_path: Path, hysc_bin: Path, bm99: hysc.MLD) -> None:
     cfg_file = ROOT / "models/pwa_bm99.mpc.toml"
-    run_hysc(hysc_bin, "mpc", "models/pwa_bm99.hys", "--config", str(cfg_file), "--out", str(tmp_path))
+    out = run_hysc(hysc_bin, "mpc", "models/pwa_bm99.hys", "--config", str(cfg_file),
+                   "--out", str(tmp_path)).stdout
     with open(tmp_path / "trajectory.csv") as f:
         rows = list(csv.DictReader(f))
     cfg, run = split_config(cfg_file)
@@ -51,6 +52,9 @@ def test_closed_loop_equals_the_cli(tmp_path: Path, hysc_bin: Path, bm99: hysc.M
     assert res.applied == [r["applied"] for r in rows]
     assert res.nodes.tolist() == [int(r["nodes"]) for r in rows]
     assert res.fallbacks == 0 and res.infeasible == 0
+    # the posed MIQP is the one the CLI reports
+    p = mpc.miqp()
+    assert f"MIQP {p.n} variables ({len(p.binaries)} binary), {p.m} rows" in out
 
 
 def eq13(mld: hysc.MLD, plan: hysc.Plan, x0, u_prev, r: float) -> float:
@@ -88,7 +92,6 @@ def test_plan_satisfies_the_mld_and_eq13(bm99: hysc.MLD) -> None:
     mpc.reset_hint()
     b = mpc.solve([1.0, 1.0], [0.0], {"y": np.array([0.5])})
     assert a.objective == pytest.approx(b.objective, rel=1e-9)
-    assert "Constant" not in mpc.miqp().to_lp() or mpc.miqp().n == 4 * (1 + bm99.nd + bm99.nz)
 
 
 def test_kwargs_inf_bounds_and_infeasible_terminal(bm99: hysc.MLD) -> None:
