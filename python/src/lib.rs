@@ -205,7 +205,13 @@ impl PyMld {
     fn names<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let n = &self.mld.names;
         let d = PyDict::new(py);
-        for (k, v) in [("x", &n.x), ("u", &n.u), ("y", &n.y), ("d", &n.d), ("z", &n.z)] {
+        for (k, v) in [
+            ("x", &n.x),
+            ("u", &n.u),
+            ("y", &n.y),
+            ("d", &n.d),
+            ("z", &n.z),
+        ] {
             d.set_item(k, v.clone())?;
         }
         Ok(d)
@@ -254,11 +260,7 @@ impl PyMld {
             .slacks(&x, &u, &d, &z)
             .iter()
             .fold(0.0f64, |a, s| a.max(-s));
-        Ok((
-            m.next_state(&x, &u, &d, &z),
-            m.output(&x, &u, &d, &z),
-            viol,
-        ))
+        Ok((m.next_state(&x, &u, &d, &z), m.output(&x, &u, &d, &z), viol))
     }
 }
 
@@ -285,6 +287,8 @@ fn compile(
 
 /// Compile and check the MLD against the model's meaning (`hysc check`): returns
 /// `(passed, text)`, `text` being what `hysc check` prints.
+// the keyword arguments of a Python function, one per `hysc check` option
+#[allow(clippy::too_many_arguments)]
 #[pyfunction]
 #[pyo3(signature = (source, file, params=None, samples=200, seed=1, max_nodes=20000, tighten=false))]
 fn check(
@@ -368,7 +372,8 @@ fn solve_lp<'py>(
     settings: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let s = miqp_settings(settings)?;
-    let text = std::fs::read_to_string(path).map_err(|e| err(format!("cannot read {path}: {e}")))?;
+    let text =
+        std::fs::read_to_string(path).map_err(|e| err(format!("cannot read {path}: {e}")))?;
     let lp = read_lp(&text).map_err(|e| err(format!("{path}:{}: {}", e.line, e.message)))?;
     let r = py
         .detach(|| MiqpSolver::new(s).solve(&lp.miqp, None))
@@ -470,7 +475,9 @@ impl PyMiqp {
         for &j in &cols {
             self.index(j, &format!("row {name}"))?;
         }
-        Ok(self.p.add_row(name, cols.into_iter().zip(vals).collect(), lo, hi))
+        Ok(self
+            .p
+            .add_row(name, cols.into_iter().zip(vals).collect(), lo, hi))
     }
 
     /// Add `v` to `P_ij` and `P_ji` (the objective gains `v x_i x_j`, or `v/2 x_i^2`).
@@ -599,9 +606,7 @@ impl PyHybridMpc {
             None => Default::default(),
         };
         let mpc = &mut self.mpc;
-        let sol = py
-            .detach(|| mpc.solve(&x0, &u_prev, &refs))
-            .map_err(err)?;
+        let sol = py.detach(|| mpc.solve(&x0, &u_prev, &refs)).map_err(err)?;
         // the penalised outputs y(f)..y(f+N-1), f = first_output_step: y(1)..y(N) without
         // feed-through, where the decisions of the last step do not enter y(N)
         let m = self.mpc.mld();
@@ -618,7 +623,13 @@ impl PyHybridMpc {
         d.set_item("objective", sol.objective)?;
         d.set_item("steps", sol.u.len())?;
         d.set_item("u", rows_bytes(py, &sol.u))?;
-        d.set_item("d", rows_bytes(py, &sol.d))?;
+        // binaries as 0.0 / 1.0 (the solver may leave a -0.0)
+        let bins: Vec<Vec<f64>> = sol
+            .d
+            .iter()
+            .map(|r| r.iter().map(|v| v + 0.0).collect())
+            .collect();
+        d.set_item("d", rows_bytes(py, &bins))?;
         d.set_item("z", rows_bytes(py, &sol.z))?;
         d.set_item("x", rows_bytes(py, &sol.x))?;
         d.set_item("y", rows_bytes(py, &y))?;
@@ -664,10 +675,7 @@ impl PyHybridMpc {
         d.set_item("y", col(&|r| r.y.clone()))?;
         d.set_item("objective", col(&|r| vec![r.objective]))?;
         d.set_item("solve_time_s", col(&|r| vec![r.solve_time_s]))?;
-        d.set_item(
-            "nodes",
-            rec.iter().map(|r| r.nodes).collect::<Vec<usize>>(),
-        )?;
+        d.set_item("nodes", rec.iter().map(|r| r.nodes).collect::<Vec<usize>>())?;
         d.set_item(
             "status",
             rec.iter().map(|r| r.status.as_str()).collect::<Vec<_>>(),
