@@ -38,10 +38,23 @@ fn f64_bytes<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyBytes> {
     PyBytes::new(py, &raw)
 }
 
+/// How deep [`to_toml`] follows nested dicts and lists (configurations need 3 levels; the
+/// limit keeps a pathological value from exhausting the stack).
+const MAX_DEPTH: usize = 32;
+
 /// A Python value as TOML data, so that the runtime's serde types (one spelling of every key)
 /// read Python dicts exactly as they read configuration files. `None` entries of a dict are
 /// left out (no value); objects with `tolist` (numpy arrays and scalars) are read through it.
 fn to_toml(obj: &Bound<'_, PyAny>, at: &str) -> PyResult<toml::Value> {
+    to_toml_at(obj, at, 0)
+}
+
+fn to_toml_at(obj: &Bound<'_, PyAny>, at: &str, depth: usize) -> PyResult<toml::Value> {
+    if depth > MAX_DEPTH {
+        return Err(PyTypeError::new_err(format!(
+            "{at}: nested more than {MAX_DEPTH} levels deep"
+        )));
+    }
     if obj.is_instance_of::<PyBool>() {
         return Ok(toml::Value::Boolean(obj.extract::<bool>()?));
     }
@@ -71,21 +84,21 @@ fn to_toml(obj: &Bound<'_, PyAny>, at: &str) -> PyResult<toml::Value> {
             } else {
                 format!("{at}.{key}")
             };
-            t.insert(key, to_toml(&v, &path)?);
+            t.insert(key, to_toml_at(&v, &path, depth + 1)?);
         }
         return Ok(toml::Value::Table(t));
     }
     if obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>() {
         let mut out = Vec::new();
         for (i, v) in obj.try_iter()?.enumerate() {
-            out.push(to_toml(&v?, &format!("{at}[{i}]"))?);
+            out.push(to_toml_at(&v?, &format!("{at}[{i}]"), depth + 1)?);
         }
         return Ok(toml::Value::Array(out));
     }
     if obj.hasattr("tolist")? {
         let l = obj.call_method0("tolist")?;
         if !l.is(obj) {
-            return to_toml(&l, at);
+            return to_toml_at(&l, at, depth + 1);
         }
     }
     Err(PyTypeError::new_err(format!(

@@ -125,5 +125,10 @@ def test_configuration_and_input_errors(bm99: hysc.MLD) -> None:
         mpc.solve([1.0, 1.0], [0.0], {"y": [[0.5], [0.5]]})  # 2 rows, horizon 3
     with pytest.raises(hysc.HyscError, match="refs"):
         mpc.solve([1.0, 1.0], [0.0], {"w": [0.5]})
-    with pytest.raises(TypeError):
+    with pytest.raises(TypeError, match=r"weights\.qy\[0\]"):
         hysc.HybridMpc(bm99, horizon=3, weights={"qy": [object()]})
+    deep: list = [1.0]
+    for _ in range(100):
+        deep = [deep]
+    with pytest.raises(TypeError, match="levels deep"):
+        hysc.HybridMpc(bm99, horizon=3, weights={"qy": deep})
