@@ -145,6 +145,15 @@ impl CompileError {
     pub fn errors(&self) -> usize {
         self.diagnostics.iter().filter(|d| d.is_error()).count()
     }
+
+    /// Every diagnostic rendered as `hysc` prints it, then the closing line
+    /// `error: FILE: N errors found while parsing|compiling`.
+    pub fn render(&self, file: &str, source: &str, color: bool) -> String {
+        format!(
+            "{}error: {file}: {self}\n",
+            dsl::diagnostic::render(&self.all_diagnostics(), file, source, color)
+        )
+    }
 }
 
 impl std::fmt::Display for CompileError {

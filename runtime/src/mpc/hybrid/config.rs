@@ -3,8 +3,10 @@
 
 use super::*;
 
-/// A quadratic weight: diagonal (one entry per component) or a full symmetric PSD matrix.
-#[derive(Debug, Clone, PartialEq)]
+/// A quadratic weight: diagonal (one entry per component) or a full symmetric PSD matrix
+/// (read from a vector or an array of rows).
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+#[serde(untagged)]
 pub enum Weight {
     /// `diag(w)`.
     Diag(Vec<f64>),
@@ -113,7 +115,8 @@ pub struct References {
 }
 
 /// Weights of eq. (13) (`None`: no such term).
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Weights {
     /// On outputs against their reference.
     pub qy: Option<Weight>,
@@ -132,7 +135,8 @@ pub struct Weights {
 }
 
 /// Bounds added to the MLD's own (`None`: none; entries may be infinite).
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Bounds {
     /// Input lower bounds.
     pub u_min: Option<Vec<f64>>,
@@ -153,7 +157,8 @@ pub struct Bounds {
 }
 
 /// A terminal polyhedron `H x(N) <= h`.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Terminal {
     /// Rows of `H` (each of length nx).
     pub H: Vec<Vec<f64>>,

@@ -89,10 +89,12 @@ pub mod closed_loop;
 mod condense;
 mod config;
 mod pose;
+pub mod spec;
 pub use closed_loop::{run_closed_loop, Applied, ClosedLoopResult, StepRecord};
 pub use config::{
     Bounds, Formulation, HybridConfig, Reference, References, Terminal, Weight, Weights,
 };
+pub use spec::{HybridSpec, ReferenceSchedule, RunSpec, SolverSpec, StateSpec, VecOrRows};
 
 use condense::{du_aff, mat_nonfinite, Aff, CheckRow, Condenser, ParamRow, StepVars};
 use config::{check_vec, pick};
