@@ -382,23 +382,8 @@ impl<'a> Problem<'a> {
             }
         }
         let m = arows.len();
-        let mut cols: Vec<Vec<(usize, f64)>> = vec![Vec::new(); nz];
-        for (i, (t, _)) in arows.iter().enumerate() {
-            for &(k, a) in t {
-                cols[k].push((i, a));
-            }
-        }
-        let mut colptr = vec![0];
-        let mut rowval = Vec::new();
-        let mut nzval = Vec::new();
-        for c in &cols {
-            for &(i, a) in c {
-                rowval.push(i);
-                nzval.push(a);
-            }
-            colptr.push(rowval.len());
-        }
-        let a_mat = CscMatrix::new(m, nz, colptr, rowval, nzval);
+        let terms: Vec<Vec<(usize, f64)>> = arows.iter().map(|r| r.0.clone()).collect();
+        let a_mat = crate::lp::csc_from_rows(m, nz, &terms);
         let p = CscMatrix::zeros((nz, nz));
         let b: Vec<f64> = arows.iter().map(|r| r.1).collect();
         let cones = [SupportedConeT::NonnegativeConeT(m)];

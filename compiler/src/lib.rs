@@ -11,9 +11,11 @@ pub mod expand;
 pub mod export;
 pub mod ir;
 pub mod logic;
+pub mod lp;
 pub mod lower;
 pub mod mld;
 pub mod params;
+pub mod pwa;
 pub mod resolve;
 pub mod tighten;
 

@@ -175,25 +175,9 @@ fn relaxation(mld: &Mld) -> Relaxation {
         bound(nx + nu + j, 0.0, 1.0);
     }
     let m = rows.len();
-    let mut cols: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
-    for (i, row) in rows.iter().enumerate() {
-        for &(j, v) in row {
-            cols[j].push((i, v));
-        }
-    }
-    let mut colptr = vec![0];
-    let mut rowval = Vec::new();
-    let mut nzval = Vec::new();
-    for c in &cols {
-        for &(i, v) in c {
-            rowval.push(i);
-            nzval.push(v);
-        }
-        colptr.push(rowval.len());
-    }
     Relaxation {
         n,
-        a: CscMatrix::new(m, n, colptr, rowval, nzval),
+        a: crate::lp::csc_from_rows(m, n, &rows),
         b,
     }
 }
