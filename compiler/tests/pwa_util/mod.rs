@@ -150,7 +150,7 @@ fn z_at(mld: &Mld, rhs: &[f64], d: &[f64]) -> Option<Vec<f64>> {
     let tight: Vec<usize> = (0..mld.ne)
         .filter(|&r| {
             let act: f64 = mld.E3.row(r).iter().zip(&z).map(|(a, v)| a * v).sum();
-            mld.E3.row(r).iter().any(|a| *a != 0.0) && b[r] - act < 1e-6 * (1.0 + b[r].abs())
+            mld.E3.row(r).iter().any(|a| *a != 0.0) && b[r] - act < 1e-8 * (1.0 + b[r].abs())
         })
         .collect();
     let mut n = vec![vec![0.0; nz + 1]; nz];
@@ -163,15 +163,30 @@ fn z_at(mld: &Mld, rhs: &[f64], d: &[f64]) -> Option<Vec<f64>> {
             n[i][nz] += a[i] * b[r];
         }
     }
-    gauss(n).or(Some(z))
+    // keep the LP's point where the tight rows do not pin z or the solve breaks a row
+    let Some(polished) = gauss(n) else {
+        return Some(z);
+    };
+    let ok = (0..mld.ne).all(|r| {
+        let act: f64 = mld
+            .E3
+            .row(r)
+            .iter()
+            .zip(&polished)
+            .map(|(a, v)| a * v)
+            .sum();
+        act <= b[r] + 1e-9 * (1.0 + b[r].abs())
+    });
+    Some(if ok { polished } else { z })
 }
 
 /// Solve the augmented system `[N | r]` by Gaussian elimination with partial pivoting.
 fn gauss(mut m: Vec<Vec<f64>>) -> Option<Vec<f64>> {
     let n = m.len();
+    let scale = m.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs()));
     for c in 0..n {
         let p = (c..n).max_by(|&i, &j| m[i][c].abs().total_cmp(&m[j][c].abs()))?;
-        if m[p][c].abs() < 1e-12 {
+        if m[p][c].abs() <= 1e-14 * scale {
             return None;
         }
         m.swap(c, p);
@@ -185,4 +200,33 @@ fn gauss(mut m: Vec<Vec<f64>>) -> Option<Vec<f64>> {
         }
     }
     Some((0..n).map(|i| m[i][n] / m[i][i]).collect())
+}
+
+/// The model's own meaning at (x, u) (`compiler::eval`, straight from the IR): next state and
+/// outputs in MLD order, or `None` when a MUST item fails (or the definitions form a cycle).
+pub fn meaning(c: &compiler::Compiled, x: &[f64], u: &[f64]) -> Option<(Vec<f64>, Vec<f64>)> {
+    use compiler::mld::VecKind;
+    let ev = compiler::eval::Evaluator::new(&c.model).ok()?;
+    let mut given = vec![0.0; c.model.vars.len()];
+    for (v, s) in c.mld.var_slots.iter().enumerate() {
+        match s.vec {
+            VecKind::X => given[v] = x[s.index],
+            VecKind::U => given[v] = u[s.index],
+            _ => {}
+        }
+    }
+    let e = ev.eval(&given);
+    if !e.must_holds() {
+        return None;
+    }
+    let mut xn = vec![0.0; c.mld.nx];
+    let mut y = vec![0.0; c.mld.ny];
+    for (v, s) in c.mld.var_slots.iter().enumerate() {
+        match s.vec {
+            VecKind::X => xn[s.index] = e.next[v],
+            VecKind::Y => y[s.index] = e.values[v],
+            _ => {}
+        }
+    }
+    Some((xn, y))
 }
