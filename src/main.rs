@@ -35,6 +35,8 @@ enum Command {
     Compile(cmd::compile::Args),
     /// Check on sampled states and inputs that the MLD means the model.
     Check(cmd::check::Args),
+    /// The piecewise-affine form of a model: regions, their dynamics and outputs (and a plot).
+    Pwa(cmd::pwa::Args),
     /// Solve a CPLEX-LP MIQP with our branch-and-bound; print status, objective, statistics.
     Solve(cmd::solve::Args),
     /// Receding-horizon hybrid MPC on a compiled model (the MLD as the plant); trajectory CSV.
@@ -73,6 +75,7 @@ fn run(cli: Cli) -> ExitCode {
         Command::Mpc(a) => cmd::mpc::run(a),
         Command::Compile(a) => cmd::compile::run(a),
         Command::Check(a) => cmd::check::run(a),
+        Command::Pwa(a) => cmd::pwa::run(a),
         Command::Simulate(a) => cmd::simulate::run(a),
         Command::Compare(a) => cmd::compare::run(a),
     };

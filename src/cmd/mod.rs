@@ -7,6 +7,7 @@ pub mod fmt;
 pub mod identify;
 pub mod mpc;
 pub mod parse;
+pub mod pwa;
 pub mod simulate;
 pub mod solve;
 pub mod step;

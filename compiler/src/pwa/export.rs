@@ -74,10 +74,7 @@ fn region_json(p: &Pwa, r: &Region) -> Value {
         None => {
             m.insert("H".into(), Value::Null);
             m.insert("K".into(), Value::Null);
-            m.insert(
-                "lifted".into(),
-                json!({"H": rows(&r.h), "K": vector(&r.k)}),
-            );
+            m.insert("lifted".into(), json!({"H": rows(&r.h), "K": vector(&r.k)}));
             for k in ["A", "B", "f", "C", "D", "g", "Z", "z0"] {
                 m.insert(k.into(), Value::Null);
             }
@@ -186,9 +183,7 @@ fn inequality_lines(cols: &[String], r: &Region) -> Vec<String> {
         used[i] = true;
         let f = affine_text(&affine_of(r.h.row(i), 0.0), &name);
         let partner = (i + 1..r.h.nrows).find(|&j| {
-            !used[j]
-                && (0..n).all(|c| r.h.get(i, c) == -r.h.get(j, c))
-                && r.k[i] == -r.k[j]
+            !used[j] && (0..n).all(|c| r.h.get(i, c) == -r.h.get(j, c)) && r.k[i] == -r.k[j]
         });
         match partner {
             Some(j) => {

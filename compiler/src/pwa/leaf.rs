@@ -486,7 +486,11 @@ fn maps(mld: &Mld, sp: &Space, k_mat: &[Vec<f64>], k: &[f64]) -> Maps {
         q3.mul_add(&z0, &mut c);
         for i in 0..n {
             for j in 0..nw {
-                let direct = if j < nx { p1.get(i, j) } else { p2.get(i, j - nx) };
+                let direct = if j < nx {
+                    p1.get(i, j)
+                } else {
+                    p2.get(i, j - nx)
+                };
                 if sp.fixed[j].is_nan() {
                     let via_z: f64 = (0..mld.nz).map(|zi| q3.get(i, zi) * z.get(zi, j)).sum();
                     lin.set(i, j, snap(direct + via_z));

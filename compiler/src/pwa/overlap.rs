@@ -11,7 +11,11 @@ use std::collections::HashMap;
 fn directions(r: &Region) -> HashMap<Vec<i64>, f64> {
     let mut m: HashMap<Vec<i64>, f64> = HashMap::new();
     for i in 0..r.h.nrows {
-        let key: Vec<i64> = r.h.row(i).iter().map(|v| (v * 1e9).round() as i64).collect();
+        let key: Vec<i64> =
+            r.h.row(i)
+                .iter()
+                .map(|v| (v * 1e9).round() as i64)
+                .collect();
         let e = m.entry(key).or_insert(f64::INFINITY);
         *e = e.min(r.k[i]);
     }

@@ -298,6 +298,10 @@ mod tests {
         )
         .unwrap();
         assert_eq!(x, vec![vec![1.0], vec![2.0]]);
-        assert!(solve(vec![vec![1.0, 2.0], vec![2.0, 4.0]], vec![vec![1.0], vec![1.0]]).is_none());
+        assert!(solve(
+            vec![vec![1.0, 2.0], vec![2.0, 4.0]],
+            vec![vec![1.0], vec![1.0]]
+        )
+        .is_none());
     }
 }

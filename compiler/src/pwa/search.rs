@@ -301,7 +301,9 @@ impl<'a> Search<'a> {
         match lp.minimize(&vec![0.0; n]) {
             LpOutcome::Optimal { .. } => Ok(true),
             LpOutcome::Infeasible => Ok(false),
-            o => Err(PwaError::Solver(format!("relaxation at a search node: {o:?}"))),
+            o => Err(PwaError::Solver(format!(
+                "relaxation at a search node: {o:?}"
+            ))),
         }
     }
 }

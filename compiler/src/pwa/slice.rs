@@ -47,12 +47,7 @@ pub fn area(poly: &[(f64, f64)]) -> f64 {
 /// The slice of every well-posed region through `at` (values of every entry of `[x; u]`; the
 /// two `axes` entries are ignored) over the box `range` of the two axes. Regions that the
 /// slice misses, or cuts in less than `1e-9` of the box's area, are left out.
-pub fn polygons(
-    pwa: &Pwa,
-    axes: [usize; 2],
-    at: &[f64],
-    range: [(f64, f64); 2],
-) -> Vec<Polygon> {
+pub fn polygons(pwa: &Pwa, axes: [usize; 2], at: &[f64], range: [(f64, f64); 2]) -> Vec<Polygon> {
     let [(x0, x1), (y0, y1)] = range;
     let rect = vec![(x0, y0), (x1, y0), (x1, y1), (x0, y1)];
     let min_area = 1e-9 * area(&rect);

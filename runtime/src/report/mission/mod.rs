@@ -11,7 +11,7 @@ mod decimate;
 mod geometry;
 mod legend;
 mod series;
-mod style;
+pub(crate) mod style;
 pub(crate) mod ticks;
 mod top;
 mod view3d;

@@ -22,26 +22,26 @@ pub(super) const MOTOR_COLORS: [RGBColor; 4] = [
 ];
 
 pub(super) const OBSTACLE_FILL: RGBColor = RGBColor(0x8a, 0x93, 0xa0);
-pub(super) const OBSTACLE_EDGE: RGBColor = RGBColor(0x2b, 0x2f, 0x36);
-pub(super) const DARK: RGBColor = RGBColor(0x33, 0x33, 0x33);
+pub(crate) const OBSTACLE_EDGE: RGBColor = RGBColor(0x2b, 0x2f, 0x36);
+pub(crate) const DARK: RGBColor = RGBColor(0x33, 0x33, 0x33);
 pub(super) const PANE: RGBColor = RGBColor(0xf4, 0xf5, 0xf7);
 pub(super) const GRID: RGBColor = RGBColor(0xd8, 0xdb, 0xe0);
-pub(super) const FONT: &str = "sans-serif";
+pub(crate) const FONT: &str = "sans-serif";
 
 pub(super) fn vehicle_color(i: usize) -> RGBColor {
     VEHICLE_COLORS[i % VEHICLE_COLORS.len()]
 }
 
-pub(super) fn e2s<E: std::fmt::Display>(e: E) -> String {
+pub(crate) fn e2s<E: std::fmt::Display>(e: E) -> String {
     e.to_string()
 }
 
 /// Rough width (px) of `text` in DejaVu Sans (the usual `sans-serif`) at `size` px.
-pub(super) fn text_width(text: &str, size: f64) -> f64 {
+pub(crate) fn text_width(text: &str, size: f64) -> f64 {
     0.6 * size * text.chars().count() as f64
 }
 
-pub(super) fn label_style(size: f64, h: HPos, v: VPos) -> TextStyle<'static> {
+pub(crate) fn label_style(size: f64, h: HPos, v: VPos) -> TextStyle<'static> {
     (FONT, size).into_font().color(&BLACK).pos(Pos::new(h, v))
 }
 
@@ -97,7 +97,7 @@ pub(super) fn draw_mark<CT: CoordTranslate>(
     r.map_err(e2s)
 }
 
-pub(super) fn render(
+pub(crate) fn render(
     size: (u32, u32),
     title: &str,
     draw: impl FnOnce(&DrawingArea<SVGBackend<'_>, Shift>) -> Result<(), String>,

@@ -39,7 +39,7 @@ pub(super) fn fmt_tick(v: f64, step: f64) -> String {
 }
 
 /// An axis label without trailing zeros: `35`, `2.5`, `-0.25`.
-pub(super) fn fmt_axis(v: &f64) -> String {
+pub(crate) fn fmt_axis(v: &f64) -> String {
     let r = (v * 1e6).round() / 1e6;
     if r == 0.0 {
         "0".into()
