@@ -412,11 +412,26 @@ fn matlab_quotes_are_doubled() {
     assert_eq!(read_matlab(&src)["name"], M::Str("it's".into()));
 }
 
+/// Octave on PATH, or `None` after saying so on stderr; with `HYSC_REQUIRE_OCTAVE=1` (CI,
+/// where Octave is installed) a missing Octave fails the test instead.
+fn octave() -> Option<std::path::PathBuf> {
+    match which("octave") {
+        Ok(p) => Some(p),
+        Err(()) => {
+            assert!(
+                std::env::var("HYSC_REQUIRE_OCTAVE").as_deref() != Ok("1"),
+                "octave not found on PATH and HYSC_REQUIRE_OCTAVE=1"
+            );
+            eprintln!("skipped: octave not found (the reader tests check the scripts)");
+            None
+        }
+    }
+}
+
 /// Run the script in Octave (when installed) and compare sizes and a few values.
 #[test]
 fn octave_loads_the_script() {
-    let Ok(path) = which("octave") else {
-        eprintln!("octave not installed: skipped (the reader test above checks the script)");
+    let Some(path) = octave() else {
         return;
     };
     let m = medium();
@@ -469,6 +484,166 @@ fn which(cmd: &str) -> Result<std::path::PathBuf, ()> {
         .map(|p| p.join(cmd))
         .find(|p| p.is_file())
         .ok_or(())
+}
+
+/// The matrices of a script read back, as an MLD (counts, matrices, bounds; B5 and D5 zero
+/// when the script has none).
+fn mld_of_script(src: &str) -> (Mld, BTreeMap<String, M>) {
+    let s = read_matlab(src);
+    let count = |k: &str| match &s[k] {
+        M::Mat(1, 1, v) => v[0] as usize,
+        o => panic!("{k}: {o:?}"),
+    };
+    let (nx, nu, ny, nd, nz, ne) = (
+        count("nx"),
+        count("nu"),
+        count("ny"),
+        count("nd"),
+        count("nz"),
+        count("ne"),
+    );
+    let mut m = Mld::empty("read", nx, nu, ny, nd, nz);
+    let mat = |k: &str, r: usize, c: usize| match &s[k] {
+        M::Mat(rr, cc, v) => {
+            assert_eq!((*rr, *cc), (r, c), "{k}");
+            compiler::mld::Mat {
+                nrows: r,
+                ncols: c,
+                data: if r * c == 0 { vec![] } else { v.clone() },
+            }
+        }
+        o => panic!("{k}: {o:?}"),
+    };
+    let col = |k: &str, n: usize| match s.get(k) {
+        Some(M::Mat(r, 1, v)) if *r == n => v.clone(),
+        Some(M::Mat(0, 1, _)) if n == 0 => vec![],
+        None => vec![0.0; n],
+        o => panic!("{k}: {o:?}"),
+    };
+    m.A = mat("A", nx, nx);
+    m.B1 = mat("B1", nx, nu);
+    m.B2 = mat("B2", nx, nd);
+    m.B3 = mat("B3", nx, nz);
+    m.C = mat("C", ny, nx);
+    m.D1 = mat("D1", ny, nu);
+    m.D2 = mat("D2", ny, nd);
+    m.D3 = mat("D3", ny, nz);
+    m.E1 = mat("E1", ne, nu);
+    m.E2 = mat("E2", ne, nd);
+    m.E3 = mat("E3", ne, nz);
+    m.E4 = mat("E4", ne, nx);
+    m.B5 = col("B5", nx);
+    m.D5 = col("D5", ny);
+    m.E5 = col("E5", ne);
+    m.ne = ne;
+    (m, s)
+}
+
+/// HYSDEL 2's layout without `-5`: no B5, D5 fields; the constants ride on `_aff` = 1, and at
+/// any (x, u, d, z) the two scripts give the same next state, outputs and row slacks.
+#[test]
+fn matlab_hysdel2_layout_moves_the_constants_to_an_aux() {
+    use compiler::export::matlab::{to_matlab_layout, Layout, AFFINE_AUX};
+    let m = medium();
+    assert!(m.D5.iter().any(|v| *v != 0.0), "the case needs a constant");
+    let (b5, _) = mld_of_script(&to_matlab_layout(&m, Layout::B5));
+    let (h2, fields) = mld_of_script(&to_matlab_layout(&m, Layout::Hysdel2));
+    assert!(!fields.contains_key("B5") && !fields.contains_key("D5"));
+    assert!(fields.contains_key("E5"));
+    assert_eq!(
+        (h2.nz, h2.ne, h2.nu, h2.nx, h2.ny),
+        (m.nz + 1, m.ne + 2, m.nu, m.nx, m.ny)
+    );
+    match &fields["names.z"] {
+        M::Cells(c) => assert_eq!(c.last().map(String::as_str), Some(AFFINE_AUX)),
+        o => panic!("{o:?}"),
+    }
+    let mut rng = 0x2545f4914f6cdd1du64;
+    let mut next = || {
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        (rng % 2001) as f64 / 1000.0 - 1.0
+    };
+    for _ in 0..50 {
+        let x: Vec<f64> = (0..m.nx).map(|_| next()).collect();
+        let u: Vec<f64> = (0..m.nu).map(|_| next()).collect();
+        let d: Vec<f64> = (0..m.nd)
+            .map(|_| f64::from(u8::from(next() > 0.0)))
+            .collect();
+        let z: Vec<f64> = (0..m.nz).map(|_| next()).collect();
+        let mut z1 = z.clone();
+        z1.push(1.0);
+        assert_eq!(
+            b5.next_state(&x, &u, &d, &z),
+            h2.next_state(&x, &u, &d, &z1)
+        );
+        assert_eq!(b5.output(&x, &u, &d, &z), h2.output(&x, &u, &d, &z1));
+        let (s5, s2) = (b5.slacks(&x, &u, &d, &z), h2.slacks(&x, &u, &d, &z1));
+        assert_eq!(&s2[..m.ne], &s5[..]);
+        assert_eq!(&s2[m.ne..], &[0.0, 0.0]);
+        // and _aff = 1 is the only value the two rows allow
+        let mut z2 = z.clone();
+        z2.push(1.5);
+        assert!(h2.first_violated(&x, &u, &d, &z2, 1e-12).is_some());
+    }
+    // without constant terms the layouts differ only by the missing fields
+    let s = small();
+    let (h2s, f) = mld_of_script(&to_matlab_layout(&s, Layout::Hysdel2));
+    assert!(!f.contains_key("B5"));
+    assert_eq!((h2s.nz, h2s.ne), (s.nz, s.ne));
+    assert_eq!(to_matlab_layout(&s, Layout::B5), matlab::to_matlab(&s));
+}
+
+/// Both layouts loaded in Octave: one step of each at the same point agrees (the HYSDEL 2
+/// layout with `_aff` = 1), and the rows hold alike.
+#[test]
+fn octave_runs_both_layouts_to_the_same_step() {
+    use compiler::export::matlab::{to_matlab_layout, Layout};
+    let Some(octave) = octave() else {
+        return;
+    };
+    let m = medium();
+    let dir = std::env::temp_dir().join(format!("hysc-octave-layouts-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("mld_b5.m"), to_matlab_layout(&m, Layout::B5)).unwrap();
+    std::fs::write(dir.join("mld_h2.m"), to_matlab_layout(&m, Layout::Hysdel2)).unwrap();
+    let script = "x = 0.25; u = [-0.5; 1]; d = [1; 0]; z = -0.5; \
+        mld_b5; S5 = S; mld_h2; S2 = S; \
+        x5 = S5.A*x + S5.B1*u + S5.B2*d + S5.B3*z + S5.B5; \
+        x2 = S2.A*x + S2.B1*u + S2.B2*d + S2.B3*[z; 1]; \
+        y5 = S5.C*x + S5.D1*u + S5.D2*d + S5.D3*z + S5.D5; \
+        y2 = S2.C*x + S2.D1*u + S2.D2*d + S2.D3*[z; 1]; \
+        s5 = S5.E1*u + S5.E4*x + S5.E5 - S5.E2*d - S5.E3*z; \
+        s2 = S2.E1*u + S2.E4*x + S2.E5 - S2.E2*d - S2.E3*[z; 1]; \
+        printf('%.17g %.17g %.17g %.17g\\n', x5, x2, y5, y2); \
+        printf('%d %d %d\\n', isfield(S2, 'B5'), isfield(S2, 'D5'), max(abs(s5 - s2(1:end-2))) == 0);";
+    let out = std::process::Command::new(octave)
+        .args([
+            "--no-gui",
+            "--quiet",
+            "--no-window-system",
+            "--eval",
+            script,
+        ])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "octave failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    let lines: Vec<&str> = text.lines().collect();
+    let v: Vec<f64> = lines[0].split(' ').map(|t| t.parse().unwrap()).collect();
+    let (x, u, d, z) = ([0.25], [-0.5, 1.0], [1.0, 0.0], [-0.5]);
+    assert_eq!((m.nx, m.nu, m.nd, m.nz), (1, 2, 2, 1));
+    let want_x = m.next_state(&x, &u, &d, &z)[0];
+    let want_y = m.output(&x, &u, &d, &z)[0];
+    assert_eq!(v, vec![want_x, want_x, want_y, want_y], "{text}");
+    assert_eq!(lines[1], "0 0 1", "{text}");
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

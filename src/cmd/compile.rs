@@ -1,5 +1,5 @@
-//! `hysc compile FILE.hys [-o OUT] [--format json|m|text] [--param NAME=VALUE]... [--params FILE]
-//! [--tighten]`: compile a model to its MLD and export it.
+//! `hysc compile FILE.hys [-o OUT] [--format json|m|text] [--m-layout b5|hysdel2] [--param
+//! NAME=VALUE]... [--params FILE] [--tighten]`: compile a model to its MLD and export it.
 
 use super::parse::{load, stderr_color};
 use super::{read_file, write_atomic, Failure};
@@ -53,6 +53,10 @@ pub struct Args {
     /// Output format: JSON (HYSDEL 2's field names), a MATLAB/Octave script, or a text listing.
     #[arg(long, value_enum, default_value_t = Format::Json)]
     format: Format,
+    /// Layout of `--format m`: `b5` writes S.B5, S.D5, S.E5 (HYSDEL 2 with -5); `hysdel2` is
+    /// HYSDEL 2's default (no B5, D5; constants through the auxiliary `_aff` = 1).
+    #[arg(long, value_enum, default_value_t = MLayout::B5)]
+    m_layout: MLayout,
     #[command(flatten)]
     params: ParamArgs,
     /// Tighten big-M constants by LP over the model's own constraints (report on stderr).
@@ -69,6 +73,15 @@ enum Format {
     M,
     /// A readable listing with named rows and columns.
     Text,
+}
+
+/// Layouts of the `.m` script (`compiler::export::matlab::Layout`).
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum MLayout {
+    /// B5, D5, E5 (HYSDEL 2 with -5).
+    B5,
+    /// HYSDEL 2 without -5: no B5, D5.
+    Hysdel2,
 }
 
 /// Parse and compile `file`; every diagnostic (warnings too) is printed to stderr.
@@ -119,7 +132,14 @@ pub fn run(args: Args) -> Result<(), Failure> {
     }
     let text = match args.format {
         Format::Json => compiler::export::json::to_json(&c.mld),
-        Format::M => compiler::export::matlab::to_matlab(&c.mld),
+        Format::M => {
+            use compiler::export::matlab::{to_matlab_layout, Layout};
+            let layout = match args.m_layout {
+                MLayout::B5 => Layout::B5,
+                MLayout::Hysdel2 => Layout::Hysdel2,
+            };
+            to_matlab_layout(&c.mld, layout)
+        }
         Format::Text => compiler::export::text::to_text(&c.mld),
     };
     match &args.output {
