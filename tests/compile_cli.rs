@@ -381,3 +381,21 @@ fn vector_parameters_from_args_and_toml() {
         .args(["--samples", "20"]));
     assert_eq!(code, 0, "{stdout}{stderr}");
 }
+
+#[test]
+fn m_layouts() {
+    let m = model("car_gears.hys");
+    let (code, b5, err) = run(hysc().arg("compile").arg(&m).args(["--format", "m"]));
+    assert_eq!(code, 0, "{err}");
+    assert!(b5.contains("S.B5 = ") && !b5.contains("_aff"));
+    let (code, h2, err) =
+        run(hysc()
+            .arg("compile")
+            .arg(&m)
+            .args(["--format", "m", "--m-layout", "hysdel2"]));
+    assert_eq!(code, 0, "{err}");
+    assert!(!h2.contains("S.B5") && !h2.contains("S.D5") && h2.contains("S.E5 = "));
+    assert!(h2.contains("'_aff'"), "the constants' auxiliary is named");
+    let (code, _, _) = run(hysc().arg("compile").arg(&m).args(["--m-layout", "b6"]));
+    assert_eq!(code, 2);
+}

@@ -40,11 +40,11 @@ pub fn without_affine_terms(m: &Mld) -> Mld {
     let nz = m.nz + 1;
     let widen = |mat: &Mat, col: &[f64]| {
         let mut w = Mat::zeros(mat.nrows, nz);
-        for i in 0..mat.nrows {
+        for (i, &c) in col.iter().enumerate().take(mat.nrows) {
             for j in 0..m.nz {
                 w.set(i, j, mat.get(i, j));
             }
-            w.set(i, m.nz, col[i]);
+            w.set(i, m.nz, c);
         }
         w
     };

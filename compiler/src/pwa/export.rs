@@ -153,11 +153,11 @@ fn inequality_lines(cols: &[String], r: &Region) -> Vec<String> {
     let mut lo = vec![f64::NEG_INFINITY; n];
     let mut hi = vec![f64::INFINITY; n];
     let mut single = vec![false; r.h.nrows];
-    for i in 0..r.h.nrows {
+    for (i, one) in single.iter_mut().enumerate() {
         let nz: Vec<usize> = (0..n).filter(|&j| r.h.get(i, j) != 0.0).collect();
         if let [j] = nz[..] {
             let a = r.h.get(i, j);
-            single[i] = true;
+            *one = true;
             if a > 0.0 {
                 hi[j] = hi[j].min(r.k[i] / a);
             } else {

@@ -325,7 +325,8 @@ fn drop_box_implied(rows: Vec<Row>, nr: usize) -> Vec<Row> {
                 .enumerate()
                 .map(|(j, &a)| (a * lo[j]).max(a * hi[j]))
                 .sum();
-            !(most <= g + 1e-9 * (1.0 + g.abs()))
+            let implied = most <= g + 1e-9 * (1.0 + g.abs());
+            !implied
         })
         .collect()
 }
@@ -484,7 +485,7 @@ fn maps(mld: &Mld, sp: &Space, k_mat: &[Vec<f64>], k: &[f64]) -> Maps {
         let mut c = q5.to_vec();
         q2.mul_add(&sp.d, &mut c);
         q3.mul_add(&z0, &mut c);
-        for i in 0..n {
+        for (i, ci) in c.iter_mut().enumerate() {
             for j in 0..nw {
                 let direct = if j < nx {
                     p1.get(i, j)
@@ -495,7 +496,7 @@ fn maps(mld: &Mld, sp: &Space, k_mat: &[Vec<f64>], k: &[f64]) -> Maps {
                     let via_z: f64 = (0..mld.nz).map(|zi| q3.get(i, zi) * z.get(zi, j)).sum();
                     lin.set(i, j, snap(direct + via_z));
                 } else {
-                    c[i] += direct * sp.fixed[j];
+                    *ci += direct * sp.fixed[j];
                 }
             }
         }

@@ -224,16 +224,17 @@ pub(super) fn solve(mut a: Vec<Vec<f64>>, mut r: Vec<Vec<f64>>) -> Option<Vec<Ve
         }
         a.swap(col, p);
         r.swap(col, p);
+        let (pa, pr) = (a[col].clone(), r[col].clone());
         for i in col + 1..n {
-            let f = a[i][col] / a[col][col];
+            let f = a[i][col] / pa[col];
             if f == 0.0 {
                 continue;
             }
-            for j in col..n {
-                a[i][j] -= f * a[col][j];
+            for (x, y) in a[i][col..].iter_mut().zip(&pa[col..]) {
+                *x -= f * y;
             }
-            for j in 0..r[i].len() {
-                r[i][j] -= f * r[col][j];
+            for (x, y) in r[i].iter_mut().zip(&pr) {
+                *x -= f * y;
             }
         }
     }

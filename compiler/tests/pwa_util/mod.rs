@@ -2,6 +2,8 @@
 //! MLD solver independent of `compiler::pwa` (depth-first over d with interval pruning at the
 //! given (x, u), an LP over z at the leaves, z polished on the tight rows).
 #![allow(dead_code)]
+// Row and column indices read like the equations they implement.
+#![allow(clippy::needless_range_loop)]
 
 use compiler::lp::{Lp, LpOutcome};
 use compiler::mld::Mld;
