@@ -15,9 +15,11 @@ pub mod export;
 pub mod ir;
 pub mod logic;
 pub mod lower;
+pub mod lp;
 pub mod mld;
 pub mod params;
 pub mod print;
+pub mod pwa;
 pub mod resolve;
 pub mod tighten;
 
