@@ -1,37 +1,13 @@
 //! `hysc compile` and `hysc check` end to end: exit codes, output contract, atomic output,
 //! parameters from the command line and from TOML.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
+use common::{hysc, model, run};
 
-fn hysc() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_hysc"))
-}
-
-fn model(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("models")
-        .join(name)
-}
+use std::path::PathBuf;
 
 fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("hysc-compile-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn text(o: &[u8]) -> String {
-    String::from_utf8_lossy(o).into_owned()
-}
-
-fn run(cmd: &mut Command) -> (i32, String, String) {
-    let o: Output = cmd.env("NO_COLOR", "1").output().unwrap();
-    (
-        o.status.code().unwrap_or(-1),
-        text(&o.stdout),
-        text(&o.stderr),
-    )
+    common::tmpdir("compile-cli", name)
 }
 
 const BAD: &str = "SYSTEM bad {
@@ -387,7 +363,7 @@ fn m_layouts() {
     let m = model("car_gears.hys");
     let (code, b5, err) = run(hysc().arg("compile").arg(&m).args(["--format", "m"]));
     assert_eq!(code, 0, "{err}");
-    assert!(b5.contains("S.B5 = ") && !b5.contains("_aff"));
+    assert!(b5.contains("S.B5 = ") && !b5.contains("_const"));
     let (code, h2, err) =
         run(hysc()
             .arg("compile")
@@ -395,7 +371,8 @@ fn m_layouts() {
             .args(["--format", "m", "--m-layout", "hysdel2"]));
     assert_eq!(code, 0, "{err}");
     assert!(!h2.contains("S.B5") && !h2.contains("S.D5") && h2.contains("S.E5 = "));
-    assert!(h2.contains("'_aff'"), "the constants' auxiliary is named");
+    assert!(h2.contains("'_const'"), "the constants' input is named");
+    assert!(h2.contains("S.nu = 9;") && h2.contains("S.nur = 3;"), "{h2}");
     let (code, _, _) = run(hysc().arg("compile").arg(&m).args(["--m-layout", "b6"]));
     assert_eq!(code, 2);
 }

@@ -3,22 +3,13 @@
 //! the compiler), respects the input and increment bounds, and bad configurations are clean
 //! errors.
 
+mod common;
+use common::{hysc, root};
+
 use std::path::PathBuf;
-use std::process::Command;
-
-fn hysc() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_hysc"))
-}
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
 
 fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("hysc-mpc-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::tmpdir("mpc", name)
 }
 
 #[test]

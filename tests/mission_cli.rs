@@ -1,18 +1,13 @@
 //! `hysc simulate` and `hysc compare` end to end on a shortened reference mission: the files
 //! and keys of ../shared/spec/cli.md, the summary's outcome, exit codes on bad input.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
+use common::hysc;
 
-fn hysc() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_hysc"))
-}
+use std::path::{Path, PathBuf};
 
 fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("hysc-mission-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::tmpdir("mission-cli", name)
 }
 
 fn scenario() -> PathBuf {

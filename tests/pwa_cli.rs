@@ -1,33 +1,13 @@
 //! `hysc pwa` end to end: the two regions of pwa_bm99 in text (snapshot) and JSON (the keys
 //! of cli.md), the plot, `--param`, and bad input (exit codes, messages, no file written).
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
+use common::{hysc, model, run};
 
-fn hysc() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_hysc"))
-}
-
-fn model(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("models")
-        .join(name)
-}
+use std::path::PathBuf;
 
 fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("hysc-pwa-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn run(cmd: &mut Command) -> (i32, String, String) {
-    let o = cmd.env("NO_COLOR", "1").output().unwrap();
-    (
-        o.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&o.stdout).into_owned(),
-        String::from_utf8_lossy(&o.stderr).into_owned(),
-    )
+    common::tmpdir("pwa-cli", name)
 }
 
 #[test]

@@ -1,17 +1,12 @@
 //! `hysc identify` and `hysc step` end to end: output contract, exit codes, --write.
 
-use std::path::PathBuf;
-use std::process::Command;
+mod common;
+use common::hysc;
 
-fn hysc() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_hysc"))
-}
+use std::path::PathBuf;
 
 fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("hysc-quad-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::tmpdir("quad-cli", name)
 }
 
 /// The reference scenario with a short identification experiment.

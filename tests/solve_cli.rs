@@ -1,11 +1,8 @@
 //! `hysc solve` end to end: the JSON contract of cli.md, the optimum of a small MIQP whose
 //! answer is derived by hand in the file's comment, and a located error for a malformed file.
 
-use std::process::Command;
-
-fn hysc() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_hysc"))
-}
+mod common;
+use common::hysc;
 
 #[test]
 fn solve_json_contract_and_optimum() {

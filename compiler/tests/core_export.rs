@@ -539,11 +539,12 @@ fn mld_of_script(src: &str) -> (Mld, BTreeMap<String, M>) {
     (m, s)
 }
 
-/// HYSDEL 2's layout without `-5`: no B5, D5 fields; the constants ride on `_aff` = 1, and at
-/// any (x, u, d, z) the two scripts give the same next state, outputs and row slacks.
+/// HYSDEL 2's layout without `-5`: no B5, D5 fields; the constants are the columns of the input
+/// `_const` = 1 (after the real inputs), and at any (x, u, d, z) the two scripts give the same
+/// next state, outputs and row slacks.
 #[test]
-fn matlab_hysdel2_layout_moves_the_constants_to_an_aux() {
-    use compiler::export::matlab::{to_matlab_layout, Layout, AFFINE_AUX};
+fn matlab_hysdel2_layout_moves_the_constants_to_a_constant_input() {
+    use compiler::export::matlab::{to_matlab_layout, Layout, CONSTANT_INPUT};
     let m = medium();
     assert!(m.D5.iter().any(|v| *v != 0.0), "the case needs a constant");
     let (b5, _) = mld_of_script(&to_matlab_layout(&m, Layout::B5));
@@ -551,13 +552,24 @@ fn matlab_hysdel2_layout_moves_the_constants_to_an_aux() {
     assert!(!fields.contains_key("B5") && !fields.contains_key("D5"));
     assert!(fields.contains_key("E5"));
     assert_eq!(
-        (h2.nz, h2.ne, h2.nu, h2.nx, h2.ny),
-        (m.nz + 1, m.ne + 2, m.nu, m.nx, m.ny)
+        (h2.nu, h2.nz, h2.ne, h2.nx, h2.ny),
+        (m.nu + 1, m.nz, m.ne, m.nx, m.ny)
     );
-    match &fields["names.z"] {
-        M::Cells(c) => assert_eq!(c.last().map(String::as_str), Some(AFFINE_AUX)),
+    let count = |k: &str| match &fields[k] {
+        M::Mat(1, 1, v) => v[0] as usize,
+        o => panic!("{k}: {o:?}"),
+    };
+    assert_eq!((count("nur"), count("nub")), (m.nur + 1, m.nub));
+    let k = m.nur;
+    match &fields["names.u"] {
+        M::Cells(c) => assert_eq!(c[k], CONSTANT_INPUT),
         o => panic!("{o:?}"),
     }
+    let entry = |key: &str| match &fields[key] {
+        M::Mat(_, 1, v) => v[k],
+        o => panic!("{key}: {o:?}"),
+    };
+    assert_eq!((entry("ul"), entry("uu")), (1.0, 1.0));
     let mut rng = 0x2545f4914f6cdd1du64;
     let mut next = || {
         rng ^= rng << 13;
@@ -572,31 +584,25 @@ fn matlab_hysdel2_layout_moves_the_constants_to_an_aux() {
             .map(|_| f64::from(u8::from(next() > 0.0)))
             .collect();
         let z: Vec<f64> = (0..m.nz).map(|_| next()).collect();
-        let mut z1 = z.clone();
-        z1.push(1.0);
+        let mut u1 = u.clone();
+        u1.insert(k, 1.0);
         assert_eq!(
             b5.next_state(&x, &u, &d, &z),
-            h2.next_state(&x, &u, &d, &z1)
+            h2.next_state(&x, &u1, &d, &z)
         );
-        assert_eq!(b5.output(&x, &u, &d, &z), h2.output(&x, &u, &d, &z1));
-        let (s5, s2) = (b5.slacks(&x, &u, &d, &z), h2.slacks(&x, &u, &d, &z1));
-        assert_eq!(&s2[..m.ne], &s5[..]);
-        assert_eq!(&s2[m.ne..], &[0.0, 0.0]);
-        // and _aff = 1 is the only value the two rows allow
-        let mut z2 = z.clone();
-        z2.push(1.5);
-        assert!(h2.first_violated(&x, &u, &d, &z2, 1e-12).is_some());
+        assert_eq!(b5.output(&x, &u, &d, &z), h2.output(&x, &u1, &d, &z));
+        assert_eq!(b5.slacks(&x, &u, &d, &z), h2.slacks(&x, &u1, &d, &z));
     }
     // without constant terms the layouts differ only by the missing fields
     let s = small();
     let (h2s, f) = mld_of_script(&to_matlab_layout(&s, Layout::Hysdel2));
     assert!(!f.contains_key("B5"));
-    assert_eq!((h2s.nz, h2s.ne), (s.nz, s.ne));
+    assert_eq!((h2s.nu, h2s.nz, h2s.ne), (s.nu, s.nz, s.ne));
     assert_eq!(to_matlab_layout(&s, Layout::B5), matlab::to_matlab(&s));
 }
 
 /// Both layouts loaded in Octave: one step of each at the same point agrees (the HYSDEL 2
-/// layout with `_aff` = 1), and the rows hold alike.
+/// layout with `_const` = 1 as its second input), and the rows hold alike.
 #[test]
 fn octave_runs_both_layouts_to_the_same_step() {
     use compiler::export::matlab::{to_matlab_layout, Layout};
@@ -611,13 +617,14 @@ fn octave_runs_both_layouts_to_the_same_step() {
     let script = "x = 0.25; u = [-0.5; 1]; d = [1; 0]; z = -0.5; \
         mld_b5; S5 = S; mld_h2; S2 = S; \
         x5 = S5.A*x + S5.B1*u + S5.B2*d + S5.B3*z + S5.B5; \
-        x2 = S2.A*x + S2.B1*u + S2.B2*d + S2.B3*[z; 1]; \
+        u2 = [u(1); 1; u(2)]; \
+        x2 = S2.A*x + S2.B1*u2 + S2.B2*d + S2.B3*z; \
         y5 = S5.C*x + S5.D1*u + S5.D2*d + S5.D3*z + S5.D5; \
-        y2 = S2.C*x + S2.D1*u + S2.D2*d + S2.D3*[z; 1]; \
+        y2 = S2.C*x + S2.D1*u2 + S2.D2*d + S2.D3*z; \
         s5 = S5.E1*u + S5.E4*x + S5.E5 - S5.E2*d - S5.E3*z; \
-        s2 = S2.E1*u + S2.E4*x + S2.E5 - S2.E2*d - S2.E3*[z; 1]; \
+        s2 = S2.E1*u2 + S2.E4*x + S2.E5 - S2.E2*d - S2.E3*z; \
         printf('%.17g %.17g %.17g %.17g\\n', x5, x2, y5, y2); \
-        printf('%d %d %d\\n', isfield(S2, 'B5'), isfield(S2, 'D5'), max(abs(s5 - s2(1:end-2))) == 0);";
+        printf('%d %d %d %d\\n', isfield(S2, 'B5'), isfield(S2, 'D5'), max(abs(s5 - s2)) == 0, S2.nu);";
     let out = std::process::Command::new(octave)
         .args([
             "--no-gui",
@@ -642,7 +649,7 @@ fn octave_runs_both_layouts_to_the_same_step() {
     let want_x = m.next_state(&x, &u, &d, &z)[0];
     let want_y = m.output(&x, &u, &d, &z)[0];
     assert_eq!(v, vec![want_x, want_x, want_y, want_y], "{text}");
-    assert_eq!(lines[1], "0 0 1", "{text}");
+    assert_eq!(lines[1], "0 0 1 3", "{text}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

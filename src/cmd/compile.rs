@@ -54,7 +54,7 @@ pub struct Args {
     #[arg(long, value_enum, default_value_t = Format::Json)]
     format: Format,
     /// Layout of `--format m`: `b5` writes S.B5, S.D5, S.E5 (HYSDEL 2 with -5); `hysdel2` is
-    /// HYSDEL 2's default (no B5, D5; constants through the auxiliary `_aff` = 1).
+    /// HYSDEL 2's default (no B5, D5; constants as the columns of the input `_const` = 1).
     #[arg(long, value_enum, default_value_t = MLayout::B5)]
     m_layout: MLayout,
     #[command(flatten)]

@@ -148,7 +148,10 @@ pub fn run_mission(
 ) -> Result<MissionResult, Failure> {
     simulate(sc, opts, obs).map_err(|e| match e {
         MissionError::Planner(p) => {
-            eprintln!("{}", p.render(std::io::stderr().is_terminal()));
+            // a model's diagnostics with their source; any other planner error is the line below
+            if matches!(p, runtime::planner::PlannerError::Model { .. }) {
+                eprintln!("{}", p.render(std::io::stderr().is_terminal()));
+            }
             Failure::user(format!("{}: {p}", path.display()))
         }
         other => Failure::user(format!("{}: {other}", path.display())),

@@ -6,15 +6,12 @@
 //! Two layouts ([`Layout`]). [`Layout::B5`] (the default) writes the constant terms as
 //! `S.B5`, `S.D5`, `S.E5`, as HYSDEL 2 does with its `-5` switch (and as MPT3 runs it).
 //! [`Layout::Hysdel2`] is HYSDEL 2's layout without `-5`, the one the Hybrid Toolbox's
-//! `mld()` reads: no `B5` and no `D5` fields (MPT3 fills in zeros when they are missing; a
-//! HYSDEL 2.0.5 script of a model without constant terms has `E5` but neither of them). The
-//! constant terms of the state update and outputs, where there are any, go through one more
-//! real auxiliary `_aff` (last in z) that two rows of E pin to 1 (`_aff <= 1`, `-_aff <= -1`),
-//! with `B5`, `D5` as its columns of `B3`, `D3`: nx, nu and ny stay those of the model (an
-//! extra input would change nu), and any tool that honours the rows gets the same x(k+1),
-//! y(k). How HYSDEL 2 itself encodes such constants without `-5` we could not confirm.
+//! `mld()` reads: no `B5` and no `D5` fields (MPT3 fills in zeros when they are missing); the
+//! constant terms of the state update and outputs, where there are any, are the columns of one
+//! more real input [`CONSTANT_INPUT`] whose bounds pin it to 1 (`ul = uu = 1`), placed after the
+//! real inputs. `E5` stays (it is part of the MLD form in both layouts).
 
-use crate::mld::{ColumnOrigin, Mat, Mld, RowSource};
+use crate::mld::{ColumnOrigin, Mat, Mld};
 
 /// Which layout [`to_matlab_layout`] writes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -22,72 +19,54 @@ pub enum Layout {
     /// `S.B5`, `S.D5`, `S.E5` (HYSDEL 2 with `-5`).
     #[default]
     B5,
-    /// No `S.B5`, `S.D5` (HYSDEL 2's default); constants through the auxiliary `_aff = 1`.
+    /// No `S.B5`, `S.D5` (HYSDEL 2's default); constants as the columns of the input
+    /// [`CONSTANT_INPUT`] = 1.
     Hysdel2,
 }
 
-/// Name of the auxiliary that carries the constant terms in [`Layout::Hysdel2`].
-pub const AFFINE_AUX: &str = "_aff";
+/// Name of the input that carries the constant terms in [`Layout::Hysdel2`].
+pub const CONSTANT_INPUT: &str = "_const";
 
-/// The MLD without `B5`, `D5`: when either has a nonzero entry, one more real auxiliary
-/// [`AFFINE_AUX`] pinned to 1 by two rows of E, with `B5`, `D5` as its columns of `B3`, `D3`
-/// (both then zero). Unchanged when they are zero already.
+/// The MLD without `B5`, `D5`: when either has a nonzero entry, one more real input
+/// [`CONSTANT_INPUT`] (after the real inputs, bounds `[1, 1]`) with `B5`, `D5` as its columns of
+/// `B1`, `D1` and a zero column of `E1` (both then zero). Unchanged when they are zero already.
 pub fn without_affine_terms(m: &Mld) -> Mld {
     let mut out = m.clone();
     if m.B5.iter().chain(&m.D5).all(|&v| v == 0.0) {
         return out;
     }
-    let nz = m.nz + 1;
+    let k = m.nur;
+    let nu = m.nu + 1;
+    // `mat` with `col` inserted as column k
     let widen = |mat: &Mat, col: &[f64]| {
-        let mut w = Mat::zeros(mat.nrows, nz);
-        for (i, &c) in col.iter().enumerate().take(mat.nrows) {
-            for j in 0..m.nz {
-                w.set(i, j, mat.get(i, j));
+        let mut w = Mat::zeros(mat.nrows, nu);
+        for i in 0..mat.nrows {
+            for j in 0..m.nu {
+                w.set(i, if j < k { j } else { j + 1 }, mat.get(i, j));
             }
-            w.set(i, m.nz, c);
+            w.set(i, k, col.get(i).copied().unwrap_or(0.0));
         }
         w
     };
-    out.B3 = widen(&m.B3, &m.B5);
-    out.D3 = widen(&m.D3, &m.D5);
+    out.B1 = widen(&m.B1, &m.B5);
+    out.D1 = widen(&m.D1, &m.D5);
+    out.E1 = widen(&m.E1, &[]);
     out.B5 = vec![0.0; m.nx];
     out.D5 = vec![0.0; m.ny];
-    let mut e3 = widen(&m.E3, &vec![0.0; m.ne]);
-    let grow = |mat: &Mat| {
-        let mut rows = mat.to_rows();
-        rows.push(vec![0.0; mat.ncols]);
-        rows.push(vec![0.0; mat.ncols]);
-        Mat::from_rows(&rows, mat.ncols)
-    };
-    out.E1 = grow(&m.E1);
-    out.E2 = grow(&m.E2);
-    out.E4 = grow(&m.E4);
-    e3 = grow(&e3);
-    e3.set(m.ne, m.nz, 1.0);
-    e3.set(m.ne + 1, m.nz, -1.0);
-    out.E3 = e3;
-    out.E5.extend([1.0, -1.0]);
-    out.zl.push(1.0);
-    out.zu.push(1.0);
-    out.names.z.push(AFFINE_AUX.into());
-    out.columns.z.push(ColumnOrigin::Added {
-        item: usize::MAX,
-        meaning: "1, carries the constant terms of the state update and outputs".into(),
-    });
-    let text = format!("{AFFINE_AUX} = 1 (constant terms of the state update and outputs)");
-    for _ in 0..2 {
-        out.rows.push(RowSource {
-            section: dsl::ast::SectionKind::Aux,
-            line: 0,
-            text: text.clone(),
-            part: String::new(),
-            equality: true,
-            item: None,
-            span: dsl::ast::Span { start: 0, end: 0 },
-        });
+    out.ul.insert(k, 1.0);
+    out.uu.insert(k, 1.0);
+    out.names.u.insert(k, CONSTANT_INPUT.into());
+    if out.columns.u.len() == m.nu {
+        out.columns.u.insert(
+            k,
+            ColumnOrigin::Added {
+                item: usize::MAX,
+                meaning: "1, carries the constant terms of the state update and outputs".into(),
+            },
+        );
     }
-    out.nz = nz;
-    out.ne = m.ne + 2;
+    out.nu = nu;
+    out.nur = m.nur + 1;
     out
 }
 
@@ -163,10 +142,10 @@ pub fn to_matlab_layout(m: &Mld, layout: Layout) -> String {
         s.push_str("%   y(k)   = C x + D1 u + D2 d + D3 z + D5\n");
     } else {
         s.push_str("% HYSDEL 2's layout without -5: no B5, D5");
-        if m.names.z.last().map(String::as_str) == Some(AFFINE_AUX) {
+        if let Some(k) = m.names.u.iter().position(|n| n == CONSTANT_INPUT) {
             s.push_str(&format!(
-                "; the constant terms go through z({}) = {AFFINE_AUX} = 1",
-                m.nz
+                "; the constant terms are the columns of u({}) = {CONSTANT_INPUT} = 1",
+                k + 1
             ));
         }
         s.push_str(".\n%   x(k+1) = A x + B1 u + B2 d + B3 z\n");
