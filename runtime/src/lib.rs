@@ -10,3 +10,4 @@ pub mod planner;
 pub mod plant;
 pub mod qp;
 pub mod report;
+pub mod sparse;

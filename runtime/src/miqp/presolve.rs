@@ -47,6 +47,7 @@
 //! original relative order.
 #![allow(clippy::needless_range_loop)]
 use super::{Miqp, MiqpError, Row, Variable};
+use crate::sparse::Csr;
 use std::collections::BTreeMap;
 
 const INF: f64 = f64::INFINITY;
@@ -315,16 +316,13 @@ struct Work<'a> {
     plb: Vec<f64>,
     pub_: Vec<f64>,
     fixed: Vec<Option<f64>>,
-    /// Rows: merged coefficients `rstart[r]..rstart[r+1]` of `ridx`, `rval`.
-    rstart: Vec<usize>,
-    ridx: Vec<usize>,
-    rval: Vec<f64>,
+    /// Rows, coefficients merged.
+    rows: Csr,
     rlo: Vec<f64>,
     rhi: Vec<f64>,
     alive: Vec<bool>,
-    /// Columns: rows of variable `j` are `crow[cstart[j]..cstart[j+1]]`.
-    cstart: Vec<usize>,
-    crow: Vec<usize>,
+    /// Columns: `cols.row(j)` holds the rows of variable `j` and its coefficients.
+    cols: Csr,
     /// Diagonal of `P` and the off-diagonal neighbours `(k, P_jk)` of each variable.
     diag: Vec<f64>,
     qstart: Vec<usize>,
@@ -390,11 +388,11 @@ impl<'a> Work<'a> {
         let (lb, ub) = p.var_bounds();
         // rows, merged
         let nnz: usize = p.rows.iter().map(|r| r.coeffs.len()).sum();
-        let mut rstart = Vec::with_capacity(m + 1);
-        let mut ridx = Vec::with_capacity(nnz);
-        let mut rval = Vec::with_capacity(nnz);
+        let mut rows = Csr::default();
+        rows.idx.reserve(nnz);
+        rows.val.reserve(nnz);
+        rows.clear();
         let mut tmp: Vec<(usize, f64)> = Vec::new();
-        rstart.push(0);
         for row in &p.rows {
             let sorted = row.coeffs.windows(2).all(|w| w[0].0 < w[1].0);
             let c: &[(usize, f64)] = if sorted {
@@ -405,26 +403,29 @@ impl<'a> Work<'a> {
             };
             for &(j, v) in c {
                 if v != 0.0 {
-                    ridx.push(j);
-                    rval.push(v);
+                    rows.push(j, v);
                 }
             }
-            rstart.push(ridx.len());
+            rows.end_row();
         }
-        // columns
-        let mut cstart = vec![0usize; n + 1];
-        for &j in &ridx {
-            cstart[j + 1] += 1;
+        // columns (the rows of each variable, increasing, with the coefficient)
+        let mut cols = Csr {
+            ptr: vec![0usize; n + 1],
+            idx: vec![0usize; rows.nnz()],
+            val: vec![0.0; rows.nnz()],
+        };
+        for &j in &rows.idx {
+            cols.ptr[j + 1] += 1;
         }
         for j in 0..n {
-            cstart[j + 1] += cstart[j];
+            cols.ptr[j + 1] += cols.ptr[j];
         }
-        let mut fill = cstart.clone();
-        let mut crow = vec![0usize; ridx.len()];
+        let mut fill = cols.ptr.clone();
         for r in 0..m {
-            for k in rstart[r]..rstart[r + 1] {
-                let j = ridx[k];
-                crow[fill[j]] = r;
+            let (idx, val) = rows.row(r);
+            for (&j, &v) in idx.iter().zip(val) {
+                cols.idx[fill[j]] = r;
+                cols.val[fill[j]] = v;
                 fill[j] += 1;
             }
         }
@@ -466,14 +467,11 @@ impl<'a> Work<'a> {
             lb,
             ub,
             fixed: vec![None; n],
-            rstart,
-            ridx,
-            rval,
+            rows,
             rlo: p.rows.iter().map(|r| r.lo).collect(),
             rhi: p.rows.iter().map(|r| r.hi).collect(),
             alive: vec![true; m],
-            cstart,
-            crow,
+            cols,
             diag,
             qstart,
             qnbr,
@@ -496,8 +494,8 @@ impl<'a> Work<'a> {
     }
 
     fn touch(&mut self, j: usize) {
-        for k in self.cstart[j]..self.cstart[j + 1] {
-            let r = self.crow[k];
+        for k in self.cols.ptr[j]..self.cols.ptr[j + 1] {
+            let r = self.cols.idx[k];
             if self.alive[r] && !self.inq[r] {
                 self.inq[r] = true;
                 self.queue.push(r);
@@ -700,7 +698,7 @@ impl<'a> Work<'a> {
     /// Check a row against the current bounds; drop redundant sides; with `reduce`, also turn
     /// a singleton into a bound and propagate bounds.
     fn process_row(&mut self, r: usize, reduce: bool) -> Result<(), String> {
-        let (st, en) = (self.rstart[r], self.rstart[r + 1]);
+        let (st, en) = (self.rows.ptr[r], self.rows.ptr[r + 1]);
         let mut cst = 0.0;
         let mut nfree = 0usize;
         let mut last = (0usize, 0.0);
@@ -709,7 +707,7 @@ impl<'a> Work<'a> {
         // with implied bounds written, the explicit and propagation bounds are the same
         let same_bounds = self.s.write_implied_bounds;
         for k in st..en {
-            let (j, a) = (self.ridx[k], self.rval[k]);
+            let (j, a) = (self.rows.idx[k], self.rows.val[k]);
             if let Some(v) = self.fixed[j] {
                 cst += a * v;
                 continue;
@@ -818,8 +816,8 @@ impl<'a> Work<'a> {
     }
 
     fn mark_row(&mut self, r: usize) {
-        for k in self.rstart[r]..self.rstart[r + 1] {
-            self.recheck[self.ridx[k]] = true;
+        for k in self.rows.ptr[r]..self.rows.ptr[r + 1] {
+            self.recheck[self.rows.idx[k]] = true;
         }
     }
 
@@ -857,7 +855,7 @@ impl<'a> Work<'a> {
         let slack = slack_hi.min(slack_lo);
         let rtol = tol + self.s.tol * pa.mag;
         for k in st..en {
-            let (j, a) = (self.ridx[k], self.rval[k]);
+            let (j, a) = (self.rows.idx[k], self.rows.val[k]);
             if self.fixed[j].is_some() {
                 continue;
             }
@@ -981,8 +979,8 @@ impl<'a> Work<'a> {
                 continue;
             };
             let (mut down, mut up) = (false, false);
-            for k in self.cstart[j]..self.cstart[j + 1] {
-                let r = self.crow[k];
+            for k in self.cols.ptr[j]..self.cols.ptr[j + 1] {
+                let r = self.cols.idx[k];
                 if !self.alive[r] {
                     continue;
                 }
@@ -1049,7 +1047,7 @@ impl<'a> Work<'a> {
             }
             rows.clear();
             rows.extend(
-                self.crow[self.cstart[b]..self.cstart[b + 1]]
+                self.cols.idx[self.cols.ptr[b]..self.cols.ptr[b + 1]]
                     .iter()
                     .copied()
                     .filter(|&r| self.alive[r]),
@@ -1079,10 +1077,12 @@ impl<'a> Work<'a> {
                 let stored = rows
                     .iter()
                     .map(|&r| {
-                        let (st, en) = (self.rstart[r], self.rstart[r + 1]);
+                        let (st, en) = (self.rows.ptr[r], self.rows.ptr[r + 1]);
                         Row {
                             name: self.p.rows[r].name.clone(),
-                            coeffs: (st..en).map(|k| (self.ridx[k], self.rval[k])).collect(),
+                            coeffs: (st..en)
+                                .map(|k| (self.rows.idx[k], self.rows.val[k]))
+                                .collect(),
                             lo: self.rlo[r],
                             hi: self.rhi[r],
                         }
@@ -1131,14 +1131,14 @@ impl<'a> Work<'a> {
     /// over the explicit bounds (up to `tol` and `indicator_gap`).
     fn covers(&self, b: usize, rows: &[usize]) -> bool {
         let free = |r: usize| {
-            (self.rstart[r]..self.rstart[r + 1])
-                .filter(move |&k| self.ridx[k] != b && self.fixed[self.ridx[k]].is_none())
+            (self.rows.ptr[r]..self.rows.ptr[r + 1])
+                .filter(move |&k| self.rows.idx[k] != b && self.fixed[self.rows.idx[k]].is_none())
         };
         let r0 = rows[0];
         let Some(k0) = free(r0).next() else {
             return false;
         };
-        let f0 = self.rval[k0];
+        let f0 = self.rows.val[k0];
         // the factors f: free part of r = f * free part of r0
         let mut factors = Vec::with_capacity(rows.len());
         factors.push(1.0);
@@ -1150,10 +1150,10 @@ impl<'a> Work<'a> {
                 match (a.next(), c.next()) {
                     (None, None) => break,
                     (Some(x), Some(y)) => {
-                        if self.ridx[x] != self.ridx[y] {
+                        if self.rows.idx[x] != self.rows.idx[y] {
                             return false;
                         }
-                        let t = self.rval[y] / self.rval[x];
+                        let t = self.rows.val[y] / self.rows.val[x];
                         if f == 0.0 {
                             f = t;
                         } else if (t - f).abs() > 1e-12 * f.abs() {
@@ -1169,9 +1169,9 @@ impl<'a> Work<'a> {
         let mut ea = Act::default();
         for k in free(r0) {
             ea.add(
-                self.rval[k] / f0,
-                self.lb[self.ridx[k]],
-                self.ub[self.ridx[k]],
+                self.rows.val[k] / f0,
+                self.lb[self.rows.idx[k]],
+                self.ub[self.rows.idx[k]],
             );
         }
         let ymin = if ea.min_inf == 0 { ea.min } else { -INF };
@@ -1214,9 +1214,9 @@ impl<'a> Work<'a> {
 
     /// The merged coefficient of `j` in row `r` (rows are sorted by index).
     fn coef(&self, r: usize, j: usize) -> f64 {
-        let (st, en) = (self.rstart[r], self.rstart[r + 1]);
-        match self.ridx[st..en].binary_search(&j) {
-            Ok(k) => self.rval[st + k],
+        let (st, en) = (self.rows.ptr[r], self.rows.ptr[r + 1]);
+        match self.rows.idx[st..en].binary_search(&j) {
+            Ok(k) => self.rows.val[st + k],
             Err(_) => 0.0,
         }
     }
@@ -1228,7 +1228,7 @@ impl<'a> Work<'a> {
             if self.fixed[j].is_some() {
                 continue;
             }
-            let in_row = self.crow[self.cstart[j]..self.cstart[j + 1]]
+            let in_row = self.cols.idx[self.cols.ptr[j]..self.cols.ptr[j + 1]]
                 .iter()
                 .any(|&r| self.alive[r]);
             if in_row {
@@ -1268,8 +1268,8 @@ impl<'a> Work<'a> {
     fn row_pattern(&self, r: usize) -> (f64, u64) {
         let mut first = 0.0;
         let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-        for k in self.rstart[r]..self.rstart[r + 1] {
-            let (j, a) = (self.ridx[k], self.rval[k]);
+        for k in self.rows.ptr[r]..self.rows.ptr[r + 1] {
+            let (j, a) = (self.rows.idx[k], self.rows.val[k]);
             if self.fixed[j].is_some() {
                 continue;
             }
@@ -1288,7 +1288,8 @@ impl<'a> Work<'a> {
     /// factors `f` and `f0` (their first free coefficients).
     fn same_pattern(&self, r0: usize, f0: f64, r: usize, f: f64) -> bool {
         let free = |r: usize| {
-            (self.rstart[r]..self.rstart[r + 1]).filter(|&k| self.fixed[self.ridx[k]].is_none())
+            (self.rows.ptr[r]..self.rows.ptr[r + 1])
+                .filter(|&k| self.fixed[self.rows.idx[k]].is_none())
         };
         let mut a = free(r0);
         let mut b = free(r);
@@ -1296,8 +1297,8 @@ impl<'a> Work<'a> {
             match (a.next(), b.next()) {
                 (None, None) => return true,
                 (Some(x), Some(y)) => {
-                    if self.ridx[x] != self.ridx[y]
-                        || (self.rval[x] / f0).to_bits() != (self.rval[y] / f).to_bits()
+                    if self.rows.idx[x] != self.rows.idx[y]
+                        || (self.rows.val[x] / f0).to_bits() != (self.rows.val[y] / f).to_bits()
                     {
                         return false;
                     }
@@ -1383,9 +1384,9 @@ impl<'a> Work<'a> {
 
     fn row_constant(&self, r: usize) -> f64 {
         let mut cst = 0.0;
-        for k in self.rstart[r]..self.rstart[r + 1] {
-            if let Some(v) = self.fixed[self.ridx[k]] {
-                cst += self.rval[k] * v;
+        for k in self.rows.ptr[r]..self.rows.ptr[r + 1] {
+            if let Some(v) = self.fixed[self.rows.idx[k]] {
+                cst += self.rows.val[k] * v;
             }
         }
         cst
@@ -1443,9 +1444,9 @@ impl<'a> Work<'a> {
                 continue;
             }
             let mut cst = 0.0;
-            let mut coeffs = Vec::with_capacity(self.rstart[r + 1] - self.rstart[r]);
-            for k in self.rstart[r]..self.rstart[r + 1] {
-                let (j, a) = (self.ridx[k], self.rval[k]);
+            let mut coeffs = Vec::with_capacity(self.rows.ptr[r + 1] - self.rows.ptr[r]);
+            for k in self.rows.ptr[r]..self.rows.ptr[r + 1] {
+                let (j, a) = (self.rows.idx[k], self.rows.val[k]);
                 match self.fixed[j] {
                     Some(v) => cst += a * v,
                     None => coeffs.push((new_index[j], a)),

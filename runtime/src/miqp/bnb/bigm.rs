@@ -18,12 +18,12 @@ impl Ctx {
                 (true, false) => (-1.0, -lo),
                 _ => continue,
             };
-            let (e0, e1) = (self.rp[r], self.rp[r + 1]);
+            let (e0, e1) = (self.rows.ptr[r], self.rows.ptr[r + 1]);
             let mut b = b0;
             let mut maxact = 0.0;
             let mut finite = true;
             for e in e0..e1 {
-                let (j, a) = (self.ri[e], sign * self.rx[e]);
+                let (j, a) = (self.rows.idx[e], sign * self.rows.val[e]);
                 let v = if a > 0.0 { a * vhi[j] } else { a * vlo[j] };
                 if v.is_finite() {
                     maxact += v;
@@ -36,7 +36,7 @@ impl Ctx {
             }
             let mut row_changed = false;
             for e in e0..e1 {
-                let (j, a) = (self.ri[e], sign * self.rx[e]);
+                let (j, a) = (self.rows.idx[e], sign * self.rows.val[e]);
                 let k = self.bin_of_var[j];
                 if k == usize::MAX || vlo[j] == vhi[j] {
                     continue;
@@ -46,7 +46,7 @@ impl Ctx {
                     // x_k = 0 makes the row redundant by d
                     let d = b - (maxact - a);
                     if d > tol && d < a {
-                        self.rx[e] = sign * (a - d);
+                        self.rows.val[e] = sign * (a - d);
                         b -= d;
                         maxact -= d;
                         row_changed = true;
@@ -55,7 +55,7 @@ impl Ctx {
                     // x_k = 1 makes the row redundant by d
                     let d = b - (maxact + a);
                     if d > tol && d < -a {
-                        self.rx[e] = sign * (a + d);
+                        self.rows.val[e] = sign * (a + d);
                         row_changed = true;
                     }
                 }

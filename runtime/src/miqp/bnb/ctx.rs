@@ -2,6 +2,7 @@
 //! locks, rebuilt in place at every solve.
 
 use super::Miqp;
+use crate::sparse::Csr;
 
 /// The problem's rows and variables as the branch-and-bound uses them, kept in the solver and
 /// rebuilt in place at every solve (no per-solve allocation once the sizes are reached).
@@ -17,22 +18,18 @@ pub(super) struct Ctx {
     pub(super) lb: Vec<f64>,
     pub(super) ub: Vec<f64>,
     /// All rows, coefficients merged (sorted by variable, no zeros), in compressed sparse rows:
-    /// row `r` is `ri[rp[r]..rp[r + 1]]`, `rx[..]`; bounds `rlo`, `rhi` (after the big-M
+    /// `rows.row(r)`; bounds `rlo`, `rhi` (after the big-M
     /// tightening once `tighten_big_m` ran). The QP's `A` is exactly these rows.
-    pub(super) rp: Vec<usize>,
-    pub(super) ri: Vec<usize>,
-    pub(super) rx: Vec<f64>,
+    pub(super) rows: Csr,
     pub(super) rlo: Vec<f64>,
     pub(super) rhi: Vec<f64>,
     /// Per row: a propagation row (its given coefficient list was not empty).
     pub(super) rprop: Vec<bool>,
     /// Number of propagation rows.
     pub(super) nprop: usize,
-    /// Columns of the propagation rows: variable `j` is in rows `cr[cp[j]..cp[j + 1]]` with
-    /// coefficients `cx[..]` (rows increasing).
-    pub(super) cp: Vec<usize>,
-    pub(super) cr: Vec<usize>,
-    pub(super) cx: Vec<f64>,
+    /// Columns of the propagation rows: `cols.row(j)` holds the rows of variable `j` (increasing)
+    /// with their coefficients.
+    pub(super) cols: Csr,
     /// For each variable, rows that an increase (`.0`) or a decrease (`.1`) can violate
     /// ("locks"): a tie in rounding goes the way with fewer.
     pub(super) locks: Vec<(u32, u32)>,
@@ -72,31 +69,31 @@ impl Ctx {
             }
         }
         self.slack_skip = self.lb.iter().zip(&self.ub).all(|(l, u)| l <= u);
-        self.rp.clear();
-        self.ri.clear();
-        self.rx.clear();
+        self.rows.ptr.clear();
+        self.rows.idx.clear();
+        self.rows.val.clear();
         self.rlo.clear();
         self.rhi.clear();
         self.rprop.clear();
-        self.rp.push(0);
+        self.rows.ptr.push(0);
         self.nprop = 0;
         for row in &p.rows {
             let plain = row.coeffs.windows(2).all(|w| w[0].0 < w[1].0);
             if plain {
                 for &(j, a) in &row.coeffs {
                     if a != 0.0 {
-                        self.ri.push(j);
-                        self.rx.push(a);
+                        self.rows.idx.push(j);
+                        self.rows.val.push(a);
                     }
                 }
             } else {
                 merge_into(&row.coeffs, &mut self.tmp);
                 for &(j, a) in &self.tmp {
-                    self.ri.push(j);
-                    self.rx.push(a);
+                    self.rows.idx.push(j);
+                    self.rows.val.push(a);
                 }
             }
-            self.rp.push(self.ri.len());
+            self.rows.ptr.push(self.rows.idx.len());
             self.rlo.push(row.lo);
             self.rhi.push(row.hi);
             let prop = !row.coeffs.is_empty();
@@ -104,37 +101,37 @@ impl Ctx {
             self.nprop += usize::from(prop);
         }
         // columns (rows increasing) and locks
-        self.cp.clear();
-        self.cp.resize(n + 1, 0);
+        self.cols.ptr.clear();
+        self.cols.ptr.resize(n + 1, 0);
         for r in 0..m {
             if self.rprop[r] {
-                for &j in &self.ri[self.rp[r]..self.rp[r + 1]] {
-                    self.cp[j + 1] += 1;
+                for &j in &self.rows.idx[self.rows.ptr[r]..self.rows.ptr[r + 1]] {
+                    self.cols.ptr[j + 1] += 1;
                 }
             }
         }
         for j in 0..n {
-            self.cp[j + 1] += self.cp[j];
+            self.cols.ptr[j + 1] += self.cols.ptr[j];
         }
-        let nnz = self.cp[n];
-        self.cr.clear();
-        self.cr.resize(nnz, 0);
-        self.cx.clear();
-        self.cx.resize(nnz, 0.0);
+        let nnz = self.cols.ptr[n];
+        self.cols.idx.clear();
+        self.cols.idx.resize(nnz, 0);
+        self.cols.val.clear();
+        self.cols.val.resize(nnz, 0.0);
         self.locks.clear();
         self.locks.resize(n, (0, 0));
-        // fill positions: `cp[j]` is advanced while filling, then shifted back
+        // fill positions: `cols.ptr[j]` is advanced while filling, then shifted back
         for r in 0..m {
             if !self.rprop[r] {
                 continue;
             }
             let (lo, hi) = (self.rlo[r], self.rhi[r]);
-            for e in self.rp[r]..self.rp[r + 1] {
-                let (j, a) = (self.ri[e], self.rx[e]);
-                let pos = self.cp[j];
-                self.cr[pos] = r;
-                self.cx[pos] = a;
-                self.cp[j] += 1;
+            for e in self.rows.ptr[r]..self.rows.ptr[r + 1] {
+                let (j, a) = (self.rows.idx[e], self.rows.val[e]);
+                let pos = self.cols.ptr[j];
+                self.cols.idx[pos] = r;
+                self.cols.val[pos] = a;
+                self.cols.ptr[j] += 1;
                 let (up_hi, up_lo) = (a > 0.0, a < 0.0);
                 if hi < f64::INFINITY {
                     if up_hi {
@@ -153,9 +150,9 @@ impl Ctx {
             }
         }
         for j in (1..=n).rev() {
-            self.cp[j] = self.cp[j - 1];
+            self.cols.ptr[j] = self.cols.ptr[j - 1];
         }
-        self.cp[0] = 0;
+        self.cols.ptr[0] = 0;
     }
 
     /// Refresh the column coefficients `cx` from the rows (after `rx` changed; the pattern and
@@ -163,14 +160,14 @@ impl Ctx {
     pub(super) fn refresh_columns(&mut self) {
         let n = self.lb.len();
         self.fill.clear();
-        self.fill.extend_from_slice(&self.cp[..n]);
+        self.fill.extend_from_slice(&self.cols.ptr[..n]);
         for r in 0..self.rlo.len() {
             if !self.rprop[r] {
                 continue;
             }
-            for e in self.rp[r]..self.rp[r + 1] {
-                let j = self.ri[e];
-                self.cx[self.fill[j]] = self.rx[e];
+            for e in self.rows.ptr[r]..self.rows.ptr[r + 1] {
+                let j = self.rows.idx[e];
+                self.cols.val[self.fill[j]] = self.rows.val[e];
                 self.fill[j] += 1;
             }
         }
@@ -178,7 +175,7 @@ impl Ctx {
 
     /// The variables of row `r`.
     pub(super) fn row_vars(&self, r: usize) -> &[usize] {
-        &self.ri[self.rp[r]..self.rp[r + 1]]
+        &self.rows.idx[self.rows.ptr[r]..self.rows.ptr[r + 1]]
     }
 
     /// Number of rows.
@@ -191,8 +188,8 @@ impl Ctx {
         let (m, n) = (self.m(), self.lb.len());
         let mut a = nalgebra::DMatrix::zeros(m, n);
         for r in 0..m {
-            for e in self.rp[r]..self.rp[r + 1] {
-                a[(r, self.ri[e])] = self.rx[e];
+            for e in self.rows.ptr[r]..self.rows.ptr[r + 1] {
+                a[(r, self.rows.idx[e])] = self.rows.val[e];
             }
         }
         a

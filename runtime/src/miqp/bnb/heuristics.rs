@@ -61,7 +61,7 @@ impl Ctx {
         rs.rows.clear();
         for &j in self.bins.iter() {
             if rs.open[j] {
-                for &r in &self.cr[self.cp[j]..self.cp[j + 1]] {
+                for &r in &self.cols.idx[self.cols.ptr[j]..self.cols.ptr[j + 1]] {
                     if !rs.need[r] {
                         rs.need[r] = true;
                         rs.rows.push(r);
@@ -72,8 +72,8 @@ impl Ctx {
         for &r in &rs.rows {
             rs.need[r] = false;
             let (mut act, mut omin, mut omax) = (0.0, 0.0, 0.0);
-            for e in self.rp[r]..self.rp[r + 1] {
-                let (j, a) = (self.ri[e], self.rx[e]);
+            for e in self.rows.ptr[r]..self.rows.ptr[r + 1] {
+                let (j, a) = (self.rows.idx[e], self.rows.val[e]);
                 if rs.open[j] {
                     omin += a.min(0.0);
                     omax += a.max(0.0);
@@ -91,10 +91,10 @@ impl Ctx {
             ];
         }
         let fits = |rs: &RoundScratch, j: usize, t: f64| {
-            let (c0, c1) = (self.cp[j], self.cp[j + 1]);
-            self.cr[c0..c1]
+            let (c0, c1) = (self.cols.ptr[j], self.cols.ptr[j + 1]);
+            self.cols.idx[c0..c1]
                 .iter()
-                .zip(&self.cx[c0..c1])
+                .zip(&self.cols.val[c0..c1])
                 .all(|(&r, &a)| {
                     let [act, omin, omax, lo_t, hi_t] = rs.st[r];
                     let f = act + a * t;
@@ -104,8 +104,8 @@ impl Ctx {
                 })
         };
         let commit = |rs: &mut RoundScratch, xr: &mut [f64], j: usize, t: f64| {
-            let (c0, c1) = (self.cp[j], self.cp[j + 1]);
-            for (&r, &a) in self.cr[c0..c1].iter().zip(&self.cx[c0..c1]) {
+            let (c0, c1) = (self.cols.ptr[j], self.cols.ptr[j + 1]);
+            for (&r, &a) in self.cols.idx[c0..c1].iter().zip(&self.cols.val[c0..c1]) {
                 let st = &mut rs.st[r];
                 st[0] += a * t;
                 st[1] -= a.min(0.0);

@@ -88,7 +88,7 @@ impl Ctx {
                 }
                 vlo[j] = fix[k] as f64;
                 vhi[j] = fix[k] as f64;
-                for &r in &self.cr[self.cp[j]..self.cp[j + 1]] {
+                for &r in &self.cols.idx[self.cols.ptr[j]..self.cols.ptr[j + 1]] {
                     if !sc.queued[r] {
                         sc.queued[r] = true;
                         sc.queue.push_back(r);
@@ -141,8 +141,8 @@ impl Ctx {
         vhi: &mut [f64],
         sc: &mut PropScratch,
     ) -> bool {
-        let (e0, e1) = (self.rp[r], self.rp[r + 1]);
-        let (idx, val) = (&self.ri[e0..e1], &self.rx[e0..e1]);
+        let (e0, e1) = (self.rows.ptr[r], self.rows.ptr[r + 1]);
+        let (idx, val) = (&self.rows.idx[e0..e1], &self.rows.val[e0..e1]);
         let row = RowBounds {
             lo: self.rlo[r],
             hi: self.rhi[r],
@@ -282,7 +282,7 @@ impl Ctx {
                 requeue = (vlo[j] - ol) > 5e-2 * width || (oh - vhi[j]) > 5e-2 * width;
             }
             if requeue {
-                for &r2 in &self.cr[self.cp[j]..self.cp[j + 1]] {
+                for &r2 in &self.cols.idx[self.cols.ptr[j]..self.cols.ptr[j + 1]] {
                     if r2 != r && !sc.queued[r2] {
                         sc.queued[r2] = true;
                         sc.queue.push_back(r2);

@@ -53,7 +53,7 @@ impl MiqpSolver {
                 regularized[j] = true;
             }
         }
-        if !self.qp.load_sparse(n, P, f, &ctx.rp, &ctx.ri, &ctx.rx) {
+        if !self.qp.load_sparse(n, P, f, &ctx.rows) {
             return Err(MiqpError::NotFinite {
                 context: "problem data".into(),
             });
@@ -65,7 +65,7 @@ impl MiqpSolver {
                     f[j] -= 0.5 * c_reg;
                 }
             }
-            self.qp.load_sparse(n, P, f, &ctx.rp, &ctx.ri, &ctx.rx);
+            self.qp.load_sparse(n, P, f, &ctx.rows);
         }
         if self.qp.is_nonconvex() {
             return Err(MiqpError::NotConvex);

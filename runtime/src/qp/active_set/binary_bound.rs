@@ -61,8 +61,8 @@ impl ActiveSetSolver {
                 }
                 g[r] += mu;
             } else {
-                for t in self.prob.ap[r - n]..self.prob.ap[r - n + 1] {
-                    g[self.prob.ai[t]] += mu * self.prob.ax[t];
+                for t in self.prob.a.ptr[r - n]..self.prob.a.ptr[r - n + 1] {
+                    g[self.prob.a.idx[t]] += mu * self.prob.a.val[t];
                 }
             }
             cst -= mu * b;
@@ -85,8 +85,8 @@ impl ActiveSetSolver {
                 // -1/2 g_Q' H_QQ^{-1} g_Q = -1/2 ||R^{-T} g_Q||^2
                 let gj = g[j];
                 if gj != 0.0 {
-                    for t in self.fac.rp[j]..self.fac.rp[j + 1] {
-                        wq[self.fac.ri[t]] += self.fac.rx[t] * gj;
+                    for t in self.fac.rinv.ptr[j]..self.fac.rinv.ptr[j + 1] {
+                        wq[self.fac.rinv.idx[t]] += self.fac.rinv.val[t] * gj;
                     }
                 }
             }

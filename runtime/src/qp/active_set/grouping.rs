@@ -2,6 +2,7 @@
 //! pricing and new-row products cost one product per direction plus each row's decoupled entries.
 
 use super::*;
+use crate::sparse::Csr;
 
 /// The grouped row representation (`RowGrouping`), built with the factorization.
 #[derive(Debug, Clone, Default)]
@@ -20,19 +21,13 @@ pub(super) struct Groups {
     /// Directions in x-space (`G x c`, unit norm) and in LDP space `gM = gA R_CC^{-1}` (`G x c`).
     pub(super) ga: Vec<f64>,
     /// The x-space directions by their nonzeros (variable indices).
-    pub(super) gap: Vec<usize>,
-    pub(super) gai: Vec<usize>,
-    pub(super) gax: Vec<f64>,
+    pub(super) gsp: Csr,
     pub(super) gm: Vec<f64>,
     /// Gram matrix `gM gM'` (`G x G`).
     pub(super) gram: Vec<f64>,
     /// Decoupled entries per row: of `A` (bound rows: the unit entry) and of `M` (scaled).
-    pub(super) xp: Vec<usize>,
-    pub(super) xi: Vec<usize>,
-    pub(super) xx: Vec<f64>,
-    pub(super) dp: Vec<usize>,
-    pub(super) di: Vec<usize>,
-    pub(super) dx: Vec<f64>,
+    pub(super) xent: Csr,
+    pub(super) dent: Csr,
     /// Scratch: per direction (`G`), per coupled variable (`c`).
     pub(super) tg: Vec<f64>,
     pub(super) tc: Vec<f64>,
@@ -68,18 +63,18 @@ impl Groups {
         let gr = self;
         let (g, c) = (gr.g, gr.c);
         let nrow = inv_norm.len();
-        gr.gap.clear();
-        gr.gai.clear();
-        gr.gax.clear();
-        gr.gap.push(0);
+        gr.gsp.ptr.clear();
+        gr.gsp.idx.clear();
+        gr.gsp.val.clear();
+        gr.gsp.ptr.push(0);
         for k in 0..g {
             for (p, &v) in gr.ga[k * c..(k + 1) * c].iter().enumerate() {
                 if v != 0.0 {
-                    gr.gai.push(gr.cidx[p]);
-                    gr.gax.push(v);
+                    gr.gsp.idx.push(gr.cidx[p]);
+                    gr.gsp.val.push(v);
                 }
             }
-            gr.gap.push(gr.gai.len());
+            gr.gsp.ptr.push(gr.gsp.idx.len());
         }
         // gM = gA R^{-1} (R^{-1} upper triangular), then the Gram matrix
         gr.gm.clear();
@@ -112,8 +107,8 @@ impl Groups {
         gr.xxs.clear();
         for r in 0..nrow {
             let inv = inv_norm[r];
-            for t in gr.xp[r]..gr.xp[r + 1] {
-                gr.xxs.push(gr.xx[t] * inv);
+            for t in gr.xent.ptr[r]..gr.xent.ptr[r + 1] {
+                gr.xxs.push(gr.xent.val[t] * inv);
             }
         }
         gr.glo.clear();
@@ -154,13 +149,18 @@ impl ActiveSetSolver {
             v.resize(nrow, 0.0);
         }
         gr.ga.clear();
-        for v in [&mut gr.xp, &mut gr.xi, &mut gr.dp, &mut gr.di] {
+        for v in [
+            &mut gr.xent.ptr,
+            &mut gr.xent.idx,
+            &mut gr.dent.ptr,
+            &mut gr.dent.idx,
+        ] {
             v.clear();
         }
-        gr.xx.clear();
-        gr.dx.clear();
-        gr.xp.push(0);
-        gr.dp.push(0);
+        gr.xent.val.clear();
+        gr.dent.val.clear();
+        gr.xent.ptr.push(0);
+        gr.dent.ptr.push(0);
         let Some(coupled_rows) = self.assign_directions(&mut gr, &pos) else {
             self.fac.grp = gr;
             return;
@@ -194,32 +194,32 @@ impl ActiveSetSolver {
                 if self.fac.coupled[r] {
                     ent.push((pos[r], 1.0));
                 } else {
-                    gr.xi.push(r);
-                    gr.xx.push(1.0);
+                    gr.xent.idx.push(r);
+                    gr.xent.val.push(1.0);
                 }
             } else {
-                for e in self.prob.ap[r - n]..self.prob.ap[r - n + 1] {
-                    let (j, a) = (self.prob.ai[e], self.prob.ax[e]);
+                for e in self.prob.a.ptr[r - n]..self.prob.a.ptr[r - n + 1] {
+                    let (j, a) = (self.prob.a.idx[e], self.prob.a.val[e]);
                     if a == 0.0 {
                         continue;
                     }
                     if self.fac.coupled[j] {
                         ent.push((pos[j], a));
                     } else {
-                        gr.xi.push(j);
-                        gr.xx.push(a);
+                        gr.xent.idx.push(j);
+                        gr.xent.val.push(a);
                     }
                 }
             }
-            gr.xp.push(gr.xi.len());
-            for t in self.fac.mp[r]..self.fac.mp[r + 1] {
-                let j = self.fac.mi[t];
+            gr.xent.ptr.push(gr.xent.idx.len());
+            for t in self.fac.mrows.ptr[r]..self.fac.mrows.ptr[r + 1] {
+                let j = self.fac.mrows.idx[t];
                 if !self.fac.coupled[j] {
-                    gr.di.push(j);
-                    gr.dx.push(self.fac.mx[t]);
+                    gr.dent.idx.push(j);
+                    gr.dent.val.push(self.fac.mrows.val[t]);
                 }
             }
-            gr.dp.push(gr.di.len());
+            gr.dent.ptr.push(gr.dent.idx.len());
             if ent.is_empty() || self.prob.norm[r] == 0.0 {
                 continue;
             }
@@ -272,8 +272,8 @@ impl ActiveSetSolver {
         let gr = &mut self.fac.grp;
         for g in 0..gr.g {
             let (mut lo, mut hi) = (0.0, 0.0);
-            for t in gr.gap[g]..gr.gap[g + 1] {
-                let (j, a) = (gr.gai[t], gr.gax[t]);
+            for t in gr.gsp.ptr[g]..gr.gsp.ptr[g + 1] {
+                let (j, a) = (gr.gsp.idx[t], gr.gsp.val[t]);
                 let (l, h) = (self.prob.lo[j], self.prob.hi[j]);
                 if a > 0.0 {
                     lo += a * l;
@@ -305,8 +305,8 @@ impl ActiveSetSolver {
                     amin += a.min(b);
                     amax += a.max(b);
                 }
-                for t in gr.xp[r]..gr.xp[r + 1] {
-                    let (j, a) = (gr.xi[t], gr.xx[t]);
+                for t in gr.xent.ptr[r]..gr.xent.ptr[r + 1] {
+                    let (j, a) = (gr.xent.idx[t], gr.xent.val[t]);
                     let (l, h) = (a * self.prob.lo[j], a * self.prob.hi[j]);
                     amin += l.min(h);
                     amax += l.max(h);
@@ -325,8 +325,8 @@ impl ActiveSetSolver {
                 s: if g != NONE { gr.sx[r] * inv } else { 0.0 },
                 g: if g != NONE { g } else { 0 },
                 r: r as u32,
-                x0: gr.xp[r] as u32,
-                x1: gr.xp[r + 1] as u32,
+                x0: gr.xent.ptr[r] as u32,
+                x1: gr.xent.ptr[r + 1] as u32,
             });
         }
     }
@@ -337,8 +337,8 @@ impl ActiveSetSolver {
         let gr = &mut self.fac.grp;
         for g in 0..gr.g {
             let mut s = 0.0;
-            for t in gr.gap[g]..gr.gap[g + 1] {
-                s += gr.gax[t] * self.sc.x[gr.gai[t]];
+            for t in gr.gsp.ptr[g]..gr.gsp.ptr[g + 1] {
+                s += gr.gsp.val[t] * self.sc.x[gr.gsp.idx[t]];
             }
             gr.tg[g] = s;
         }
@@ -354,7 +354,7 @@ impl ActiveSetSolver {
             }
             let mut axs = c.s * gr.tg[c.g as usize];
             for t in c.x0 as usize..c.x1 as usize {
-                axs += gr.xxs[t] * x[gr.xi[t]];
+                axs += gr.xxs[t] * x[gr.xent.idx[t]];
             }
             let vh = axs - c.shi;
             if vh > best {

@@ -151,8 +151,8 @@ impl ActiveSetSolver {
                 if g != NONE {
                     gr.tg[g as usize] += li * gr.sm[r];
                 }
-                for t in gr.dp[r]..gr.dp[r + 1] {
-                    self.sc.u[gr.di[t]] -= li * gr.dx[t];
+                for t in gr.dent.ptr[r]..gr.dent.ptr[r + 1] {
+                    self.sc.u[gr.dent.idx[t]] -= li * gr.dent.val[t];
                 }
             }
             let c = gr.c;
@@ -172,8 +172,8 @@ impl ActiveSetSolver {
             for i in 0..k {
                 let li = self.work.lam[i];
                 let r = self.work.ws[i];
-                for t in self.fac.mp[r]..self.fac.mp[r + 1] {
-                    self.sc.u[self.fac.mi[t]] -= li * self.fac.mx[t];
+                for t in self.fac.mrows.ptr[r]..self.fac.mrows.ptr[r + 1] {
+                    self.sc.u[self.fac.mrows.idx[t]] -= li * self.fac.mrows.val[t];
                 }
             }
         }
@@ -336,10 +336,10 @@ impl ActiveSetSolver {
             let ax = if r < n {
                 self.sc.x[r]
             } else {
-                let (s0, s1) = (self.prob.ap[r - n], self.prob.ap[r - n + 1]);
+                let (s0, s1) = (self.prob.a.ptr[r - n], self.prob.a.ptr[r - n + 1]);
                 let x = &self.sc.x;
                 let mut s = 0.0;
-                for (v, &i) in self.prob.ax[s0..s1].iter().zip(&self.prob.ai[s0..s1]) {
+                for (v, &i) in self.prob.a.val[s0..s1].iter().zip(&self.prob.a.idx[s0..s1]) {
                     s += v * x[i];
                 }
                 s
@@ -366,9 +366,9 @@ impl ActiveSetSolver {
         let n = self.prob.n;
         for i in 0..n {
             let mut s = 0.0;
-            for t in self.fac.rp[i]..self.fac.rp[i + 1] {
-                let j = self.fac.ri[t];
-                s += self.fac.rx[t] * (self.sc.u[j] - self.sc.v[j]);
+            for t in self.fac.rinv.ptr[i]..self.fac.rinv.ptr[i + 1] {
+                let j = self.fac.rinv.idx[t];
+                s += self.fac.rinv.val[t] * (self.sc.u[j] - self.sc.v[j]);
             }
             self.sc.x[i] = s;
         }

@@ -18,10 +18,10 @@ impl ActiveSetSolver {
             let n = self.prob.n;
             return dot(&self.fac.mdense[r * n..(r + 1) * n], y);
         }
-        let (s0, s1) = (self.fac.mp[r], self.fac.mp[r + 1]);
+        let (s0, s1) = (self.fac.mrows.ptr[r], self.fac.mrows.ptr[r + 1]);
         let mut s = 0.0;
         for t in s0..s1 {
-            s += self.fac.mx[t] * y[self.fac.mi[t]];
+            s += self.fac.mrows.val[t] * y[self.fac.mrows.idx[t]];
         }
         s
     }
@@ -38,8 +38,8 @@ impl ActiveSetSolver {
             for i in 0..n {
                 let fi = self.sc.fk[i];
                 if fi != 0.0 {
-                    for t in self.fac.rp[i]..self.fac.rp[i + 1] {
-                        self.sc.v[self.fac.ri[t]] += self.fac.rx[t] * fi;
+                    for t in self.fac.rinv.ptr[i]..self.fac.rinv.ptr[i + 1] {
+                        self.sc.v[self.fac.rinv.idx[t]] += self.fac.rinv.val[t] * fi;
                     }
                 }
             }
@@ -74,12 +74,12 @@ impl ActiveSetSolver {
             // coupled parts by the Gram matrix of the directions, decoupled entries by a
             // scatter of the new row
             let gr = &self.fac.grp;
-            let (s0, s1) = (gr.dp[row], gr.dp[row + 1]);
+            let (s0, s1) = (gr.dent.ptr[row], gr.dent.ptr[row + 1]);
             for t in s0..s1 {
-                let j = gr.di[t];
+                let j = gr.dent.idx[t];
                 if !self.mask.masked[j] {
-                    self.sc.w[j] = gr.dx[t];
-                    dk += gr.dx[t] * gr.dx[t];
+                    self.sc.w[j] = gr.dent.val[t];
+                    dk += gr.dent.val[t] * gr.dent.val[t];
                 }
             }
             let g = gr.grp[row];
@@ -96,21 +96,21 @@ impl ActiveSetSolver {
                     Some(grow) if gi != NONE => sr * gr.sm[wi] * grow[gi as usize],
                     _ => 0.0,
                 };
-                for t in gr.dp[wi]..gr.dp[wi + 1] {
-                    s += gr.dx[t] * self.sc.w[gr.di[t]];
+                for t in gr.dent.ptr[wi]..gr.dent.ptr[wi + 1] {
+                    s += gr.dent.val[t] * self.sc.w[gr.dent.idx[t]];
                 }
                 self.sc.t1[i] = s;
             }
             for t in s0..s1 {
-                self.sc.w[gr.di[t]] = 0.0;
+                self.sc.w[gr.dent.idx[t]] = 0.0;
             }
         } else {
-            let (s0, s1) = (self.fac.mp[row], self.fac.mp[row + 1]);
+            let (s0, s1) = (self.fac.mrows.ptr[row], self.fac.mrows.ptr[row + 1]);
             for t in s0..s1 {
-                let j = self.fac.mi[t];
+                let j = self.fac.mrows.idx[t];
                 if !self.mask.masked[j] {
-                    self.sc.w[j] = self.fac.mx[t];
-                    dk += self.fac.mx[t] * self.fac.mx[t];
+                    self.sc.w[j] = self.fac.mrows.val[t];
+                    dk += self.fac.mrows.val[t] * self.fac.mrows.val[t];
                 }
             }
             for i in 0..k {
@@ -118,7 +118,7 @@ impl ActiveSetSolver {
                 self.sc.t1[i] = self.mdot(wi, &self.sc.w);
             }
             for t in s0..s1 {
-                self.sc.w[self.fac.mi[t]] = 0.0;
+                self.sc.w[self.fac.mrows.idx[t]] = 0.0;
             }
         }
         // forward solve L y = l (in place), then y ./ D

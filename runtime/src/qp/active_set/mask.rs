@@ -64,9 +64,9 @@ impl ActiveSetSolver {
         self.mask.free_cnt.copy_from_slice(&self.fac.nnz_row);
         for &j in &self.mask.masked_list {
             let uj = self.mask.ufix[j];
-            for t in self.fac.cp[j]..self.fac.cp[j + 1] {
-                let r = self.fac.crow[t];
-                let sh = self.fac.cval[t] * uj;
+            for t in self.fac.mcols.ptr[j]..self.fac.mcols.ptr[j + 1] {
+                let r = self.fac.mcols.idx[t];
+                let sh = self.fac.mcols.val[t] * uj;
                 self.sc.dlo[r] -= sh;
                 self.sc.dhi[r] -= sh;
                 self.mask.free_cnt[r] -= 1;

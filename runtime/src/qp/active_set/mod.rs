@@ -47,6 +47,7 @@ mod setup;
 pub use settings::{ActiveSetSettings, LdpStatus, RowGrouping};
 
 use super::{DenseQp, QpSolution, QpSolver, QpStatus};
+use crate::sparse::Csr;
 use grouping::{Groups, NONE};
 use nalgebra::DVector;
 
@@ -79,10 +80,8 @@ struct Problem {
     have_data: bool,
     /// Cached copy of H (n x n, column-major as nalgebra).
     h: Vec<f64>,
-    /// A in compressed sparse rows (row pointers, column indices, values; no zeros).
-    ap: Vec<usize>,
-    ai: Vec<usize>,
-    ax: Vec<f64>,
+    /// A by rows (no zeros).
+    a: Csr,
     /// The dense `A` of the last `load` (column-major; empty after `load_sparse`), to detect an
     /// unchanged problem by one comparison.
     a_dense: Vec<f64>,
@@ -104,18 +103,12 @@ struct Factors {
     nonconvex: bool,
     /// R^{-1} (upper triangular) in sparse rows: a variable whose H row and column are zero
     /// off the diagonal has the single entry `1/sqrt(H_ii)`.
-    rp: Vec<usize>,
-    ri: Vec<usize>,
-    rx: Vec<f64>,
-    /// Scaled rows M = [I; A] R^{-1} ((n+m) rows, unit norm) in sparse rows.
-    mp: Vec<usize>,
-    mi: Vec<usize>,
-    mx: Vec<f64>,
-    /// M by columns (column pointers, row indices, values), for the substitution of fixed
+    rinv: Csr,
+    /// Scaled rows M = [I; A] R^{-1} ((n+m) rows, unit norm).
+    mrows: Csr,
+    /// M by columns (`ptr` per column, `idx` the rows), for the substitution of fixed
     /// variables in O(nnz of their columns).
-    cp: Vec<usize>,
-    crow: Vec<usize>,
-    cval: Vec<f64>,
+    mcols: Csr,
     /// Nonzero coefficients per row of M, and those left after the substitution.
     nnz_row: Vec<u32>,
     /// 1 / norm per row (0 for a zero row).

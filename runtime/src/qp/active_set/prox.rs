@@ -118,8 +118,8 @@ impl ActiveSetSolver {
             let ad = if r < n {
                 d[r]
             } else {
-                (self.prob.ap[r - n]..self.prob.ap[r - n + 1])
-                    .map(|t| self.prob.ax[t] * d[self.prob.ai[t]])
+                (self.prob.a.ptr[r - n]..self.prob.a.ptr[r - n + 1])
+                    .map(|t| self.prob.a.val[t] * d[self.prob.a.idx[t]])
                     .sum()
             };
             if (self.prob.hi[r] < f64::INFINITY && ad > tol)

@@ -2,6 +2,7 @@
 //! `H = R'R` and of the scaled rows `M = [I; A] R^{-1}`, cached while `H` and `A` are unchanged.
 
 use super::*;
+use crate::sparse::Csr;
 
 impl ActiveSetSolver {
     /// Load `H`, `f`, `A` (bounds are set separately by `set_row_bounds` or `load_bounds`).
@@ -25,21 +26,18 @@ impl ActiveSetSolver {
             self.sc.bound_f.clear();
             return true;
         }
-        let mut ap = Vec::with_capacity(m + 1);
-        let mut ai = Vec::new();
-        let mut ax = Vec::new();
-        ap.push(0);
+        let mut a = Csr::default();
+        a.clear();
         for r in 0..m {
             for j in 0..n {
                 let v = A[j * m + r];
                 if v != 0.0 {
-                    ai.push(j);
-                    ax.push(v);
+                    a.push(j, v);
                 }
             }
-            ap.push(ai.len());
+            a.end_row();
         }
-        let ok = self.load_sparse(n, H, f, &ap, &ai, &ax);
+        let ok = self.load_sparse(n, H, f, &a);
         if ok {
             self.prob.a_dense.clear();
             self.prob.a_dense.extend_from_slice(A);
@@ -47,21 +45,14 @@ impl ActiveSetSolver {
         ok
     }
 
-    /// Load `H` (n x n column-major), `f` and `A` in compressed sparse rows (`ap` of length
-    /// m + 1, column indices `ai`, values `ax`; explicit zeros allowed, repeated indices not).
+    /// Load `H` (n x n column-major), `f` and the rows of `A` (`a.rows()` = m; explicit zeros
+    /// allowed, repeated indices not).
     /// Refactors only when `H` or `A` changed; then the working set is cleared. Returns false on
     /// non-finite or inconsistent data. Cost of a refactor: a dense Cholesky of the coupled part
     /// of `H` only (variables with off-diagonal entries), then O(nnz) per row of `A` times the
     /// length of the `R^{-1}` rows it touches.
-    pub fn load_sparse(
-        &mut self,
-        n: usize,
-        H: &[f64],
-        f: &[f64],
-        ap: &[usize],
-        ai: &[usize],
-        ax: &[f64],
-    ) -> bool {
+    pub fn load_sparse(&mut self, n: usize, H: &[f64], f: &[f64], a: &Csr) -> bool {
+        let (ap, ai, ax) = (&a.ptr[..], &a.idx[..], &a.val[..]);
         if H.len() != n * n || f.len() != n || ap.is_empty() || ai.len() != ax.len() {
             return false;
         }
@@ -79,19 +70,12 @@ impl ActiveSetSolver {
             && self.prob.n == n
             && self.prob.m == m
             && self.prob.h == H
-            && self.prob.ap == ap
-            && self.prob.ai == ai
-            && self.prob.ax == ax;
+            && self.prob.a == *a;
         if !same {
             self.resize(n, m);
             self.prob.h.clear();
             self.prob.h.extend_from_slice(H);
-            self.prob.ap.clear();
-            self.prob.ap.extend_from_slice(ap);
-            self.prob.ai.clear();
-            self.prob.ai.extend_from_slice(ai);
-            self.prob.ax.clear();
-            self.prob.ax.extend_from_slice(ax);
+            self.prob.a.clone_from(a);
             self.prob.a_dense.clear();
             self.factor();
             self.prob.have_data = true;
@@ -244,28 +228,29 @@ impl ActiveSetSolver {
         for (p, &i) in cidx.iter().enumerate() {
             pos[i] = p;
         }
-        self.fac.rp.clear();
-        self.fac.ri.clear();
-        self.fac.rx.clear();
-        self.fac.rp.push(0);
+        self.fac.rinv.ptr.clear();
+        self.fac.rinv.idx.clear();
+        self.fac.rinv.val.clear();
+        self.fac.rinv.ptr.push(0);
         for i in 0..n {
             if coupled[i] {
                 let p = pos[i];
                 for q in p..c {
                     let v = rinv_c[p * c + q];
                     if v != 0.0 {
-                        self.fac.ri.push(cidx[q]);
-                        self.fac.rx.push(v);
+                        self.fac.rinv.idx.push(cidx[q]);
+                        self.fac.rinv.val.push(v);
                     }
                 }
             } else {
                 let d = h[i * n + i] + eps;
-                self.fac.ri.push(i);
+                self.fac.rinv.idx.push(i);
                 self.fac
-                    .rx
+                    .rinv
+                    .val
                     .push(if ok && d > 0.0 { 1.0 / d.sqrt() } else { 1.0 });
             }
-            self.fac.rp.push(self.fac.ri.len());
+            self.fac.rinv.ptr.push(self.fac.rinv.idx.len());
         }
     }
 
@@ -273,32 +258,38 @@ impl ActiveSetSolver {
     /// `a_r' R^{-1}`, accumulated densely over the touched columns only.
     fn scaled_rows(&mut self) {
         let (n, m) = (self.prob.n, self.prob.m);
-        self.fac.mp.clear();
-        self.fac.mi.clear();
-        self.fac.mx.clear();
-        self.fac.mp.push(0);
+        self.fac.mrows.ptr.clear();
+        self.fac.mrows.idx.clear();
+        self.fac.mrows.val.clear();
+        self.fac.mrows.ptr.push(0);
         for i in 0..n {
-            let (s0, s1) = (self.fac.rp[i], self.fac.rp[i + 1]);
-            self.fac.mi.extend_from_slice(&self.fac.ri[s0..s1]);
-            self.fac.mx.extend_from_slice(&self.fac.rx[s0..s1]);
-            self.fac.mp.push(self.fac.mi.len());
+            let (s0, s1) = (self.fac.rinv.ptr[i], self.fac.rinv.ptr[i + 1]);
+            self.fac
+                .mrows
+                .idx
+                .extend_from_slice(&self.fac.rinv.idx[s0..s1]);
+            self.fac
+                .mrows
+                .val
+                .extend_from_slice(&self.fac.rinv.val[s0..s1]);
+            self.fac.mrows.ptr.push(self.fac.mrows.idx.len());
         }
         let mut touched: Vec<usize> = Vec::new();
         let mut mark = vec![false; n];
         for row in 0..m {
             touched.clear();
-            for e in self.prob.ap[row]..self.prob.ap[row + 1] {
-                let (i, a) = (self.prob.ai[e], self.prob.ax[e]);
+            for e in self.prob.a.ptr[row]..self.prob.a.ptr[row + 1] {
+                let (i, a) = (self.prob.a.idx[e], self.prob.a.val[e]);
                 if a == 0.0 {
                     continue;
                 }
-                for t in self.fac.rp[i]..self.fac.rp[i + 1] {
-                    let j = self.fac.ri[t];
+                for t in self.fac.rinv.ptr[i]..self.fac.rinv.ptr[i + 1] {
+                    let j = self.fac.rinv.idx[t];
                     if !mark[j] {
                         mark[j] = true;
                         touched.push(j);
                     }
-                    self.sc.w[j] += a * self.fac.rx[t];
+                    self.sc.w[j] += a * self.fac.rinv.val[t];
                 }
             }
             touched.sort_unstable();
@@ -307,15 +298,15 @@ impl ActiveSetSolver {
                 self.sc.w[j] = 0.0;
                 mark[j] = false;
                 if v != 0.0 {
-                    self.fac.mi.push(j);
-                    self.fac.mx.push(v);
+                    self.fac.mrows.idx.push(j);
+                    self.fac.mrows.val.push(v);
                 }
             }
-            self.fac.mp.push(self.fac.mi.len());
+            self.fac.mrows.ptr.push(self.fac.mrows.idx.len());
         }
         for r in 0..n + m {
-            let (s0, s1) = (self.fac.mp[r], self.fac.mp[r + 1]);
-            let vals = &mut self.fac.mx[s0..s1];
+            let (s0, s1) = (self.fac.mrows.ptr[r], self.fac.mrows.ptr[r + 1]);
+            let vals = &mut self.fac.mrows.val[s0..s1];
             let nr = dot(vals, vals).sqrt();
             if nr == 0.0 || !nr.is_finite() {
                 self.prob.norm[r] = 0.0;
@@ -340,32 +331,32 @@ impl ActiveSetSolver {
         let nrow = n + m;
         self.fac.nnz_row.clear();
         self.fac.nnz_row.resize(nrow, 0);
-        self.fac.cp.clear();
-        self.fac.cp.resize(n + 1, 0);
+        self.fac.mcols.ptr.clear();
+        self.fac.mcols.ptr.resize(n + 1, 0);
         for r in 0..nrow {
-            for t in self.fac.mp[r]..self.fac.mp[r + 1] {
-                if self.fac.mx[t] != 0.0 {
+            for t in self.fac.mrows.ptr[r]..self.fac.mrows.ptr[r + 1] {
+                if self.fac.mrows.val[t] != 0.0 {
                     self.fac.nnz_row[r] += 1;
-                    self.fac.cp[self.fac.mi[t] + 1] += 1;
+                    self.fac.mcols.ptr[self.fac.mrows.idx[t] + 1] += 1;
                 }
             }
         }
         for j in 0..n {
-            self.fac.cp[j + 1] += self.fac.cp[j];
+            self.fac.mcols.ptr[j + 1] += self.fac.mcols.ptr[j];
         }
-        let total = self.fac.cp[n];
-        self.fac.crow.clear();
-        self.fac.crow.resize(total, 0);
-        self.fac.cval.clear();
-        self.fac.cval.resize(total, 0.0);
-        let mut next: Vec<usize> = self.fac.cp[..n].to_vec();
+        let total = self.fac.mcols.ptr[n];
+        self.fac.mcols.idx.clear();
+        self.fac.mcols.idx.resize(total, 0);
+        self.fac.mcols.val.clear();
+        self.fac.mcols.val.resize(total, 0.0);
+        let mut next: Vec<usize> = self.fac.mcols.ptr[..n].to_vec();
         for r in 0..nrow {
-            for t in self.fac.mp[r]..self.fac.mp[r + 1] {
-                let v = self.fac.mx[t];
+            for t in self.fac.mrows.ptr[r]..self.fac.mrows.ptr[r + 1] {
+                let v = self.fac.mrows.val[t];
                 if v != 0.0 {
-                    let j = self.fac.mi[t];
-                    self.fac.crow[next[j]] = r;
-                    self.fac.cval[next[j]] = v;
+                    let j = self.fac.mrows.idx[t];
+                    self.fac.mcols.idx[next[j]] = r;
+                    self.fac.mcols.val[next[j]] = v;
                     next[j] += 1;
                 }
             }
@@ -377,11 +368,11 @@ impl ActiveSetSolver {
     fn dense_rows(&mut self) {
         let (n, m) = (self.prob.n, self.prob.m);
         self.fac.mdense.clear();
-        if 4 * self.fac.mx.len() >= (n + m) * n {
+        if 4 * self.fac.mrows.val.len() >= (n + m) * n {
             self.fac.mdense.resize((n + m) * n, 0.0);
             for r in 0..n + m {
-                for t in self.fac.mp[r]..self.fac.mp[r + 1] {
-                    self.fac.mdense[r * n + self.fac.mi[t]] = self.fac.mx[t];
+                for t in self.fac.mrows.ptr[r]..self.fac.mrows.ptr[r + 1] {
+                    self.fac.mdense[r * n + self.fac.mrows.idx[t]] = self.fac.mrows.val[t];
                 }
             }
         }
