@@ -46,6 +46,7 @@
 //! fractional): removed binaries are always exactly 0 or 1. Kept variables stay in their
 //! original relative order.
 #![allow(clippy::needless_range_loop)]
+use super::activity::{term, Activity as Act};
 use super::{Miqp, MiqpError, Row, Variable};
 use crate::sparse::Csr;
 use std::collections::BTreeMap;
@@ -338,46 +339,6 @@ struct Work<'a> {
     /// last looked at them.
     recheck: Vec<bool>,
     stats: PresolveStats,
-}
-
-/// Minimum and maximum activity of a row: finite parts, infinite counts, size of the terms.
-#[derive(Clone, Copy, Default)]
-struct Act {
-    min: f64,
-    min_inf: usize,
-    max: f64,
-    max_inf: usize,
-    mag: f64,
-}
-
-impl Act {
-    fn add(&mut self, a: f64, l: f64, u: f64) {
-        let (lo_c, hi_c) = if a > 0.0 {
-            (a * l, a * u)
-        } else {
-            (a * u, a * l)
-        };
-        if lo_c == -INF {
-            self.min_inf += 1;
-        } else {
-            self.min += lo_c;
-            self.mag += lo_c.abs();
-        }
-        if hi_c == INF {
-            self.max_inf += 1;
-        } else {
-            self.max += hi_c;
-            self.mag += hi_c.abs();
-        }
-    }
-}
-
-fn term(a: f64, l: f64, u: f64) -> (f64, f64) {
-    if a > 0.0 {
-        (a * l, a * u)
-    } else {
-        (a * u, a * l)
-    }
 }
 
 impl<'a> Work<'a> {

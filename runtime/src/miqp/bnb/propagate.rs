@@ -3,6 +3,7 @@
 //! rows and detects infeasible nodes.
 
 use super::ctx::Ctx;
+use crate::miqp::activity::{term, Activity};
 
 /// The bounds of one row.
 #[derive(Clone, Copy)]
@@ -147,34 +148,18 @@ impl Ctx {
             lo: self.rlo[r],
             hi: self.rhi[r],
         };
-        let (mut minf, mut mininf, mut maxf, mut maxinf) = (0.0, 0usize, 0.0, 0usize);
-        // the largest range of a term and the size of the terms (finite parts)
-        let (mut range, mut mag) = (0.0f64, 0.0f64);
+        let mut act = Activity::default();
         for (&j, &a) in idx.iter().zip(val) {
-            let (lo_c, hi_c) = if a > 0.0 {
-                (a * vlo[j], a * vhi[j])
-            } else {
-                (a * vhi[j], a * vlo[j])
-            };
-            if lo_c == f64::NEG_INFINITY {
-                mininf += 1;
-            } else {
-                minf += lo_c;
-                mag += lo_c.abs();
-            }
-            if hi_c == f64::INFINITY {
-                maxinf += 1;
-            } else {
-                maxf += hi_c;
-                mag += hi_c.abs();
-            }
-            let w = hi_c - lo_c;
-            range = if w.is_nan() {
-                f64::INFINITY
-            } else {
-                range.max(w)
-            };
+            act.add(a, vlo[j], vhi[j]);
         }
+        let Activity {
+            min: minf,
+            min_inf: mininf,
+            max: maxf,
+            max_inf: maxinf,
+            mag,
+            range,
+        } = act;
         let tol_hi = 1e-9 * (1.0 + row.hi.abs());
         let tol_lo = 1e-9 * (1.0 + row.lo.abs());
         if mininf == 0 && minf > row.hi + tol_hi.max(1e-9 * minf.abs()) {
@@ -202,11 +187,7 @@ impl Ctx {
             return true;
         }
         for (&j, &a) in idx.iter().zip(val) {
-            let (lo_c, hi_c) = if a > 0.0 {
-                (a * vlo[j], a * vhi[j])
-            } else {
-                (a * vhi[j], a * vlo[j])
-            };
+            let (lo_c, hi_c) = term(a, vlo[j], vhi[j]);
             // implied bounds on a * x_j from the other terms
             let mut amax = f64::INFINITY; // a x_j <= amax
             let mut amin = f64::NEG_INFINITY; // a x_j >= amin
