@@ -36,6 +36,8 @@ pub(super) struct Ctx {
     /// `propagate_row` may skip a row side whose slack exceeds every term's range (off when
     /// some continuous variable's bounds cross: the skipped pass would report that).
     pub(super) slack_skip: bool,
+    /// Relative feasibility tolerance (`MiqpSettings::feasibility_tol`).
+    pub(super) tol: f64,
     /// Merge buffer.
     pub(super) tmp: Vec<(usize, f64)>,
     /// Fill positions of `refresh_columns`.

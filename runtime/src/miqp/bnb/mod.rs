@@ -164,6 +164,7 @@ impl MiqpSolver {
         let mut ctx = std::mem::take(&mut self.ctx);
         let mut sc = std::mem::take(&mut self.prop);
         ctx.build(p);
+        ctx.tol = self.settings.feasibility_tol;
         sc.reset(ctx.m());
         let mut root_state = None;
         if self.settings.propagate && !ctx.bins.is_empty() {
@@ -172,9 +173,9 @@ impl MiqpSolver {
             let n = p.n();
             let mut fix = vec![-1i8; ctx.bins.len()];
             for (k, &j) in ctx.bins.iter().enumerate() {
-                if ctx.lb[j] > 1e-9 {
+                if ctx.lb[j] > ctx.tol {
                     fix[k] = 1;
-                } else if ctx.ub[j] < 1.0 - 1e-9 {
+                } else if ctx.ub[j] < 1.0 - ctx.tol {
                     fix[k] = 0;
                 }
             }

@@ -45,7 +45,7 @@ pub(super) struct Root {
 
 /// Root fixings from the binaries' bounds (`None`: a binary admits neither 0 nor 1).
 pub(super) fn root_fixings(ctx: &Ctx) -> Option<Vec<i8>> {
-    let tol_b = 1e-9;
+    let tol_b = ctx.tol;
     let mut fix = vec![-1i8; ctx.bins.len()];
     for (k, &j) in ctx.bins.iter().enumerate() {
         let (lb, ub) = (ctx.lb[j], ctx.ub[j]);

@@ -160,12 +160,12 @@ impl Ctx {
             mag,
             range,
         } = act;
-        let tol_hi = 1e-9 * (1.0 + row.hi.abs());
-        let tol_lo = 1e-9 * (1.0 + row.lo.abs());
-        if mininf == 0 && minf > row.hi + tol_hi.max(1e-9 * minf.abs()) {
+        let tol_hi = self.tol * (1.0 + row.hi.abs());
+        let tol_lo = self.tol * (1.0 + row.lo.abs());
+        if mininf == 0 && minf > row.hi + tol_hi.max(self.tol * minf.abs()) {
             return false;
         }
-        if maxinf == 0 && maxf < row.lo - tol_lo.max(1e-9 * maxf.abs()) {
+        if maxinf == 0 && maxf < row.lo - tol_lo.max(self.tol * maxf.abs()) {
             return false;
         }
         let mut use_hi = row.hi < f64::INFINITY && mininf <= 1;
@@ -175,11 +175,11 @@ impl Ctx {
             // below needs `hi - (minf - lo_c) < hi_c`, resp. `lo - (maxf - hi_c) > lo_c`, far
             // beyond the rounding of these sums): skip it
             if use_hi && mininf == 0 {
-                let safety = 1e-9 * (row.hi.abs() + mag + range) + 1e-300;
+                let safety = self.tol * (row.hi.abs() + mag + range) + 1e-300;
                 use_hi = row.hi - minf < range + safety;
             }
             if use_lo && maxinf == 0 {
-                let safety = 1e-9 * (row.lo.abs() + mag + range) + 1e-300;
+                let safety = self.tol * (row.lo.abs() + mag + range) + 1e-300;
                 use_lo = maxf - row.lo < range + safety;
             }
         }
@@ -229,9 +229,9 @@ impl Ctx {
                     continue;
                 }
                 let tol =
-                    1e-9 * (1.0 + a.abs().recip() * (row.hi.abs().min(row.lo.abs()).min(1e12)));
-                let must0 = nhi < 1.0 - tol.max(1e-9);
-                let must1 = nlo > tol.max(1e-9);
+                    self.tol * (1.0 + a.abs().recip() * (row.hi.abs().min(row.lo.abs()).min(1e12)));
+                let must0 = nhi < 1.0 - tol.max(self.tol);
+                let must1 = nlo > tol.max(self.tol);
                 if must0 && must1 {
                     return false;
                 }

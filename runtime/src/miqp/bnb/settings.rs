@@ -50,6 +50,10 @@ pub struct MiqpSettings {
     pub branching: Branching,
     /// Bound propagation on rows with binaries at every node.
     pub propagate: bool,
+    /// Relative feasibility tolerance of the propagation, the root fixings and the big-M
+    /// tightening: a row violated by more than `feasibility_tol (1 + |bound|)` over the
+    /// propagated bounds is infeasible; a binary's bound within it of 0 or 1 fixes it.
+    pub feasibility_tol: f64,
     /// Presolve (`miqp::presolve`) before branch-and-bound; solutions are mapped back.
     pub presolve: bool,
     /// Settings of that presolve.
@@ -132,6 +136,7 @@ impl Default for MiqpSettings {
             binary_regularization: 1.0,
             branching: Branching::EarliestIndex,
             propagate: true,
+            feasibility_tol: 1e-9,
             presolve: true,
             presolve_settings: PresolveSettings::default(),
             linearized_bound: true,
@@ -149,11 +154,18 @@ impl MiqpSettings {
             ("abs_gap", self.abs_gap),
             ("rel_gap", self.rel_gap),
             ("int_tol", self.int_tol),
+            ("feasibility_tol", self.feasibility_tol),
             ("binary_regularization", self.binary_regularization),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(format!("{name} must be finite and >= 0, got {v}"));
             }
+        }
+        if self.feasibility_tol >= 1e-2 {
+            return Err(format!(
+                "feasibility_tol must be below 1e-2, got {}",
+                self.feasibility_tol
+            ));
         }
         if self.int_tol >= 0.5 {
             return Err(format!("int_tol must be below 0.5, got {}", self.int_tol));
