@@ -14,6 +14,10 @@
 //! Points strictly inside the `(0, eps)` gap of a threshold (where the MLD by design has no
 //! solution: `eps = MLD_epsilon`) and points within 1e-9 of a MUST boundary are skipped and
 //! counted. Free auxiliaries (never defined) are sampled like inputs and fixed in the MLD.
+//!
+//! The search's bound propagation is this module's own, on purpose: `check` is an independent
+//! witness of the compiler's output, so it shares no code with the runtime's propagation
+//! (`runtime::miqp::activity`, presolve, the branch-and-bound) that solves the same rows.
 
 use crate::eval::{EvalError, Evaluation, Evaluator};
 use crate::ir::{Affine, BoolExpr, ItemKind, Model, Rel, VarId, VarKind, VarType};
