@@ -160,6 +160,29 @@ impl CheckReport {
     }
 }
 
+/// The first entry of `got` (the MLD's x(k+1) or y(k)) that differs from the model's value by
+/// more than 1e-9 (relative): the message and the row it comes from.
+fn mismatch(
+    what: &str,
+    got: &[f64],
+    want: impl Iterator<Item = f64>,
+    names: &[String],
+    rows: &[Option<RowSource>],
+) -> Option<(String, Option<String>)> {
+    for (i, want) in want.enumerate() {
+        if (got[i] - want).abs() > 1e-9 * (1.0 + want.abs()) {
+            return Some((
+                format!(
+                    "{what} differs: the MLD gives {} = {} but the model says {}",
+                    names[i], got[i], want
+                ),
+                rows[i].as_ref().map(row_text),
+            ));
+        }
+    }
+    None
+}
+
 fn row_text(r: &RowSource) -> String {
     format!("{}  [{}, line {}]", r.text, r.section.keyword(), r.line)
 }
@@ -1135,39 +1158,12 @@ fn compare_leaf(
     // x(k+1) and y(k) from the MLD equations at the model's z (equal to the leaf's z within
     // the tolerance, checked above) and the leaf's d (the added binaries included).
     let zm: Vec<f64> = (0..mld.nz).map(|k| prefer[nd + k]).collect();
-    let mut xn = mld.B5.clone();
-    mld.A.mul_add(x, &mut xn);
-    mld.B1.mul_add(u, &mut xn);
-    mld.B2.mul_add(&leaf.d, &mut xn);
-    mld.B3.mul_add(&zm, &mut xn);
-    for (i, v) in slots_of(mld, VecKind::X).into_iter().enumerate() {
-        let want = e.next[v];
-        if (xn[i] - want).abs() > 1e-9 * (1.0 + want.abs()) {
-            return Some((
-                format!(
-                    "x(k+1) differs: the MLD gives {} = {} but the model says {}",
-                    mld.names.x[i], xn[i], want
-                ),
-                mld.x_rows[i].as_ref().map(row_text),
-            ));
-        }
+    let xn = mld.next_state(x, u, &leaf.d, &zm);
+    let want_x = slots_of(mld, VecKind::X).into_iter().map(|v| e.next[v]);
+    if let Some(m) = mismatch("x(k+1)", &xn, want_x, &mld.names.x, &mld.x_rows) {
+        return Some(m);
     }
-    let mut yv = mld.D5.clone();
-    mld.C.mul_add(x, &mut yv);
-    mld.D1.mul_add(u, &mut yv);
-    mld.D2.mul_add(&leaf.d, &mut yv);
-    mld.D3.mul_add(&zm, &mut yv);
-    for (i, v) in slots_of(mld, VecKind::Y).into_iter().enumerate() {
-        let want = e.values[v];
-        if (yv[i] - want).abs() > 1e-9 * (1.0 + want.abs()) {
-            return Some((
-                format!(
-                    "y(k) differs: the MLD gives {} = {} but the model says {}",
-                    mld.names.y[i], yv[i], want
-                ),
-                mld.y_rows[i].as_ref().map(row_text),
-            ));
-        }
-    }
-    None
+    let yv = mld.output(x, u, &leaf.d, &zm);
+    let want_y = slots_of(mld, VecKind::Y).into_iter().map(|v| e.values[v]);
+    mismatch("y(k)", &yv, want_y, &mld.names.y, &mld.y_rows)
 }

@@ -27,6 +27,17 @@ impl Cols<'_> {
     }
 }
 
+/// Row `i` of `c + M0 x + M1 u + M2 d + M3 z` as an affine form over the listing's variables
+/// (x, u, d, z in that order; `sizes` = nx, nu, nd).
+fn xudz_row(mats: [&Mat; 4], c: f64, i: usize, sizes: [usize; 3]) -> Affine {
+    let [nx, nu, nd] = sizes;
+    let mut f = Affine::constant(c);
+    for (mat, offset) in mats.into_iter().zip([0, nx, nx + nu, nx + nu + nd]) {
+        add_row(&mut f, mat, i, offset, 1.0);
+    }
+    f
+}
+
 fn add_row(f: &mut Affine, mat: &Mat, r: usize, offset: usize, sign: f64) {
     for j in 0..mat.ncols {
         let v = mat.get(r, j);
@@ -130,11 +141,7 @@ pub fn to_text(m: &Mld) -> String {
     }
     s.push_str("\nstate update x(k+1)\n");
     for i in 0..m.nx {
-        let mut f = Affine::constant(m.B5[i]);
-        add_row(&mut f, &m.A, i, 0, 1.0);
-        add_row(&mut f, &m.B1, i, nx, 1.0);
-        add_row(&mut f, &m.B2, i, nx + nu, 1.0);
-        add_row(&mut f, &m.B3, i, nx + nu + nd, 1.0);
+        let f = xudz_row([&m.A, &m.B1, &m.B2, &m.B3], m.B5[i], i, [nx, nu, nd]);
         let eq = format!("  {}(k+1) = {}", m.names.x[i], affine_text(&f, &name));
         let src = match m.x_rows.get(i).and_then(|r| r.as_ref()) {
             Some(r) => source_text(r),
@@ -144,11 +151,7 @@ pub fn to_text(m: &Mld) -> String {
     }
     s.push_str("\noutputs y(k)\n");
     for i in 0..m.ny {
-        let mut f = Affine::constant(m.D5[i]);
-        add_row(&mut f, &m.C, i, 0, 1.0);
-        add_row(&mut f, &m.D1, i, nx, 1.0);
-        add_row(&mut f, &m.D2, i, nx + nu, 1.0);
-        add_row(&mut f, &m.D3, i, nx + nu + nd, 1.0);
+        let f = xudz_row([&m.C, &m.D1, &m.D2, &m.D3], m.D5[i], i, [nx, nu, nd]);
         let eq = format!("  {} = {}", m.names.y[i], affine_text(&f, &name));
         let src = match m.y_rows.get(i).and_then(|r| r.as_ref()) {
             Some(r) => source_text(r),

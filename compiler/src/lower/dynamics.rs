@@ -37,41 +37,49 @@ impl Ctx<'_> {
 
     /// Lower the CONTINUOUS item `x(k+1) = f`.
     pub(crate) fn lower_continuous(&mut self, x: VarId, f: &Affine) {
-        if !self.expect_var(x, VarType::Real, &[VarKind::State]) {
-            return;
-        }
-        let src = self.source(String::new(), false);
-        self.x_def.entry(x).or_insert((f.clone(), src));
+        self.define(x, VarType::Real, VarKind::State, |_| f.clone());
     }
 
     /// Lower the AUTOMATA item `xb(k+1) = expr`.
     pub(crate) fn lower_automata(&mut self, x: VarId, expr: &BoolExpr) {
-        if !self.expect_var(x, VarType::Bool, &[VarKind::State]) {
-            return;
-        }
-        let xn = self.name(x);
-        let f = self.bool_value(expr, &format!(": `{xn}(k+1)` is constant"));
-        let src = self.source(String::new(), false);
-        self.x_def.entry(x).or_insert((f, src));
+        self.define(x, VarType::Bool, VarKind::State, |l| {
+            let xn = l.name(x);
+            l.bool_value(expr, &format!(": `{xn}(k+1)` is constant"))
+        });
     }
 
     /// Lower the OUTPUT item `y = f` of a real output.
     pub(crate) fn lower_output_real(&mut self, y: VarId, f: &Affine) {
-        if !self.expect_var(y, VarType::Real, &[VarKind::Output]) {
-            return;
-        }
-        let src = self.source(String::new(), false);
-        self.y_def.entry(y).or_insert((f.clone(), src));
+        self.define(y, VarType::Real, VarKind::Output, |_| f.clone());
     }
 
     /// Lower the OUTPUT item `y = expr` of a Boolean output.
     pub(crate) fn lower_output_bool(&mut self, y: VarId, expr: &BoolExpr) {
-        if !self.expect_var(y, VarType::Bool, &[VarKind::Output]) {
+        self.define(y, VarType::Bool, VarKind::Output, |l| {
+            let yn = l.name(y);
+            l.bool_value(expr, &format!(": `{yn}` is constant"))
+        });
+    }
+
+    /// Record the defining form of state `x(k+1)` or output `y` (the first definition is kept)
+    /// when `v` is of the expected type and kind.
+    fn define(
+        &mut self,
+        v: VarId,
+        ty: VarType,
+        kind: VarKind,
+        form: impl FnOnce(&mut Self) -> Affine,
+    ) {
+        if !self.expect_var(v, ty, &[kind]) {
             return;
         }
-        let yn = self.name(y);
-        let f = self.bool_value(expr, &format!(": `{yn}` is constant"));
+        let f = form(self);
         let src = self.source(String::new(), false);
-        self.y_def.entry(y).or_insert((f, src));
+        let defs = if kind == VarKind::State {
+            &mut self.x_def
+        } else {
+            &mut self.y_def
+        };
+        defs.entry(v).or_insert((f, src));
     }
 }

@@ -569,61 +569,11 @@ impl<'m> Ctx<'m> {
         mld.x_rows = vec![None; xs.len()];
         mld.y_rows = vec![None; ys.len()];
         let x_def = std::mem::take(&mut self.x_def);
-        for (i, &v) in xs.iter().enumerate() {
-            if let Some((f, src)) = x_def.get(&v) {
-                for &(c, a) in &f.terms {
-                    match slot.get(c).copied().flatten() {
-                        Some(Slot {
-                            vec: VecKind::X,
-                            index,
-                        }) => mld.A.add(i, index, a),
-                        Some(Slot {
-                            vec: VecKind::U,
-                            index,
-                        }) => mld.B1.add(i, index, a),
-                        Some(Slot {
-                            vec: VecKind::D,
-                            index,
-                        }) => mld.B2.add(i, index, a),
-                        Some(Slot {
-                            vec: VecKind::Z,
-                            index,
-                        }) => mld.B3.add(i, index, a),
-                        _ => self.output_read(c, src),
-                    }
-                }
-                mld.B5[i] = f.constant;
-                mld.x_rows[i] = Some(src.clone());
-            }
-        }
         let y_def = std::mem::take(&mut self.y_def);
-        for (i, &v) in ys.iter().enumerate() {
-            if let Some((f, src)) = y_def.get(&v) {
-                for &(c, a) in &f.terms {
-                    match slot.get(c).copied().flatten() {
-                        Some(Slot {
-                            vec: VecKind::X,
-                            index,
-                        }) => mld.C.add(i, index, a),
-                        Some(Slot {
-                            vec: VecKind::U,
-                            index,
-                        }) => mld.D1.add(i, index, a),
-                        Some(Slot {
-                            vec: VecKind::D,
-                            index,
-                        }) => mld.D2.add(i, index, a),
-                        Some(Slot {
-                            vec: VecKind::Z,
-                            index,
-                        }) => mld.D3.add(i, index, a),
-                        _ => self.output_read(c, src),
-                    }
-                }
-                mld.D5[i] = f.constant;
-                mld.y_rows[i] = Some(src.clone());
-            }
-        }
+        let dynamics = [&mut mld.A, &mut mld.B1, &mut mld.B2, &mut mld.B3];
+        self.place_rows(&x_def, &xs, &slot, dynamics, &mut mld.B5, &mut mld.x_rows);
+        let outputs = [&mut mld.C, &mut mld.D1, &mut mld.D2, &mut mld.D3];
+        self.place_rows(&y_def, &ys, &slot, outputs, &mut mld.D5, &mut mld.y_rows);
         // inequalities: E2 d + E3 z <= E1 u + E4 x + E5 from f <= 0
         let ne = self.rows.len();
         mld.ne = ne;
@@ -659,6 +609,37 @@ impl<'m> Ctx<'m> {
         }
         mld.rows = rows.into_iter().map(|r| r.src).collect();
         mld
+    }
+
+    /// The state-update (or output) rows: for each variable of `vars` defined in `defs`, its
+    /// coefficients on x, u, d, z into `mats` (A, B1, B2, B3 or C, D1, D2, D3), its constant
+    /// into `constant` and its source into `sources`.
+    fn place_rows(
+        &mut self,
+        defs: &HashMap<VarId, (Affine, RowSource)>,
+        vars: &[VarId],
+        slot: &[Option<Slot>],
+        mats: [&mut Mat; 4],
+        constant: &mut [f64],
+        sources: &mut [Option<RowSource>],
+    ) {
+        let [on_x, on_u, on_d, on_z] = mats;
+        for (i, v) in vars.iter().enumerate() {
+            let Some((f, src)) = defs.get(v) else {
+                continue;
+            };
+            for &(c, a) in &f.terms {
+                match slot.get(c).copied().flatten() {
+                    Some(Slot { vec, index }) if vec == VecKind::X => on_x.add(i, index, a),
+                    Some(Slot { vec, index }) if vec == VecKind::U => on_u.add(i, index, a),
+                    Some(Slot { vec, index }) if vec == VecKind::D => on_d.add(i, index, a),
+                    Some(Slot { vec, index }) if vec == VecKind::Z => on_z.add(i, index, a),
+                    _ => self.output_read(c, src),
+                }
+            }
+            constant[i] = f.constant;
+            sources[i] = Some(src.clone());
+        }
     }
 
     fn output_read(&mut self, c: usize, src: &RowSource) {
