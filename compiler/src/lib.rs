@@ -42,6 +42,8 @@ pub struct Options {
     /// The source text the AST was parsed from, for line numbers in the source map (line 0
     /// without it).
     pub source: Option<String>,
+    /// Size limits of the expansion (`--max-elements`, `--max-items`).
+    pub limits: expand::Limits,
 }
 
 /// A compiled model: the scalar IR, its MLD, and the warnings of every stage.
@@ -70,6 +72,7 @@ pub fn compile(ast: &dsl::ast::Ast, opts: &Options) -> Result<Compiled, Vec<Diag
             params: &opts.params,
             quiet_overrides: opts.quiet_overrides,
             source: opts.source.as_deref(),
+            limits: opts.limits,
         },
     );
     if diags.iter().any(Diagnostic::is_error) {

@@ -18,6 +18,7 @@ fn model_of(body: &str) -> (Model, Vec<String>) {
             params: &params,
             quiet_overrides: false,
             source: Some(&src),
+            limits: Default::default(),
         },
     );
     let errs: Vec<String> = d

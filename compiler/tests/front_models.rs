@@ -19,6 +19,7 @@ fn every_model_expands_without_errors() {
                 params: &params,
                 quiet_overrides: false,
                 source: Some(&src),
+                limits: Default::default(),
             },
         );
         let text = dsl::diagnostic::render(&diags, &file, &src, false);

@@ -145,6 +145,7 @@ fn compile_impl(
         quiet_overrides: false,
         tighten,
         source: None,
+        limits: Default::default(),
     };
     compiler::compile_source(source, file, &opts).map_err(|e| err(e.render(file, source, false)))
 }

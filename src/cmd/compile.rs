@@ -19,6 +19,13 @@ pub struct ParamArgs {
     /// it.
     #[arg(long = "params", value_name = "FILE")]
     pub params: Option<PathBuf>,
+    /// Most elements of one declared vector or matrix, or values of one range (default
+    /// 1,000,000).
+    #[arg(long, value_name = "N")]
+    pub max_elements: Option<usize>,
+    /// Most scalar variables plus scalar items of the expanded model (default 1,000,000).
+    #[arg(long, value_name = "N")]
+    pub max_items: Option<usize>,
 }
 
 fn parse_param(s: &str) -> Result<(String, ParamValue), String> {
@@ -26,6 +33,15 @@ fn parse_param(s: &str) -> Result<(String, ParamValue), String> {
 }
 
 impl ParamArgs {
+    /// The expansion's size limits, defaults where not given.
+    pub fn limits(&self) -> compiler::expand::Limits {
+        let d = compiler::expand::Limits::default();
+        compiler::expand::Limits {
+            max_elements: self.max_elements.unwrap_or(d.max_elements),
+            max_items: self.max_items.unwrap_or(d.max_items),
+        }
+    }
+
     /// The merged parameter values.
     pub fn values(&self) -> Result<BTreeMap<String, ParamValue>, Failure> {
         let mut out = BTreeMap::new();
@@ -98,6 +114,7 @@ pub fn compile_file(
         quiet_overrides: false,
         tighten,
         source: None,
+        limits: params.limits(),
     };
     let result = compiler::compile_bytes(&bytes, &name, &opts);
     let diags = match &result {

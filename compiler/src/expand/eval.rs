@@ -225,11 +225,12 @@ impl<'a> Expander<'a> {
                 return Err(());
             }
             let n = ((b - a) / s + 1e-9).floor();
-            if n >= 1e6 {
-                self.err(Diagnostic::error(
-                    "this range has more than a million values",
-                    span,
-                ));
+            let max = self.opts.limits.max_elements;
+            if n >= max as f64 {
+                self.err(
+                    Diagnostic::error(format!("this range has more than {max} values"), span)
+                        .with_note("the limit is `--max-elements` (compiler::Options::limits)"),
+                );
                 return Err(());
             }
             if n < 0.0 {

@@ -40,6 +40,28 @@ pub struct ExpandOptions<'a> {
     pub quiet_overrides: bool,
     /// The source text, for the line numbers of the source map (lines are 0 without it).
     pub source: Option<&'a str>,
+    /// Size limits of the expansion.
+    pub limits: Limits,
+}
+
+/// Size limits of the expansion, so that a huge or runaway model gets a located error in bounded
+/// time and memory instead of exhausting them. The defaults are far above any model of the
+/// HYSDEL literature (the largest in `models/` has a few thousand scalar items).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Limits {
+    /// Most elements of one declared vector or matrix, and most values of one range.
+    pub max_elements: usize,
+    /// Most scalar variables plus scalar items of the expanded model.
+    pub max_items: usize,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            max_elements: 1_000_000,
+            max_items: 1_000_000,
+        }
+    }
 }
 
 /// Expand `ast`. Returns the model (meaningful only without errors) and every diagnostic.
@@ -104,6 +126,8 @@ struct Expander<'a> {
     vars: Vec<ir::Var>,
     items: Vec<ir::Item>,
     loops: Vec<(String, f64)>,
+    /// `Limits::max_items` was reported.
+    item_limit_reported: bool,
     ctx: Ctx,
     /// Inside a DA branch (for the nested-IF message).
     in_da_branch: bool,
@@ -141,6 +165,7 @@ impl<'a> Expander<'a> {
             vars: Vec::new(),
             items: Vec::new(),
             loops: Vec::new(),
+            item_limit_reported: false,
             ctx: Ctx::Item,
             in_da_branch: false,
             defined: Vec::new(),

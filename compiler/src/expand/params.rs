@@ -241,6 +241,22 @@ impl<'a> Expander<'a> {
         for (k, e) in dims.iter().enumerate() {
             out[k] = self.const_int(e, "a dimension", 1)?;
         }
+        let max = self.opts.limits.max_elements;
+        if out[0].checked_mul(out[1]).is_none_or(|n| n > max) {
+            let span = dims[0].span.join(dims[dims.len() - 1].span);
+            self.err(
+                Diagnostic::error(
+                    format!(
+                        "a declaration of {} x {} elements is past the limit of {max}",
+                        out[0], out[1]
+                    ),
+                    span,
+                )
+                .with_label("too many elements")
+                .with_note("the limit is `--max-elements` (compiler::Options::limits)"),
+            );
+            return Err(());
+        }
         Ok((out[0], out[1]))
     }
 

@@ -42,6 +42,9 @@ impl<'a> Expander<'a> {
                     return;
                 }
                 for v in vals {
+                    if self.past_item_limit(l.range.span) {
+                        return;
+                    }
                     self.loops.push((l.var.name.clone(), v));
                     for s in &l.body {
                         self.stmt(section, s);
@@ -770,5 +773,30 @@ pub(super) fn section_for(k: VarKind, ty: VarType) -> Option<&'static str> {
         (VarKind::Aux, VarType::Real) => Some("LINEAR or DA"),
         (VarKind::Aux, VarType::Bool) => Some("LOGIC or AD"),
         (VarKind::Input, _) => None,
+    }
+}
+
+impl Expander<'_> {
+    /// True when the expanded model has grown past `Limits::max_items` (reported once, at the
+    /// FOR loop that went past it).
+    fn past_item_limit(&mut self, span: Span) -> bool {
+        let max = self.opts.limits.max_items;
+        if self.items.len() + self.vars.len() <= max {
+            return false;
+        }
+        if !self.item_limit_reported {
+            self.item_limit_reported = true;
+            self.err(
+                Diagnostic::error(
+                    format!(
+                        "the expanded model is past the limit of {max} scalar variables and items"
+                    ),
+                    span,
+                )
+                .with_label("this loop went past it")
+                .with_note("the limit is `--max-items` (compiler::Options::limits)"),
+            );
+        }
+        true
     }
 }
