@@ -76,3 +76,31 @@ fn ranges_and_items_are_bounded_by_the_options() {
     );
     assert!(e[0].contains("t.hys:8:"), "{}", e[0]);
 }
+
+/// A flood of never-defined entries is named after the first few, then counted.
+#[test]
+fn a_long_list_of_undefined_entries_is_cut() {
+    let src = "SYSTEM t {
+  INTERFACE {
+    STATE { REAL x [-1, 1]; }
+    INPUT { REAL u [-1, 1]; }
+  }
+  IMPLEMENTATION {
+    AUX { REAL z(4, 5); }
+    DA { z(1, 1) = { IF x >= 0 THEN u ELSE 0 }; }
+    CONTINUOUS { x = u; }
+  }
+}
+";
+    let c = compile_source(src, "t.hys", &Options::default()).expect("compiles");
+    let w: Vec<&str> = c.warnings.iter().map(|d| d.message.as_str()).collect();
+    let msg = w
+        .iter()
+        .find(|m| m.contains("never defined"))
+        .unwrap_or_else(|| panic!("{w:?}"));
+    assert!(
+        msg.contains("`z(1,2)`") && msg.contains(" and 11 more"),
+        "{msg}"
+    );
+    assert_eq!(msg.matches('`').count(), 2 * 8, "{msg}");
+}

@@ -21,14 +21,21 @@ impl<'a> Expander<'a> {
             if undefined.is_empty() {
                 continue;
             }
+            // a long list is cut after the first few names (a flood says nothing more)
+            const SHOWN: usize = 8;
             let which = if undefined.len() == ids.len() {
                 format!("`{name}`")
             } else {
-                undefined
+                let mut w = undefined
                     .iter()
+                    .take(SHOWN)
                     .map(|&v| format!("`{}`", self.vars[v].name))
                     .collect::<Vec<_>>()
-                    .join(", ")
+                    .join(", ");
+                if undefined.len() > SHOWN {
+                    w.push_str(&format!(" and {} more", undefined.len() - SHOWN));
+                }
+                w
             };
             let d = match kind {
                 VarKind::State => {
