@@ -149,10 +149,10 @@ impl MiqpSolver {
     /// while the node is not pruned, by proximal re-centerings of the binaries' `c/2 (d^2 - d)`
     /// term at the node's point, a warm re-solve and the Lagrangian bound at its multipliers:
     /// the bound approaches the relaxation of the MIQP's own objective (on the UAV MPC one
-    /// round takes median nodes from 267 to 10). The costs stay re-centered for the next
-    /// nodes, whose solves are then proximal steps from their parent's point (also before an
-    /// incumbent exists: measured, median QP iterations 465 -> 160 against re-centering only
-    /// once there is one).
+    /// round shrinks the tree more than tenfold; measured, see docs/solvers.md). The
+    /// costs stay re-centered for the next nodes, whose solves are then proximal steps from
+    /// their parent's point (also before an incumbent exists: fewer QP iterations than
+    /// re-centering only once there is one; measured, see docs/solvers.md).
     fn bound_rounds(
         &mut self,
         p: &Miqp,

@@ -232,8 +232,8 @@ impl MiqpSolver {
         }
         let k = branch.unwrap_or(0);
         // Far children keep no working set: a best-bound pick starts from the factors of the
-        // last node solved (measured on the UAV MPC: median 1,902 QP iterations per solve
-        // against 4,556 when re-installing the parent's working set, same trees).
+        // last node solved: on the UAV MPC that takes fewer than half the QP iterations of
+        // re-installing the parent's working set, same trees (measured, see docs/solvers.md).
         let pstate = self.settings.propagate.then(|| {
             Box::new(PState {
                 fix: srch.last_fix.clone(),

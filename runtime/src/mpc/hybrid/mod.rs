@@ -54,13 +54,14 @@
 //! A binary `d` without cost gets `c/2 d^2 - c/2 d` (zero at 0 and 1, so every integer point
 //! keeps its objective; relaxation bounds weaken by at most `c/8` per binary) with
 //! `c = binary_regularization` (default: 1e-4 times the largest cost curvature of a
-//! continuous variable; measured on the UAV model: 1e-2 gave 8,000+ nodes per solve, 1e-4 about
-//! 700 with the same optima, 1e-5 and below numerical failures in the node QPs). Real `z` whose changes no cost sees (e.g. `z = d x` with several modes
-//! feeding the same states) still leave the Hessian singular; the dual active-set QP would then
-//! run proximal iterations (measured: seconds per MIQP on a 21-variable problem, and a
-//! `NumericalError`). So when the Hessian is not clearly definite, every `z` gets `eps z^2`
-//! (`aux_regularization`, default 1e-5 times the largest cost curvature: measured, 1e-6 still
-//! left the QP cycling into its iteration limit). The branch-and-bound
+//! continuous variable: a larger `c` weakens the relaxation bounds and grows the tree, a much
+//! smaller one makes the node QPs fail numerically; measured, see docs/solvers.md). Real `z`
+//! whose changes no cost sees (e.g. `z = d x` with several modes feeding the same states) still
+//! leave the Hessian singular; the dual active-set QP would then run proximal iterations (slow,
+//! and they can end in a `NumericalError`). So when the Hessian is not clearly definite, every
+//! `z` gets `eps z^2` (`aux_regularization`, default 1e-5 times the largest cost curvature: a
+//! smaller eps still left the QP cycling into its iteration limit; measured, see
+//! docs/solvers.md). The branch-and-bound
 //! then optimises the regularized cost (optimal for eq. 13 within `eps sum z^2`); the reported
 //! objective is eq. (13) itself at the plan.
 //!
@@ -69,7 +70,7 @@
 //! (which depend on `x(0)` and `u(-1)`), the linear cost and the constant (which depend on the
 //! references too). The branch-and-bound presolves each posed MIQP at its `x(0)` (obstacles
 //! out of reach fix their binaries), so the node QP is factored once per step for the reduced
-//! problem (sparse rows: under 1 % of the solve time in a profile of the UAV benchmark); the
+//! problem (sparse rows, a small part of the solve time: measured, see docs/solvers.md); the
 //! previous solution's binaries shifted one step (the last step's left free) are searched
 //! first.
 #![allow(non_snake_case)]
