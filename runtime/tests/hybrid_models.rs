@@ -4,12 +4,14 @@
 //! the reported objective is eq. (13) of the plan simulated on the MLD.
 #![allow(non_snake_case)]
 
+mod common;
+
+use common::brute::{brute_force, Qp};
 use compiler::mld::Mld;
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
-use runtime::miqp::{Miqp, MiqpStatus};
+use runtime::miqp::MiqpStatus;
 use runtime::mpc::hybrid::{HybridConfig, HybridMpc, Reference, References, Weight, Weights};
-use runtime::qp::{ClarabelQp, QpSolver, QpStatus};
 use std::collections::BTreeMap;
 
 fn compile(name: &str, params: Option<&str>) -> Mld {
@@ -32,28 +34,6 @@ fn compile(name: &str, params: Option<&str>) -> Mld {
             e.diagnostics.first().map(|d| &d.message)
         ),
     }
-}
-
-fn brute_force(p: &Miqp) -> Option<f64> {
-    let bins = p.binaries();
-    let base = p.dense_relaxation();
-    let mut best: Option<f64> = None;
-    for mask in 0u64..(1u64 << bins.len()) {
-        let mut qp = base.clone();
-        for (k, &j) in bins.iter().enumerate() {
-            let v = ((mask >> k) & 1) as f64;
-            qp.lb[j] = v;
-            qp.ub[j] = v;
-        }
-        let sol = ClarabelQp::new().solve(&qp);
-        if sol.status == QpStatus::Optimal {
-            let obj = sol.objective + p.c;
-            if best.is_none_or(|b| obj < b) {
-                best = Some(obj);
-            }
-        }
-    }
-    best
 }
 
 fn config(m: &Mld, n: usize) -> HybridConfig {
@@ -127,7 +107,7 @@ fn check_model(name: &str, params: Option<&str>, trials: usize, max_bins: usize)
             ..Default::default()
         };
         let sol = mpc.solve(&x0, &u_prev, &refs).expect("posed");
-        let bf = brute_force(mpc.miqp());
+        let bf = brute_force(mpc.miqp(), Qp::Clarabel).map(|b| b.0);
         match bf {
             None => {
                 assert_eq!(sol.status, MiqpStatus::Infeasible, "{name} trial {trial}");
@@ -209,7 +189,7 @@ fn models_infeasible_problems_are_reported() {
         let u_prev: Vec<f64> = (0..m.nu).map(|i| m.ul[i].max(0.0).min(m.uu[i])).collect();
         let sol = mpc.solve(&x0, &u_prev, &References::default()).unwrap();
         assert_eq!(
-            brute_force(mpc.miqp()),
+            brute_force(mpc.miqp(), Qp::Clarabel).map(|b| b.0),
             None,
             "{name}: brute force finds a point"
         );

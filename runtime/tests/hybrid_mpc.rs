@@ -3,16 +3,18 @@
 //! validation errors, infeasibility and the closed loop's fallback.
 #![allow(non_snake_case, clippy::needless_range_loop)]
 
+mod common;
+
+use common::brute::{brute_force, Qp};
 use compiler::mld::{Mat, Mld, RowSource};
 use dsl::ast::{SectionKind, Span};
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
-use runtime::miqp::{Miqp, MiqpStatus};
+use runtime::miqp::MiqpStatus;
 use runtime::mpc::hybrid::{
     run_closed_loop, Applied, Bounds, Formulation, HybridConfig, HybridError, HybridMpc, Reference,
     References, Terminal, Weight, Weights,
 };
-use runtime::qp::{ClarabelQp, QpSolver, QpStatus};
 
 fn src(equality: bool) -> RowSource {
     RowSource {
@@ -148,29 +150,6 @@ fn random_pwa(rng: &mut SmallRng, nxr: usize, nu: usize, ns: usize, boolean_stat
     m
 }
 
-/// Brute force over the posed MIQP: one clarabel QP per binary assignment.
-fn brute_force(p: &Miqp) -> Option<f64> {
-    let bins = p.binaries();
-    let base = p.dense_relaxation();
-    let mut best: Option<f64> = None;
-    for mask in 0u64..(1u64 << bins.len()) {
-        let mut qp = base.clone();
-        for (k, &j) in bins.iter().enumerate() {
-            let v = ((mask >> k) & 1) as f64;
-            qp.lb[j] = v;
-            qp.ub[j] = v;
-        }
-        let sol = ClarabelQp::new().solve(&qp);
-        if sol.status == QpStatus::Optimal {
-            let obj = sol.objective + p.c;
-            if best.is_none_or(|b| obj < b) {
-                best = Some(obj);
-            }
-        }
-    }
-    best
-}
-
 fn diag(v: &[f64]) -> Option<Weight> {
     Some(Weight::Diag(v.to_vec()))
 }
@@ -239,7 +218,7 @@ fn bnb_matches_brute_force_on_random_pwa_systems() {
             };
             let u_prev = vec![0.0; m.nu];
             let sol = mpc.solve(&x0, &u_prev, &refs).expect("posed");
-            let bf = brute_force(mpc.miqp());
+            let bf = brute_force(mpc.miqp(), Qp::Clarabel).map(|b| b.0);
             match bf {
                 None => {
                     assert_eq!(sol.status, MiqpStatus::Infeasible, "case {case}/{trial}");

@@ -2,6 +2,9 @@
 //! give the line and what was expected.
 #![allow(non_snake_case)]
 
+mod common;
+
+use common::random::{random_miqp, Options};
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
 use runtime::miqp::lp_format::{read_lp, write_lp};
@@ -17,65 +20,24 @@ fn settings() -> MiqpSettings {
     }
 }
 
-fn random_miqp(rng: &mut SmallRng, nc: usize, nb: usize) -> Miqp {
-    let mut p = Miqp::new("round trip");
-    for i in 0..nc {
-        let (l, u) = match rng.random_range(0..4) {
-            0 => (-INF, INF),
-            1 => (-3.0, INF),
-            2 => (-INF, 4.0),
-            _ => (-5.5, 5.25),
-        };
-        p.add_var(format!("x[{i}]"), l, u);
-    }
-    for k in 0..nb {
-        p.add_binary(format!("delta({k})"));
-    }
-    let n = nc + nb;
-    // diagonally dominant P on the continuous part, some couplings
-    for i in 0..nc {
-        p.add_quadratic(i, i, 2.0 + rng.random::<f64>());
-        if i + 1 < n {
-            p.add_quadratic(i, i + 1, 0.3 * rng.random::<f64>());
-        }
-    }
-    for j in 0..n {
-        p.q[j] = 4.0 * rng.random::<f64>() - 2.0;
-    }
-    p.c = 1.25;
-    for k in 0..nb {
-        if nc > 0 {
-            let i = rng.random_range(0..nc);
-            p.add_row(
-                format!("bigM {k}"),
-                vec![(i, 1.0), (nc + k, -10.0)],
-                -INF,
-                1.0 / 3.0,
-            );
-        }
-    }
-    if nb >= 2 {
-        p.add_row("card", (nc..n).map(|j| (j, 1.0)).collect(), 1.0, 2.0);
-    }
-    if nc >= 2 {
-        p.add_row("eq", vec![(0, 1.0), (1, -0.7)], 0.1, 0.1);
-    }
-    p
-}
-
 #[test]
 fn lp_round_trip_same_optimum() {
     let mut rng = SmallRng::seed_from_u64(21);
     for case in 0..60 {
         let nc = rng.random_range(0..=6);
         let nb = rng.random_range(1..=6);
-        let p = random_miqp(&mut rng, nc, nb);
+        let o = Options {
+            tight: case % 3 == 2,
+            presolve_targets: case % 2 == 1,
+            lp_names: true,
+        };
+        let p = random_miqp(&mut rng, nc, nb, o);
         let text = write_lp(&p);
         let back = read_lp(&text).unwrap_or_else(|e| panic!("case {case}: {e}\n{text}"));
         assert!(!back.maximize);
         let q = back.miqp;
         assert_eq!(q.n(), p.n(), "case {case}");
-        assert_eq!(q.binaries().len(), nb);
+        assert_eq!(q.binaries().len(), p.binaries().len(), "case {case}");
         let a = miqp::solve(&p, &settings()).unwrap();
         let b = miqp::solve(&q, &settings()).unwrap();
         assert_eq!(a.status, b.status, "case {case}");

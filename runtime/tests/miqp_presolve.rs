@@ -3,20 +3,16 @@
 //! objective identity), and the UAV hybrid MPC problem (a real reduction).
 #![allow(non_snake_case, clippy::needless_range_loop)]
 
-use nalgebra::DMatrix;
+mod common;
+
+use common::brute::{brute_force_each, qp_disagreements, Qp};
+use common::random::{random_miqp, Options};
+use common::{randn, rel_violation, uav, INF};
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
 use runtime::miqp::presolve::{presolve, PresolveOutcome, PresolveSettings, Presolved};
 use runtime::miqp::Miqp;
-use runtime::qp::{ActiveSetSolver, ClarabelQp, DenseQp, QpSolver, QpStatus};
-
-const INF: f64 = f64::INFINITY;
-
-fn randn(rng: &mut SmallRng) -> f64 {
-    let u1: f64 = rng.random::<f64>().max(1e-300);
-    let u2: f64 = rng.random::<f64>();
-    (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
-}
+use runtime::qp::{ClarabelQp, QpSolver, QpStatus};
 
 fn reduced(p: &Miqp, s: &PresolveSettings) -> Presolved {
     match presolve(p, s).expect("valid problem") {
@@ -36,24 +32,6 @@ fn check_identity(p: &Miqp, pre: &Presolved, xr: &[f64], label: &str) {
         "{label}: objective {a} original vs {b} reduced"
     );
     assert_eq!(pre.reduce(&x), xr.to_vec(), "{label}: reduce(postsolve)");
-}
-
-/// Largest violation of the rows and bounds (not integrality), relative to `1 + |bound|`.
-fn rel_violation(p: &Miqp, x: &[f64]) -> f64 {
-    let mut worst: f64 = 0.0;
-    let (lb, ub) = p.var_bounds();
-    for j in 0..p.n() {
-        worst = worst
-            .max((lb[j] - x[j]) / (1.0 + lb[j].abs()))
-            .max((x[j] - ub[j]) / (1.0 + ub[j].abs()));
-    }
-    for row in &p.rows {
-        let ax: f64 = row.coeffs.iter().map(|&(j, v)| v * x[j]).sum();
-        worst = worst
-            .max((row.lo - ax) / (1.0 + row.lo.abs()))
-            .max((ax - row.hi) / (1.0 + row.hi.abs()));
-    }
-    worst
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -416,362 +394,6 @@ fn bad_input_and_settings() {
 // ---------------------------------------------------------------------------------------------
 // random MIQPs against brute force
 
-/// A random MIQP (the generator of tests/miqp_bruteforce.rs: big-M rows, cardinality and logic
-/// rows, dense rows) plus what presolve looks for: fixed variables, fixed binaries, isolated
-/// variables, singleton rows, repeated indices, duplicate rows, two-sided rows, equalities.
-fn random_miqp(rng: &mut SmallRng, nc: usize, nb: usize, tight: bool) -> Miqp {
-    let mut p = Miqp::new("random");
-    let mut cont = Vec::new();
-    for i in 0..nc {
-        let (l, u) = if rng.random_bool(0.2) {
-            (-INF, INF)
-        } else {
-            (-5.0, 5.0)
-        };
-        cont.push(p.add_var(format!("x{i}"), l, u));
-    }
-    let mut bins = Vec::new();
-    for k in 0..nb {
-        bins.push(p.add_binary(format!("d{k}")));
-    }
-    let n = nc + nb;
-    let costed: Vec<bool> = (0..nb).map(|_| rng.random_bool(0.5)).collect();
-    let G = DMatrix::from_fn(n, n, |_, _| randn(rng));
-    let mut Q = &G * G.transpose() * 0.5;
-    for k in 0..nb {
-        if !costed[k] {
-            let j = nc + k;
-            for i in 0..n {
-                Q[(i, j)] = 0.0;
-                Q[(j, i)] = 0.0;
-            }
-        }
-    }
-    for i in 0..nc {
-        Q[(i, i)] += 0.1;
-    }
-    let all: Vec<usize> = (0..n).collect();
-    p.add_quadratic_block(&all, &Q);
-    for j in 0..n {
-        p.q[j] = 2.0 * randn(rng);
-    }
-    p.c = randn(rng);
-    let M = 20.0;
-    if nc > 0 {
-        for k in 0..nb {
-            let i = cont[rng.random_range(0..nc)];
-            let off = 3.0 * randn(rng);
-            if rng.random_bool(0.3) {
-                // active when d = 0 (x <= off + M d): d locked downward only
-                p.add_row(
-                    format!("bigm_rev{k}"),
-                    vec![(i, 1.0), (bins[k], -M)],
-                    -INF,
-                    off,
-                );
-            } else if rng.random_bool(0.5) {
-                p.add_row(
-                    format!("bigm_up{k}"),
-                    vec![(i, 1.0), (bins[k], M)],
-                    -INF,
-                    off + M,
-                );
-            } else {
-                p.add_row(
-                    format!("bigm_lo{k}"),
-                    vec![(i, 1.0), (bins[k], -M)],
-                    off - M,
-                    INF,
-                );
-            }
-        }
-    }
-    if nb > 1 && rng.random_bool(0.7) {
-        let lo = rng.random_range(0..=nb / 2) as f64;
-        let hi = lo + rng.random_range(0..=nb / 2) as f64;
-        p.add_row("card", bins.iter().map(|&j| (j, 1.0)).collect(), lo, hi);
-    }
-    for r in 0..nb / 3 {
-        let a = bins[rng.random_range(0..nb)];
-        let b = bins[rng.random_range(0..nb)];
-        if a != b {
-            if rng.random_bool(0.5) {
-                p.add_row(format!("excl{r}"), vec![(a, 1.0), (b, 1.0)], -INF, 1.0);
-            } else {
-                p.add_row(format!("impl{r}"), vec![(a, 1.0), (b, -1.0)], 0.0, INF);
-            }
-        }
-    }
-    if tight && nb >= 2 && rng.random_bool(0.5) {
-        let len = rng.random_range(2..=nb.min(4));
-        let start = rng.random_range(0..=nb - len);
-        for t in 0..len - 1 {
-            let (a, b) = (bins[start + t], bins[start + t + 1]);
-            p.add_row(format!("chain{t}"), vec![(a, 1.0), (b, -1.0)], 0.0, 0.0);
-        }
-        let sum: Vec<(usize, f64)> = (0..len).map(|t| (bins[start + t], 1.0)).collect();
-        p.add_row("chain_sum", sum, 1.0, 1.0);
-    }
-    let x0: Vec<f64> = (0..n)
-        .map(|j| {
-            if j >= nc {
-                rng.random_range(0..2) as f64
-            } else {
-                2.0 * randn(rng)
-            }
-        })
-        .collect();
-    let nr = rng.random_range(0..=3);
-    for r in 0..nr {
-        let mut a: Vec<(usize, f64)> = Vec::new();
-        for j in 0..n {
-            if rng.random_bool(0.6) {
-                a.push((j, randn(rng)));
-            }
-        }
-        if a.is_empty() {
-            continue;
-        }
-        let ax: f64 = a.iter().map(|&(j, v)| v * x0[j]).sum();
-        let w = if tight {
-            -0.5 - rng.random::<f64>() * 3.0
-        } else {
-            rng.random::<f64>() * 2.0
-        };
-        p.add_row(format!("dense{r}"), a, -INF, ax + w);
-    }
-    // --- presolve targets
-    // a continuous variable fixed by its bounds, coupled by P and rows
-    if rng.random_bool(0.5) {
-        let v = randn(rng);
-        let f = p.add_var("fixed", v, v);
-        if nc > 0 {
-            let i = cont[rng.random_range(0..nc)];
-            p.add_quadratic(f, i, 0.2 * rng.random::<f64>());
-            if nb > 0 {
-                let k = bins[rng.random_range(0..nb)];
-                p.add_row("with_fixed", vec![(i, 1.0), (f, 1.0), (k, -M)], -INF, 2.0);
-            }
-        }
-        p.add_quadratic(f, f, 1.0);
-        p.q[f] = randn(rng);
-    }
-    // a binary fixed by its bounds
-    if nb > 2 && rng.random_bool(0.3) {
-        let k = bins[rng.random_range(0..nb)];
-        if rng.random_bool(0.5) {
-            p.vars[k].lb = 1.0;
-        } else {
-            p.vars[k].ub = 0.0;
-        }
-    }
-    // isolated binaries and continuous variables
-    for t in 0..rng.random_range(0..=2) {
-        let b = p.add_binary(format!("iso_b{t}"));
-        p.q[b] = randn(rng);
-        if rng.random_bool(0.5) {
-            p.add_quadratic(b, b, rng.random::<f64>() * 2.0);
-        }
-    }
-    for t in 0..rng.random_range(0..=2) {
-        let (l, u) = match rng.random_range(0..3) {
-            0 => (-INF, INF),
-            1 => (-1.0, 1.0),
-            _ => (0.0, INF),
-        };
-        let y = p.add_var(format!("iso_x{t}"), l, u);
-        p.q[y] = 2.0 * randn(rng);
-        p.add_quadratic(y, y, 0.1 + rng.random::<f64>());
-    }
-    // singleton rows
-    if nc > 0 {
-        for t in 0..rng.random_range(0..=2) {
-            let i = cont[rng.random_range(0..nc)];
-            let a = randn(rng);
-            let b = 3.0 * randn(rng);
-            let (lo, hi) = if rng.random_bool(0.5) {
-                (-INF, b)
-            } else {
-                (b - 4.0, b)
-            };
-            p.add_row(format!("single{t}"), vec![(i, a)], lo, hi);
-        }
-    }
-    // repeated indices: split the first coefficient of a row
-    if p.m() > 0 && rng.random_bool(0.5) {
-        let r = rng.random_range(0..p.m());
-        if let Some(&(j, v)) = p.rows[r].coeffs.first() {
-            p.rows[r].coeffs[0].1 = 0.25 * v;
-            p.rows[r].coeffs.push((j, 0.75 * v));
-        }
-    }
-    // a scaled duplicate of a row
-    if p.m() > 0 && rng.random_bool(0.5) {
-        let r = rng.random_range(0..p.m());
-        let t = if rng.random_bool(0.5) { 2.0 } else { -0.5 };
-        let row = p.rows[r].clone();
-        let coeffs = row.coeffs.iter().map(|&(j, v)| (j, t * v)).collect();
-        let shift = rng.random::<f64>();
-        let (lo, hi) = if t > 0.0 {
-            (t * row.lo + shift, t * row.hi - shift)
-        } else {
-            (t * row.hi, t * row.lo)
-        };
-        p.add_row("dup", coeffs, lo, hi);
-    }
-    // indicators d <=> [a'x <= 0] on bounded continuous variables, cost neutral (no cost, or
-    // the regularization 0.1 d^2 - 0.1 d), sometimes used by a logic row, sometimes with a gap
-    let bounded: Vec<usize> = cont
-        .iter()
-        .copied()
-        .filter(|&i| p.vars[i].lb.is_finite() && p.vars[i].ub.is_finite())
-        .collect();
-    if !bounded.is_empty() {
-        for t in 0..rng.random_range(0..=2) {
-            let mut a: Vec<(usize, f64)> = Vec::new();
-            for &i in &bounded {
-                if a.is_empty() || rng.random_bool(0.5) {
-                    a.push((i, randn(rng)));
-                }
-            }
-            let M: f64 = a
-                .iter()
-                .map(|&(i, v)| v.abs() * p.vars[i].ub.abs().max(p.vars[i].lb.abs()))
-                .sum::<f64>()
-                + rng.random::<f64>();
-            let d = p.add_binary(format!("ind{t}"));
-            if rng.random_bool(0.5) {
-                p.add_quadratic(d, d, 0.2);
-                p.q[d] = -0.1;
-            }
-            // eps > 0: an either-or constraint (y <= 0 or y >= eps), not removable
-            let eps = match rng.random_range(0..10) {
-                0 => 1e-3,
-                1 | 2 => 0.5 + rng.random::<f64>(),
-                _ => 0.0,
-            };
-            let mut up = a.clone();
-            up.push((d, M));
-            p.add_row(format!("ind_up{t}"), up, -INF, M);
-            let mut lo = a.clone();
-            lo.push((d, M + eps));
-            p.add_row(format!("ind_lo{t}"), lo, eps, INF);
-            if nb > 0 && rng.random_bool(0.3) {
-                let k = bins[rng.random_range(0..nb)];
-                p.add_row(format!("ind_use{t}"), vec![(d, 1.0), (k, 1.0)], -INF, 1.0);
-            }
-        }
-    }
-    // an equality: y = 3 d, y costed
-    if nb > 0 && rng.random_bool(0.4) {
-        let k = bins[rng.random_range(0..nb)];
-        let y = p.add_var("eq_y", -10.0, 10.0);
-        p.add_row("eq", vec![(y, 1.0), (k, -3.0)], 0.0, 0.0);
-        p.add_quadratic(y, y, 0.5);
-        p.q[y] = randn(rng);
-        if nc > 0 {
-            let i = cont[rng.random_range(0..nc)];
-            p.add_row(
-                "eq_two",
-                vec![(i, 1.0), (y, 1.0)],
-                -6.0 - 4.0 * rng.random::<f64>(),
-                6.0,
-            );
-        }
-    }
-    p
-}
-
-/// Binary assignments where the active-set QP returned a point violating the rows and
-/// Clarabel said infeasible (counted as infeasible; printed by the random test).
-static QP_DISAGREEMENTS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-
-/// Enumerate every binary assignment of `p`: the best objective and point (None if all are
-/// infeasible), and every feasible assignment's QP optimum passed to `each`.
-fn brute_force(p: &Miqp, mut each: impl FnMut(&[f64])) -> Option<(f64, Vec<f64>)> {
-    let bins = p.binaries();
-    if p.n() == 0 {
-        let ok = p
-            .rows
-            .iter()
-            .all(|r| r.lo <= 1e-9 * (1.0 + r.lo.abs()) && r.hi >= -1e-9 * (1.0 + r.hi.abs()));
-        if ok {
-            each(&[]);
-        }
-        return ok.then(|| (p.c, Vec::new()));
-    }
-    let mut qp: DenseQp = p.dense_relaxation();
-    for &j in &bins {
-        if qp.H[(j, j)] == 0.0 {
-            qp.H[(j, j)] = 1.0;
-            qp.f[j] -= 0.5;
-        }
-    }
-    let mut ours = ActiveSetSolver::default();
-    let mut best: Option<(f64, Vec<f64>)> = None;
-    let (lb0, ub0) = (qp.lb.clone(), qp.ub.clone());
-    for mask in 0u64..(1u64 << bins.len()) {
-        let mut possible = true;
-        for (k, &j) in bins.iter().enumerate() {
-            let v = ((mask >> k) & 1) as f64;
-            possible &= lb0[j] <= v && v <= ub0[j];
-            qp.lb[j] = v;
-            qp.ub[j] = v;
-        }
-        if !possible {
-            continue;
-        }
-        let sol = ours.solve(&qp);
-        let sol = match sol.status {
-            QpStatus::Optimal | QpStatus::Infeasible => sol,
-            _ => ClarabelQp::new().solve(&qp),
-        };
-        match sol.status {
-            QpStatus::Optimal => {
-                let mut x: Vec<f64> = sol.x.iter().copied().collect();
-                for &j in &bins {
-                    x[j] = x[j].round();
-                }
-                let v = rel_violation(p, &x);
-                if v > 1e-7 {
-                    // the active-set QP claimed an infeasible point optimal: ask clarabel
-                    let c = ClarabelQp::new().solve(&qp);
-                    if c.status == QpStatus::Infeasible {
-                        let seen =
-                            QP_DISAGREEMENTS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                        if seen == 0 {
-                            // the first one, for the QP's maintainers
-                            let _ = std::fs::write(
-                                std::env::temp_dir().join("miqp_presolve_qp_disagreement.txt"),
-                                format!("violation {v} mask {mask}: {qp:?}\n"),
-                            );
-                        }
-                        continue;
-                    }
-                    let xc: Vec<f64> = c.x.iter().copied().collect();
-                    panic!(
-                        "brute force QP point violates the rows by {v} (mask {mask}, n {}, m {}); \
-                         clarabel {:?} {} violation {}\n{p:?}",
-                        p.n(),
-                        p.m(),
-                        c.status,
-                        c.objective,
-                        rel_violation(p, &xc)
-                    );
-                }
-                each(&x);
-                let obj = p.objective(&x);
-                if best.as_ref().is_none_or(|(b, _)| obj < *b) {
-                    best = Some((obj, x));
-                }
-            }
-            QpStatus::Infeasible => {}
-            s => panic!("brute force QP failed: {s:?} mask {mask}"),
-        }
-    }
-    best
-}
-
 fn settings_variant(case: usize) -> PresolveSettings {
     match case % 5 {
         0 => PresolveSettings::default(),
@@ -808,10 +430,15 @@ fn random_miqps_vs_brute_force() {
         let nb = rng.random_range(1..=7);
         let nc = rng.random_range(0..=5);
         let tight = case % 3 == 2;
-        let p = random_miqp(&mut rng, nc, nb, tight);
+        let o = Options {
+            tight,
+            presolve_targets: true,
+            ..Default::default()
+        };
+        let p = random_miqp(&mut rng, nc, nb, o);
         let label = format!("case {case} nb {nb} nc {nc}");
         let s = settings_variant(case);
-        let reference = brute_force(&p, |_| {});
+        let reference = brute_force_each(&p, Qp::OursThenClarabel, |_| {});
         let out = presolve(&p, &s).expect("valid");
         bins_before += p.binaries().len();
         rows_before += p.m();
@@ -838,7 +465,7 @@ fn random_miqps_vs_brute_force() {
         pre.problem.validate().expect("reduced problem valid");
         // every feasible assignment of the reduced problem maps to a feasible original point
         // with the same objective
-        let red = brute_force(&pre.problem, |xr| {
+        let red = brute_force_each(&pre.problem, Qp::OursThenClarabel, |xr| {
             let x = pre.postsolve(xr);
             let v = rel_violation(&p, &x);
             assert!(v <= 1e-7, "{label}: postsolved point violates by {v}");
@@ -885,7 +512,7 @@ fn random_miqps_vs_brute_force() {
     }
     println!(
         "active-set QP optimal at an infeasible point (clarabel: infeasible): {} assignments",
-        QP_DISAGREEMENTS.load(std::sync::atomic::Ordering::Relaxed)
+        qp_disagreements()
     );
     println!(
         "{cases} cases: {feasible} feasible, {infeasible} infeasible ({detected} by presolve); \
@@ -902,118 +529,6 @@ fn random_miqps_vs_brute_force() {
         "presolve detected {detected} infeasible problems"
     );
     assert!(bins_after < bins_before && rows_after < rows_before);
-}
-
-// ---------------------------------------------------------------------------------------------
-// the UAV hybrid MPC problem (as runtime/examples/hybrid_uav_bench.rs poses it)
-
-mod uav {
-    use compiler::mld::Mld;
-    use runtime::mpc::hybrid::{HybridConfig, HybridMpc, Reference, References, Weight, Weights};
-
-    const A_OBS: [[f64; 3]; 4] = [
-        [0.0, 0.0, -1.0],
-        [0.0, -3.0, 1.0],
-        [-3.0, 0.0, 1.0],
-        [1.0, 1.0, 1.0 / 3.0],
-    ];
-    const B_OBS: [f64; 4] = [0.0, 0.0, 0.0, 2.5];
-    const K: [f64; 6] = [0.5, 5.0 / 11.0, 5.0 / 16.0, 11.0 / 27.0, 0.5, 0.5];
-    const P_OBS: [[f64; 3]; 4] = [
-        [6.0, 4.6, 0.0],
-        [11.5, 12.9, 1.0],
-        [19.0, 17.6, 1.6],
-        [25.2, 26.7, 3.3],
-    ];
-    const G0: [f64; 3] = [5.0 / 6.0, 5.0 / 6.0, 5.0 / 8.0];
-    const TARGET: [f64; 3] = [35.0, 35.0, 6.0];
-    const OFFSETS: [[f64; 3]; 2] = [[6.0, 1.0, 0.0], [1.0, 6.0, 0.0]];
-
-    fn load_mld() -> Mld {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/uav_vehicle.hys");
-        let src = std::fs::read_to_string(path).expect("models/uav_vehicle.hys");
-        compiler::compile_source(&src, path, &compiler::Options::default())
-            .expect("uav_vehicle.hys compiles")
-            .mld
-    }
-
-    fn idx(m: &Mld, name: &str) -> usize {
-        m.names
-            .x
-            .iter()
-            .position(|n| n == name)
-            .unwrap_or_else(|| panic!("state {name}"))
-    }
-
-    fn c_of(k: f64, p: [f64; 3]) -> [f64; 4] {
-        let mut c = [0.0; 4];
-        for j in 0..4 {
-            c[j] = B_OBS[j] + k * (0..3).map(|a| A_OBS[j][a] * p[a]).sum::<f64>();
-        }
-        c
-    }
-
-    fn state(m: &Mld, p: [f64; 3], pd: [f64; 3]) -> Vec<f64> {
-        let mut x = vec![0.0; m.nx];
-        let mut cs = Vec::new();
-        for (i, &po) in P_OBS.iter().enumerate() {
-            cs.push(c_of(K[i], po));
-        }
-        for off in OFFSETS {
-            let c: Vec<f64> = (0..3).map(|a| p[a] - off[a] - G0[a] / K[4]).collect();
-            cs.push(c_of(K[4], [c[0], c[1], c[2]]));
-        }
-        for a in 0..3 {
-            x[idx(m, &format!("p({})", a + 1))] = p[a];
-            x[idx(m, &format!("pd({})", a + 1))] = pd[a];
-        }
-        for (i, c) in cs.iter().enumerate() {
-            for j in 0..4 {
-                x[idx(m, &format!("C({},{})", i + 1, j + 1))] = c[j];
-                let lhs = K[i] * (0..3).map(|a| A_OBS[j][a] * p[a]).sum::<f64>();
-                x[idx(m, &format!("dprev({},{})", i + 1, j + 1))] =
-                    f64::from(u8::from(lhs <= c[j]));
-            }
-        }
-        x
-    }
-
-    /// The UAV hybrid MPC (one compile, posed at many states).
-    pub struct Uav {
-        m: Mld,
-        mpc: HybridMpc,
-    }
-
-    pub fn new() -> Uav {
-        let m = load_mld();
-        let cfg = HybridConfig {
-            horizon: 10,
-            weights: Weights {
-                qy: Some(Weight::Diag(vec![0.01; 3])),
-                qu: Some(Weight::Diag(vec![0.1; 3])),
-                qz: Some(Weight::Diag(vec![10.0; 4])),
-                ..Default::default()
-            },
-            ..Default::default()
-        };
-        let mpc = HybridMpc::new(&m, cfg).expect("hybrid MPC");
-        Uav { m, mpc }
-    }
-
-    impl Uav {
-        /// The MIQP posed at position `p` (previous desired position `pd`, previous input 0);
-        /// `None` when the state itself violates a constraint.
-        pub fn posed(&mut self, p: [f64; 3], pd: [f64; 3]) -> Option<runtime::miqp::Miqp> {
-            let refs = References {
-                y: Some(Reference::Constant(TARGET.to_vec())),
-                ..Default::default()
-            };
-            let x0 = state(&self.m, p, pd);
-            let u0 = vec![0.0; self.m.nu];
-            let failed = self.mpc.pose(&x0, &u0, &refs).expect("posed");
-            failed.is_none().then(|| self.mpc.miqp().clone())
-        }
-    }
 }
 
 #[test]

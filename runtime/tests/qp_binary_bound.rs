@@ -7,18 +7,15 @@
 //! leaves.
 #![allow(non_snake_case)]
 
+mod common;
+
+use common::randn;
 use nalgebra::{DMatrix, DVector};
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
 use runtime::qp::{ActiveSetSolver, ClarabelQp, DenseQp, LdpStatus, QpSolver, QpStatus};
 
 const INF: f64 = f64::INFINITY;
-
-fn randn(rng: &mut SmallRng) -> f64 {
-    let u1: f64 = rng.random::<f64>().max(1e-300);
-    let u2: f64 = rng.random::<f64>();
-    (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
-}
 
 /// A QP with `c` coupled continuous variables (dense `H`, box) and `d` binaries relaxed to
 /// [0, 1] with `h_j/2 (x_j^2 - x_j) + q_j x_j`, rows `a'x_C + big-M entries` around a feasible

@@ -2,6 +2,9 @@
 //! same status, objective within 1e-8 relative, x close.
 #![allow(non_snake_case)]
 
+mod common;
+
+use common::randn;
 use nalgebra::{DMatrix, DVector};
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
@@ -11,13 +14,6 @@ use runtime::qp::{
 };
 
 const INF: f64 = f64::INFINITY;
-
-fn randn(rng: &mut SmallRng) -> f64 {
-    // Box-Muller
-    let u1: f64 = rng.random::<f64>().max(1e-300);
-    let u2: f64 = rng.random::<f64>();
-    (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
-}
 
 /// A random strictly convex QP, feasible by construction around a random point x0
 /// (mixed equality, two-sided, one-sided and free rows; some free variables).
