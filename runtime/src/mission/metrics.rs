@@ -3,8 +3,8 @@
 #![allow(clippy::needless_range_loop)] // per-axis and per-vehicle index loops read as the maths
 
 use super::scenario::{Scenario, Vec3};
-use super::simulate::MissionResult;
-use crate::plant::quadcopter::idx;
+use crate::planner::SolveReport;
+use crate::plant::quadcopter::{idx, QuadInput, QuadState};
 use serde::Serialize;
 
 /// Median, 95th percentile and maximum of a sample (0 for an empty one).
@@ -97,8 +97,24 @@ fn formation_error(l: &Vec3, f: &Vec3, d: &Vec3) -> f64 {
         .sqrt()
 }
 
+/// What the figures of merit are computed from: a run's sampled states and voltages (per
+/// vehicle), its hybrid solves and the linear MPC's solve times.
+#[derive(Debug, Clone, Copy)]
+pub struct Run<'a> {
+    /// Controller sample time (s).
+    pub ts: f64,
+    /// Per vehicle: the states at the samples.
+    pub states: &'a [Vec<QuadState>],
+    /// Per vehicle: the voltages applied at the samples.
+    pub voltages: &'a [Vec<QuadInput>],
+    /// Every hybrid solve of the run.
+    pub solves: &'a [&'a SolveReport],
+    /// The linear MPC's solve times (s).
+    pub lmpc_times_s: &'a [f64],
+}
+
 /// Compute the figures of merit of a run of `sc`.
-pub fn compute(sc: &Scenario, r: &MissionResult) -> Metrics {
+pub fn compute(sc: &Scenario, r: &Run<'_>) -> Metrics {
     let n = r.voltages.first().map_or(0, |v| v.len());
     let first = sc.metrics.first_sample.min(n);
     let last = sc.metrics.last_sample.min(n);
@@ -114,7 +130,7 @@ pub fn compute(sc: &Scenario, r: &MissionResult) -> Metrics {
             j_fpt += formation_error(&pl, &pf, d).powi(2);
         }
         if k >= 1 && k < n {
-            for v in &r.voltages {
+            for v in r.voltages {
                 j_u += (v[k] - v[k - 1]).abs().sum();
             }
         }
@@ -138,7 +154,7 @@ pub fn compute(sc: &Scenario, r: &MissionResult) -> Metrics {
                 formation_tail_max_error.max(formation_error(&pl, &pos(&r.states[j + 1][k]), d));
         }
     }
-    let solves: Vec<_> = r.hybrid.iter().flat_map(|h| h.solves.iter()).collect();
+    let solves = r.solves;
     let ms: Vec<f64> = solves.iter().map(|s| s.solve_time_s * 1e3).collect();
     let nodes: Vec<f64> = solves.iter().map(|s| s.nodes as f64).collect();
     Metrics {
@@ -154,6 +170,6 @@ pub fn compute(sc: &Scenario, r: &MissionResult) -> Metrics {
         hybrid_nodes: Stats::of(&nodes),
         hybrid_solves: solves.len(),
         hybrid_fallbacks: solves.iter().filter(|s| s.fallback).count(),
-        lmpc_solve_us: Stats::of(&r.lmpc_times_s).scaled(1e6),
+        lmpc_solve_us: Stats::of(r.lmpc_times_s).scaled(1e6),
     }
 }

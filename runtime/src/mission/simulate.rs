@@ -532,7 +532,15 @@ pub fn simulate(
         metrics: Metrics::default(),
         wall_time_s: 0.0,
     };
-    res.metrics = metrics::compute(&sc, &res);
+    let solves: Vec<_> = res.hybrid.iter().flat_map(|h| h.solves.iter()).collect();
+    let run = metrics::Run {
+        ts: res.ts,
+        states: &res.states,
+        voltages: &res.voltages,
+        solves: &solves,
+        lmpc_times_s: &res.lmpc_times_s,
+    };
+    res.metrics = metrics::compute(&sc, &run);
     res.wall_time_s = wall.elapsed().as_secs_f64();
     Ok(res)
 }
