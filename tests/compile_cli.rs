@@ -372,7 +372,10 @@ fn m_layouts() {
     assert_eq!(code, 0, "{err}");
     assert!(!h2.contains("S.B5") && !h2.contains("S.D5") && h2.contains("S.E5 = "));
     assert!(h2.contains("'_const'"), "the constants' input is named");
-    assert!(h2.contains("S.nu = 9;") && h2.contains("S.nur = 3;"), "{h2}");
+    assert!(
+        h2.contains("S.nu = 9;") && h2.contains("S.nur = 3;"),
+        "{h2}"
+    );
     let (code, _, _) = run(hysc().arg("compile").arg(&m).args(["--m-layout", "b6"]));
     assert_eq!(code, 2);
 }

@@ -43,7 +43,53 @@ fn malformed_lp_names_the_line() {
         .unwrap();
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("bad.lp:3"), "{err}");
+    assert!(
+        err.starts_with(
+            "error: expected a term (number or variable), found section 'Subject To'\n"
+        ),
+        "{err}"
+    );
+    assert!(err.contains("bad.lp:3:1"), "{err}");
     assert!(!err.contains("panicked"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A malformed LP file is rendered like a `.hys` diagnostic: the message, `FILE:LINE:COL`, the
+/// line with the token underlined; exit 1. An infinite coefficient is such an error too.
+#[test]
+fn malformed_lp_is_rendered_at_the_token() {
+    let dir = common::tmpdir("solve", "render");
+    for (text, want) in [
+        (
+            "Minimize\n obj: x\nSubject To\n c: x + y 3\nEnd\n",
+            [
+                "error: expected '+', '-' or a relation, found number 3",
+                "bad.lp:4:11",
+                "4 │  c: x + y 3",
+                "  │           ^",
+            ],
+        ),
+        (
+            "Minimize\n obj: 1e400 x\nSubject To\n c: x >= 1\nEnd\n",
+            [
+                "error: the coefficient of 'x' is not a finite number",
+                "bad.lp:2:7",
+                "2 │  obj: 1e400 x",
+                "  │       ^^^^^",
+            ],
+        ),
+    ] {
+        let file = dir.join("bad.lp");
+        std::fs::write(&file, text).unwrap();
+        let out = hysc()
+            .args(["solve", file.to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(1));
+        assert!(out.stdout.is_empty());
+        let err = String::from_utf8_lossy(&out.stderr);
+        for w in want {
+            assert!(err.contains(w), "wanted {w:?} in\n{err}");
+        }
+    }
 }

@@ -388,7 +388,7 @@ fn solve_lp<'py>(
     let s = miqp_settings(settings)?;
     let text =
         std::fs::read_to_string(path).map_err(|e| err(format!("cannot read {path}: {e}")))?;
-    let lp = read_lp(&text).map_err(|e| err(format!("{path}:{}: {}", e.line, e.message)))?;
+    let lp = read_lp(&text).map_err(|e| err(e.render(path, &text, false)))?;
     let r = py
         .detach(|| MiqpSolver::new(s).solve(&lp.miqp, None))
         .map_err(|e| err(format!("{path}: {e}")))?;
@@ -434,7 +434,7 @@ impl PyMiqp {
     /// stored negated).
     #[staticmethod]
     fn from_lp(text: &str) -> PyResult<(PyMiqp, bool)> {
-        let lp = read_lp(text).map_err(|e| err(format!("line {}: {}", e.line, e.message)))?;
+        let lp = read_lp(text).map_err(|e| err(e.render("<lp text>", text, false)))?;
         Ok((PyMiqp { p: lp.miqp }, lp.maximize))
     }
 

@@ -288,3 +288,111 @@ fn lp_writer_sanitizes_names() {
     let r = miqp::solve(&back.miqp, &settings()).unwrap();
     assert!((r.objective - 1.0).abs() < 1e-9);
 }
+
+/// Every error carries the byte span of its token, on the line it names; at the end of the file
+/// the span is empty at the end of the last line.
+#[test]
+fn lp_errors_carry_the_token_span() {
+    let cases: &[(&str, &str)] = &[
+        (
+            "Minimize\n obj: x +\nSubject To\n c: x >= 1\nEnd\n",
+            "Subject To",
+        ),
+        ("Minimize\n obj: x\nSubject To\n c: x >= 1e\nEnd\n", "1e"),
+        ("Minimize\n obj: x\nSubject To\n c: x ?= 1\nEnd\n", "?"),
+        (
+            "Minimize\n obj: x\nSubject To\n c: 0 >= 1\nEnd\n",
+            "c: 0 >= 1",
+        ),
+        (
+            "Minimize\r\n obj: x\r\nSubject To\r\n c: x y >= 1\r\nEnd\r\n",
+            "y",
+        ),
+        ("Minimize\n obj: x\nSubject To\n c: x >= 1\nSOS\n", "SOS"),
+    ];
+    for (text, token) in cases {
+        let e = read_lp(text).expect_err(text);
+        assert_eq!(&text[e.span.start..e.span.end], *token, "{text}\n-> {e}");
+        let line = text[..e.span.start].matches('\n').count() + 1;
+        assert_eq!(e.line, line, "{text}\n-> {e}");
+    }
+    let text = "Minimize\n obj: x\nSubject To\n c: x >=\n";
+    let e = read_lp(text).expect_err(text);
+    assert_eq!((e.line, e.span.start, e.span.end), (4, 36, 36), "{e}");
+    let shown = e.render("t.lp", text, false);
+    assert!(shown.contains("t.lp:4:9"), "{shown}");
+}
+
+/// Numbers that overflow to infinity are errors at the number where no infinity is meaningful
+/// (coefficients, constants) or satisfiable (`>= +inf`, `<= -inf`, `= inf`); `nan` is no number.
+#[test]
+fn lp_nonfinite_values_are_located_errors() {
+    let cases: &[(&str, &str, &str)] = &[
+        (
+            "Minimize\n obj: 1e400 x\nEnd\n",
+            "1e400",
+            "coefficient of 'x'",
+        ),
+        ("Minimize\n obj: x + 1e400\nEnd\n", "1e400", "constant term"),
+        (
+            "Minimize\n obj: [ 1e999 x ^ 2 ] / 2\nEnd\n",
+            "1e999",
+            "quadratic term",
+        ),
+        (
+            "Minimize\n obj: 1e400 [ x ^ 2 ] / 2\nEnd\n",
+            "1e400",
+            "quadratic part",
+        ),
+        (
+            "Minimize\n obj: x\nSubject To\n c: x + 1e400 y >= 1\nEnd\n",
+            "1e400",
+            "'y'",
+        ),
+        (
+            "Minimize\n obj: x\nSubject To\n c: x >= 1e400\nEnd\n",
+            "1e400",
+            "no value",
+        ),
+        (
+            "Minimize\n obj: x\nSubject To\n c: x = -inf\nEnd\n",
+            "-inf",
+            "no value",
+        ),
+        (
+            "Minimize\n obj: x\nBounds\n x >= +inf\nEnd\n",
+            "+inf",
+            "lower bound of 'x'",
+        ),
+        (
+            "Minimize\n obj: x\nBounds\n inf <= x\nEnd\n",
+            "inf",
+            "lower bound of 'x'",
+        ),
+        (
+            "Minimize\n obj: x\nBounds\n -1 <= x <= -1e30\nEnd\n",
+            "-1e30",
+            "upper bound",
+        ),
+        (
+            "Minimize\n obj: x\nBounds\n x = 1e300000\nEnd\n",
+            "1e300000",
+            "fixed at inf",
+        ),
+        (
+            "Minimize\n obj: x\nSubject To\n c: x = nan\nEnd\n",
+            "nan",
+            "a number",
+        ),
+    ];
+    for (text, token, what) in cases {
+        let e = read_lp(text).expect_err(text);
+        assert_eq!(&text[e.span.start..e.span.end], *token, "{text}\n-> {e}");
+        assert!(e.message.contains(what), "{text}\n-> {e} (wanted '{what}')");
+    }
+    // infinities where they mean "no bound" stay accepted
+    let lp =
+        read_lp("Minimize\n obj: x\nSubject To\n c: x <= 1e400\nBounds\n -inf <= x <= inf\nEnd\n")
+            .unwrap();
+    assert_eq!(lp.miqp.vars[0].lb, f64::NEG_INFINITY);
+}

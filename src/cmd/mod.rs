@@ -31,6 +31,12 @@ impl Failure {
     pub fn reported() -> Self {
         Failure { code: 1 }
     }
+    /// A user error (exit 1) rendered by [`dsl::diagnostic::render`] (it ends in a newline),
+    /// printed now to stderr as it is.
+    pub fn rendered(text: impl std::fmt::Display) -> Self {
+        eprint!("{text}");
+        Failure { code: 1 }
+    }
     /// The process exit code.
     pub fn exit_code(&self) -> ExitCode {
         ExitCode::from(self.code)

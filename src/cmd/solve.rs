@@ -1,5 +1,6 @@
 //! `hysc solve FILE.lp [--json] [--time-limit S]`: our branch-and-bound on a CPLEX-LP MIQP.
 
+use super::parse::stderr_color;
 use super::{read_file, Failure};
 use runtime::miqp::lp_format::read_lp;
 use runtime::miqp::{MiqpSettings, MiqpSolver, MiqpStatus};
@@ -38,8 +39,9 @@ pub fn run(a: Args) -> Result<(), Failure> {
     let bytes = read_file(&a.file)?;
     let text = String::from_utf8(bytes)
         .map_err(|_| Failure::user(format!("{}: not UTF-8 text", a.file.display())))?;
-    let lp = read_lp(&text)
-        .map_err(|e| Failure::user(format!("{}:{}: {}", a.file.display(), e.line, e.message)))?;
+    let name = a.file.display().to_string();
+    let lp =
+        read_lp(&text).map_err(|e| Failure::rendered(e.render(&name, &text, stderr_color())))?;
     let r = MiqpSolver::new(settings)
         .solve(&lp.miqp, None)
         .map_err(|e| Failure::user(format!("{}: {e}", a.file.display())))?;

@@ -17,8 +17,14 @@
 //! `x * y`; without `/ 2` the bracket is the plain quadratic) and a constant; rows use `<=`,
 //! `=<`, `<`, `>=`, `=>`, `>`, `=`; bounds like `-2 <= x <= 2`, `x >= 0`, `x free`, `x = 3`,
 //! with `-inf`, `+inf`, `infinity`. Variables without bounds are in `[0, +inf)`. A malformed
-//! file gives an `LpError` with the line number and what was expected.
+//! file gives an `LpError` with the line number, the byte span of the offending token and what
+//! was expected; [`LpError::render`] shows it like a `.hys` diagnostic. Numbers that overflow to
+//! infinity are accepted only where CPLEX reads infinity (right-hand sides and bounds, in the
+//! direction that leaves the row or variable satisfiable); an infinite coefficient or constant is
+//! a located error.
 use super::Miqp;
+use dsl::ast::Span;
+use dsl::diagnostic::Diagnostic;
 use std::collections::{BTreeMap, HashMap, HashSet};
 use std::fmt::{self, Write as _};
 
@@ -27,8 +33,24 @@ use std::fmt::{self, Write as _};
 pub struct LpError {
     /// 1-based line number.
     pub line: usize,
+    /// Byte span in the file's text: the offending token, or the end of the last line when the
+    /// file ended too early.
+    pub span: Span,
     /// What was wrong or expected.
     pub message: String,
+}
+
+impl LpError {
+    /// The error as a diagnostic at [`LpError::span`].
+    pub fn diagnostic(&self) -> Diagnostic {
+        Diagnostic::error(self.message.clone(), self.span)
+    }
+
+    /// The error rendered by [`dsl::diagnostic::render`] against the file's text `source`
+    /// (named `file` in the location line), as `hysc` prints `.hys` diagnostics.
+    pub fn render(&self, file: &str, source: &str, color: bool) -> String {
+        dsl::diagnostic::render(&[self.diagnostic()], file, source, color)
+    }
 }
 
 impl fmt::Display for LpError {
@@ -381,21 +403,38 @@ fn is_name_char(c: char) -> bool {
     is_name_start(c) || c.is_ascii_digit() || c == '.'
 }
 
-fn err(line: usize, message: impl Into<String>) -> LpError {
+fn err(line: usize, span: Span, message: impl Into<String>) -> LpError {
     LpError {
         line,
+        span,
         message: message.into(),
     }
 }
 
-fn tokenize(text: &str) -> Result<Vec<(Tok, usize)>, LpError> {
+/// A token with its 1-based line and byte span.
+struct Lexeme {
+    tok: Tok,
+    line: usize,
+    span: Span,
+}
+
+fn tokenize(text: &str) -> Result<Vec<Lexeme>, LpError> {
     let mut toks = Vec::new();
     for (ln0, raw) in text.lines().enumerate() {
         let ln = ln0 + 1;
         let line = raw.split('\\').next().unwrap_or("");
+        // `raw` is a slice of `text`: its offset is where the line starts
+        let base = raw.as_ptr() as usize - text.as_ptr() as usize;
         let chars: Vec<char> = line.chars().collect();
+        // byte offset in `text` of every char, and of the end of the line
+        let offs: Vec<usize> = line
+            .char_indices()
+            .map(|(b, _)| base + b)
+            .chain(std::iter::once(base + line.len()))
+            .collect();
+        let at = |a: usize, b: usize| Span::new(offs[a], offs[b]);
         let mut i = 0;
-        let mut line_toks: Vec<Tok> = Vec::new();
+        let mut line_toks: Vec<(Tok, Span)> = Vec::new();
         while i < chars.len() {
             let c = chars[i];
             if c.is_whitespace() {
@@ -420,9 +459,11 @@ fn tokenize(text: &str) -> Result<Vec<(Tok, usize)>, LpError> {
                         }
                         i = k;
                     } else {
-                        let s: String = chars[st..k.min(chars.len())].iter().collect();
+                        let k = k.min(chars.len());
+                        let s: String = chars[st..k].iter().collect();
                         return Err(err(
                             ln,
+                            at(st, k),
                             format!("malformed number '{s}' (exponent without digits)"),
                         ));
                     }
@@ -430,8 +471,8 @@ fn tokenize(text: &str) -> Result<Vec<(Tok, usize)>, LpError> {
                 let s: String = chars[st..i].iter().collect();
                 let v: f64 = s
                     .parse()
-                    .map_err(|_| err(ln, format!("malformed number '{s}'")))?;
-                line_toks.push(Tok::Num(v));
+                    .map_err(|_| err(ln, at(st, i), format!("malformed number '{s}'")))?;
+                line_toks.push((Tok::Num(v), at(st, i)));
                 continue;
             }
             if is_name_start(c) || c == '.' {
@@ -440,9 +481,10 @@ fn tokenize(text: &str) -> Result<Vec<(Tok, usize)>, LpError> {
                     i += 1;
                 }
                 let s: String = chars[st..i].iter().collect();
-                line_toks.push(Tok::Name(s));
+                line_toks.push((Tok::Name(s), at(st, i)));
                 continue;
             }
+            let st = i;
             let two: String = chars[i..(i + 2).min(chars.len())].iter().collect();
             let op: &'static str = match two.as_str() {
                 "<=" | "=<" => {
@@ -467,21 +509,21 @@ fn tokenize(text: &str) -> Result<Vec<(Tok, usize)>, LpError> {
                         '[' => "[",
                         ']' => "]",
                         ':' => ":",
-                        _ => return Err(err(ln, format!("unexpected character '{c}'"))),
+                        _ => return Err(err(ln, at(st, i), format!("unexpected character '{c}'"))),
                     }
                 }
             };
-            line_toks.push(Tok::Op(op));
+            line_toks.push((Tok::Op(op), at(st, i)));
         }
         // section keywords at the start of a line
-        if let Some(Tok::Name(first)) = line_toks.first() {
+        if let Some((Tok::Name(first), first_span)) = line_toks.first() {
             let low = first.to_ascii_lowercase();
             let second = match line_toks.get(1) {
-                Some(Tok::Name(s)) => s.to_ascii_lowercase(),
+                Some((Tok::Name(s), _)) => s.to_ascii_lowercase(),
                 _ => String::new(),
             };
             // a keyword followed by ':' is a name (e.g. a row called "bounds:")
-            let colon_next = matches!(line_toks.get(1), Some(Tok::Op(":")));
+            let colon_next = matches!(line_toks.get(1), Some((Tok::Op(":"), _)));
             let (sec, consumed) = match low.as_str() {
                 "minimize" | "minimise" | "minimum" | "min" => (Some(Sec::Min), 1),
                 "maximize" | "maximise" | "maximum" | "max" => (Some(Sec::Max), 1),
@@ -496,6 +538,7 @@ fn tokenize(text: &str) -> Result<Vec<(Tok, usize)>, LpError> {
                 | "lazy" | "user" => {
                     return Err(err(
                         ln,
+                        *first_span,
                         format!("section '{first}' is not supported (only continuous and binary variables, linear rows)"),
                     ))
                 }
@@ -503,25 +546,40 @@ fn tokenize(text: &str) -> Result<Vec<(Tok, usize)>, LpError> {
             };
             if let Some(sec) = sec {
                 if !(colon_next && consumed == 1) {
-                    toks.push((Tok::Section(sec), ln));
-                    for t in line_toks.drain(consumed..) {
-                        toks.push((t, ln));
+                    let span = first_span.join(line_toks[consumed - 1].1);
+                    toks.push(Lexeme {
+                        tok: Tok::Section(sec),
+                        line: ln,
+                        span,
+                    });
+                    for (tok, span) in line_toks.drain(consumed..) {
+                        toks.push(Lexeme {
+                            tok,
+                            line: ln,
+                            span,
+                        });
                     }
                     continue;
                 }
             }
         }
-        for t in line_toks {
-            toks.push((t, ln));
+        for (tok, span) in line_toks {
+            toks.push(Lexeme {
+                tok,
+                line: ln,
+                span,
+            });
         }
     }
     Ok(toks)
 }
 
 struct Parser {
-    toks: Vec<(Tok, usize)>,
+    toks: Vec<Lexeme>,
     pos: usize,
     last_line: usize,
+    /// An empty span at the end of the last line (errors at the end of the file).
+    eof: Span,
     vars: Vec<String>,
     index: HashMap<String, usize>,
 }
@@ -535,19 +593,34 @@ struct Expr {
 
 impl Parser {
     fn peek(&self) -> Option<&Tok> {
-        self.toks.get(self.pos).map(|t| &t.0)
+        self.toks.get(self.pos).map(|t| &t.tok)
     }
     fn peek2(&self) -> Option<&Tok> {
-        self.toks.get(self.pos + 1).map(|t| &t.0)
+        self.toks.get(self.pos + 1).map(|t| &t.tok)
     }
-    fn line(&self) -> usize {
+    /// The line and span of the token at `pos` (the end of the file past the last token).
+    fn loc_at(&self, pos: usize) -> (usize, Span) {
         self.toks
-            .get(self.pos)
-            .map(|t| t.1)
-            .unwrap_or(self.last_line)
+            .get(pos)
+            .map(|t| (t.line, t.span))
+            .unwrap_or((self.last_line, self.eof))
+    }
+    /// The line and span of the next token.
+    fn loc(&self) -> (usize, Span) {
+        self.loc_at(self.pos)
+    }
+    /// The line of the next token and the span from the token at `start` to the last consumed.
+    fn loc_since(&self, start: usize) -> (usize, Span) {
+        let (line, first) = self.loc_at(start);
+        let last = self.loc_at(self.pos.saturating_sub(1).max(start)).1;
+        (line, first.join(last))
+    }
+    /// An error at `(line, span)`.
+    fn err_at(loc: (usize, Span), message: impl Into<String>) -> LpError {
+        err(loc.0, loc.1, message)
     }
     fn next(&mut self) -> Option<Tok> {
-        let t = self.toks.get(self.pos).map(|t| t.0.clone());
+        let t = self.toks.get(self.pos).map(|t| t.tok.clone());
         if t.is_some() {
             self.pos += 1;
         }
@@ -574,8 +647,8 @@ impl Parser {
         }
     }
     fn expected(&self, what: &str) -> LpError {
-        err(
-            self.line(),
+        Self::err_at(
+            self.loc(),
             format!("expected {what}, found {}", Self::describe(self.peek())),
         )
     }
@@ -589,6 +662,13 @@ impl Parser {
         } else {
             None
         }
+    }
+
+    /// A signed number (also `inf`, `infinity`) with its location (sign included).
+    fn value_at(&mut self) -> Result<(f64, (usize, Span)), LpError> {
+        let start = self.pos;
+        let v = self.value()?;
+        Ok((v, self.loc_since(start)))
     }
 
     /// A signed number (also `inf`, `infinity`).
@@ -659,18 +739,39 @@ impl Parser {
             first = false;
             match self.peek().cloned() {
                 Some(Tok::Num(v)) => {
+                    let at = self.loc();
                     self.pos += 1;
                     match self.peek().cloned() {
                         Some(Tok::Name(s)) if !is_inf(&s) => {
+                            if !v.is_finite() {
+                                return Err(Self::err_at(
+                                    at,
+                                    format!("the coefficient of '{s}' is not a finite number"),
+                                ));
+                            }
                             self.pos += 1;
                             let j = self.var(&s);
                             e.lin.push((j, sign * v));
                         }
                         Some(Tok::Op("[")) if allow_quad => {
+                            if !v.is_finite() {
+                                return Err(Self::err_at(
+                                    at,
+                                    "the factor of the quadratic part is not a finite number",
+                                ));
+                            }
                             self.pos += 1;
                             self.quad(&mut e, sign * v)?;
                         }
-                        _ => e.constant += sign * v,
+                        _ => {
+                            if !v.is_finite() {
+                                return Err(Self::err_at(
+                                    at,
+                                    "the constant term is not a finite number",
+                                ));
+                            }
+                            e.constant += sign * v
+                        }
                     }
                 }
                 Some(Tok::Name(s)) if !is_inf(&s) => {
@@ -680,8 +781,8 @@ impl Parser {
                 }
                 Some(Tok::Op("[")) => {
                     if !allow_quad {
-                        return Err(err(
-                            self.line(),
+                        return Err(Self::err_at(
+                            self.loc(),
                             "quadratic rows are not supported (only a quadratic objective)",
                         ));
                     }
@@ -723,6 +824,12 @@ impl Parser {
             first = false;
             let mut coef = sign;
             if let Some(Tok::Num(v)) = self.peek() {
+                if !v.is_finite() {
+                    return Err(Self::err_at(
+                        self.loc(),
+                        "the coefficient of a quadratic term is not a finite number",
+                    ));
+                }
                 coef *= *v;
                 self.pos += 1;
             }
@@ -761,7 +868,7 @@ impl Parser {
         if let Some(Tok::Op("/")) = self.peek() {
             self.pos += 1;
             match self.next() {
-                Some(Tok::Num(v)) if v != 0.0 => scale /= v,
+                Some(Tok::Num(v)) if v != 0.0 && v.is_finite() => scale /= v,
                 _ => {
                     self.pos -= 1;
                     return Err(self.expected("a nonzero number after '/'"));
@@ -783,10 +890,14 @@ fn is_inf(s: &str) -> bool {
 pub fn read_lp(text: &str) -> Result<LpProblem, LpError> {
     let toks = tokenize(text)?;
     let last_line = text.lines().count().max(1);
+    // the end of the last line, without its line break
+    let body = text.strip_suffix('\n').unwrap_or(text);
+    let end = body.strip_suffix('\r').unwrap_or(body).len();
     let mut ps = Parser {
         toks,
         pos: 0,
         last_line,
+        eof: Span::new(end, end),
         vars: Vec::new(),
         index: HashMap::new(),
     };
@@ -812,8 +923,8 @@ pub fn read_lp(text: &str) -> Result<LpProblem, LpError> {
     let mut rows: Vec<RowIn> = Vec::new();
     let mut lbs: HashMap<usize, f64> = HashMap::new();
     let mut ubs: HashMap<usize, f64> = HashMap::new();
-    let mut binaries: Vec<(usize, usize)> = Vec::new();
-    let mut generals: Vec<(usize, usize)> = Vec::new();
+    let mut binaries: Vec<(usize, (usize, Span))> = Vec::new();
+    let mut generals: Vec<(usize, (usize, Span))> = Vec::new();
     let mut seen_end = false;
     while let Some(t) = ps.next() {
         let sec = match t {
@@ -822,7 +933,10 @@ pub fn read_lp(text: &str) -> Result<LpProblem, LpError> {
         };
         match sec {
             Sec::Min | Sec::Max => {
-                return Err(err(ps.toks[ps.pos - 1].1, "a second objective section"));
+                return Err(Parser::err_at(
+                    ps.loc_at(ps.pos - 1),
+                    "a second objective section",
+                ));
             }
             Sec::End => {
                 // everything after End is ignored, as CPLEX does
@@ -831,7 +945,7 @@ pub fn read_lp(text: &str) -> Result<LpProblem, LpError> {
             }
             Sec::SubjectTo => {
                 while !ps.at_section() {
-                    let line = ps.line();
+                    let start = ps.pos;
                     let name = ps.label().unwrap_or_else(|| format!("R{}", rows.len() + 1));
                     let e = ps.expr(false)?;
                     let rel = match ps.next() {
@@ -841,9 +955,26 @@ pub fn read_lp(text: &str) -> Result<LpProblem, LpError> {
                             return Err(ps.expected("a relation ('<=', '>=' or '=') in a row"));
                         }
                     };
-                    let rhs = ps.value()? - e.constant;
+                    let (value, at) = ps.value_at()?;
+                    let rhs = value - e.constant;
                     if e.lin.is_empty() && e.constant == 0.0 {
-                        return Err(err(line, format!("row '{name}' has no variables")));
+                        return Err(Parser::err_at(
+                            ps.loc_since(start),
+                            format!("row '{name}' has no variables"),
+                        ));
+                    }
+                    let impossible = match rel {
+                        "<=" => rhs == f64::NEG_INFINITY,
+                        ">=" => rhs == f64::INFINITY,
+                        _ => rhs.is_infinite(),
+                    };
+                    if impossible {
+                        return Err(Parser::err_at(
+                            at,
+                            format!(
+                                "row '{name}' has the right-hand side {rhs} with '{rel}', which no value satisfies"
+                            ),
+                        ));
                     }
                     let (lo, hi) = match rel {
                         "<=" => (f64::NEG_INFINITY, rhs),
@@ -882,7 +1013,8 @@ pub fn read_lp(text: &str) -> Result<LpProblem, LpError> {
                                     )));
                                 }
                             };
-                            let v = ps.value()?;
+                            let (v, at) = ps.value_at()?;
+                            check_bound(&s, rel, v, at)?;
                             match rel {
                                 "<=" => {
                                     ubs.insert(j, v);
@@ -898,7 +1030,7 @@ pub fn read_lp(text: &str) -> Result<LpProblem, LpError> {
                         }
                         Some(Tok::Num(_)) | Some(Tok::Op("-")) | Some(Tok::Op("+"))
                         | Some(Tok::Name(_)) => {
-                            let v = ps.value()?;
+                            let (v, at) = ps.value_at()?;
                             let rel = match ps.next() {
                                 Some(Tok::Op(o)) if matches!(o, "<=" | ">=" | "=") => o,
                                 _ => {
@@ -907,7 +1039,16 @@ pub fn read_lp(text: &str) -> Result<LpProblem, LpError> {
                                 }
                             };
                             let j = match ps.next() {
-                                Some(Tok::Name(s)) if !is_inf(&s) => ps.var(&s),
+                                Some(Tok::Name(s)) if !is_inf(&s) => {
+                                    // `v <= x` is `x >= v`
+                                    let flipped = match rel {
+                                        "<=" => ">=",
+                                        ">=" => "<=",
+                                        _ => "=",
+                                    };
+                                    check_bound(&s, flipped, v, at)?;
+                                    ps.var(&s)
+                                }
                                 _ => {
                                     ps.pos -= 1;
                                     return Err(ps.expected("a variable in a bound"));
@@ -928,7 +1069,8 @@ pub fn read_lp(text: &str) -> Result<LpProblem, LpError> {
                             if let Some(Tok::Op(o)) = ps.peek().cloned() {
                                 if matches!(o, "<=" | ">=") {
                                     ps.pos += 1;
-                                    let w = ps.value()?;
+                                    let (w, at) = ps.value_at()?;
+                                    check_bound(&ps.vars[j], o, w, at)?;
                                     if o == "<=" {
                                         ubs.insert(j, w);
                                     } else {
@@ -945,7 +1087,7 @@ pub fn read_lp(text: &str) -> Result<LpProblem, LpError> {
             }
             Sec::Binaries | Sec::Generals => {
                 while !ps.at_section() {
-                    let line = ps.line();
+                    let line = ps.loc();
                     match ps.next() {
                         Some(Tok::Name(s)) => {
                             let j = ps.var(&s);
@@ -1045,7 +1187,7 @@ pub fn read_lp(text: &str) -> Result<LpProblem, LpError> {
             v.lb = lb.max(0.0);
             v.ub = ub.min(1.0);
         } else {
-            return Err(err(
+            return Err(Parser::err_at(
                 line,
                 format!(
                     "general integer variable '{}' with bounds [{}, {}] is not supported (only binaries: give it bounds within [0, 1])",
@@ -1078,6 +1220,21 @@ pub fn read_lp(text: &str) -> Result<LpProblem, LpError> {
         maximize,
         objective_name,
     })
+}
+
+/// A bound `name rel v` (`rel` as seen from the variable) that no value satisfies: a lower bound
+/// of +inf or an upper bound of -inf.
+fn check_bound(name: &str, rel: &str, v: f64, at: (usize, Span)) -> Result<(), LpError> {
+    let what = match rel {
+        "<=" if v == f64::NEG_INFINITY => format!("the upper bound of '{name}' is {v}"),
+        ">=" if v == f64::INFINITY => format!("the lower bound of '{name}' is {v}"),
+        "=" if v.is_infinite() => format!("'{name}' is fixed at {v}"),
+        _ => return Ok(()),
+    };
+    Err(Parser::err_at(
+        at,
+        format!("{what}, which no value satisfies"),
+    ))
 }
 
 fn expect_section(ps: &mut Parser) -> Result<Sec, LpError> {
