@@ -427,7 +427,7 @@ impl Mld {
 
     /// Check that every matrix and vector has the shape the counts say (a consistency check
     /// for tests and readers of hand-made MLDs). Returns the first mismatch.
-    pub fn check_shapes(&self) -> Result<(), String> {
+    pub fn check_shapes(&self) -> Result<(), ShapeError> {
         let (nx, nu, ny, nd, nz, ne) = (self.nx, self.nu, self.ny, self.nd, self.nz, self.ne);
         let mats: [(&str, &Mat, usize, usize); 12] = [
             ("A", &self.A, nx, nx),
@@ -445,12 +445,14 @@ impl Mld {
         ];
         for (name, m, r, c) in mats {
             if m.nrows != r || m.ncols != c || m.data.len() != r * c {
-                return Err(format!(
-                    "{name} is {}x{} (data {}), expected {r}x{c}",
-                    m.nrows,
-                    m.ncols,
-                    m.data.len()
-                ));
+                return Err(ShapeError::Matrix {
+                    name,
+                    rows: m.nrows,
+                    cols: m.ncols,
+                    data: m.data.len(),
+                    want_rows: r,
+                    want_cols: c,
+                });
             }
         }
         let vecs: [(&str, usize, usize); 17] = [
@@ -474,14 +476,48 @@ impl Mld {
         ];
         for (name, len, want) in vecs {
             if len != want {
-                return Err(format!("{name} has length {len}, expected {want}"));
+                return Err(ShapeError::Length { name, len, want });
             }
         }
         if self.nxr + self.nxb != nx || self.nur + self.nub != nu || self.nyr + self.nyb != ny {
-            return Err("real + Boolean counts do not add up".to_string());
+            return Err(ShapeError::Counts);
         }
         Ok(())
     }
+}
+
+/// The first inconsistency [`Mld::check_shapes`] finds.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ShapeError {
+    /// A matrix whose dimensions (or data length) differ from the counts.
+    #[error("{name} is {rows}x{cols} (data {data}), expected {want_rows}x{want_cols}")]
+    Matrix {
+        /// The matrix (`A`, `B1`, ..., `E4`).
+        name: &'static str,
+        /// Its rows.
+        rows: usize,
+        /// Its columns.
+        cols: usize,
+        /// The length of its data.
+        data: usize,
+        /// The rows the counts ask for.
+        want_rows: usize,
+        /// The columns the counts ask for.
+        want_cols: usize,
+    },
+    /// A vector (bounds, constants, row sources, names) of the wrong length.
+    #[error("{name} has length {len}, expected {want}")]
+    Length {
+        /// The vector (`B5`, `xl`, `rows`, `names.x`, ...).
+        name: &'static str,
+        /// Its length.
+        len: usize,
+        /// The length the counts ask for.
+        want: usize,
+    },
+    /// `nxr + nxb != nx` (or the same for u, y).
+    #[error("real + Boolean counts do not add up")]
+    Counts,
 }
 
 #[cfg(test)]

@@ -15,6 +15,107 @@
 use std::collections::BTreeMap;
 use std::fmt;
 
+/// Why a parameter value could not be read: the message, and in the `...In` variants the place
+/// (parameter, row, entry) around the cause.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ParamError {
+    /// A `--param` argument without `=`.
+    #[error("`{0}` is not of the form NAME=VALUE")]
+    NotAssignment(String),
+    /// The text before `=` is not an identifier.
+    #[error("`{0}` is not a parameter name")]
+    BadName(String),
+    /// Nothing after `=`.
+    #[error("no value after `=`")]
+    NoValue,
+    /// The value of the parameter `name` on the command line is wrong.
+    #[error("the value of `{name}`: {source}")]
+    ValueOf {
+        /// The parameter.
+        name: String,
+        /// What is wrong with its value.
+        source: Box<ParamError>,
+    },
+    /// A matrix literal without its closing bracket.
+    #[error("`{0}` lacks the closing `]`")]
+    Unclosed(String),
+    /// A bracket inside a matrix literal.
+    #[error("unexpected `{0}` inside the matrix (write rows as `[1, 2; 3, 4]`)")]
+    NestedBracket(char),
+    /// A word that is not a number.
+    #[error("`{0}` is not a number")]
+    NotANumber(String),
+    /// A number that is NaN or infinite.
+    #[error("`{0}` is not finite (values must be finite)")]
+    NotFinite(String),
+    /// `[]`.
+    #[error("the matrix `[]` is empty")]
+    EmptyMatrix,
+    /// Row `0` (1-based) of a matrix has no entries.
+    #[error("row {0} of the matrix is empty")]
+    EmptyRow(usize),
+    /// Row `0` (1-based) of a matrix literal has two commas in a row or one at an end.
+    #[error("row {0}: an empty entry (two commas, or a comma at an end)")]
+    EmptyEntry(usize),
+    /// A matrix without rows.
+    #[error("a matrix needs at least one row")]
+    NoRows,
+    /// Rows of different lengths.
+    #[error("row {row} has {len} entr{} but row 1 has {cols}", if *len == 1 { "y" } else { "ies" })]
+    Ragged {
+        /// The first row (1-based) whose length differs from row 1's.
+        row: usize,
+        /// Its length.
+        len: usize,
+        /// The length of row 1.
+        cols: usize,
+    },
+    /// Entry `entry` of row `row` (both 1-based) of a matrix is wrong.
+    #[error("row {row}, entry {entry}: {source}")]
+    MatrixEntry {
+        /// The row, 1-based.
+        row: usize,
+        /// The entry in the row, 1-based.
+        entry: usize,
+        /// What is wrong with it.
+        source: Box<ParamError>,
+    },
+    /// Entry `entry` (1-based) of a TOML vector is wrong.
+    #[error("entry {entry}: {source}")]
+    VectorEntry {
+        /// The entry, 1-based.
+        entry: usize,
+        /// What is wrong with it.
+        source: Box<ParamError>,
+    },
+    /// The TOML document does not parse (the TOML reader's message).
+    #[error("{0}")]
+    Toml(String),
+    /// The TOML value of the parameter `name` is wrong.
+    #[error("parameter `{name}`: {source}")]
+    Parameter {
+        /// The parameter.
+        name: String,
+        /// What is wrong with its value.
+        source: Box<ParamError>,
+    },
+    /// A TOML value of another type (its TOML type name).
+    #[error("must be a number, a Boolean or an array of numbers, not {0}")]
+    NotAValue(&'static str),
+    /// A TOML array entry of another type (its TOML type name).
+    #[error("must be a number, not {0}")]
+    EntryNotANumber(&'static str),
+    /// A TOML number that is NaN or infinite.
+    #[error("values must be finite")]
+    TomlNotFinite,
+    /// `[]` in TOML.
+    #[error("the array is empty")]
+    EmptyArray,
+    /// An array holding both numbers and arrays.
+    #[error("arrays and numbers mixed (a matrix is an array of rows)")]
+    Mixed,
+}
+
 /// The value of one parameter: a `rows` x `cols` matrix of finite numbers, stored row-major.
 /// A scalar is 1x1, a column vector n x 1, a row vector 1 x n.
 ///
@@ -59,21 +160,20 @@ impl ParamValue {
     }
 
     /// A matrix from its rows, which must be non-empty and of one length.
-    pub fn matrix(rows: Vec<Vec<f64>>) -> Result<ParamValue, String> {
+    pub fn matrix(rows: Vec<Vec<f64>>) -> Result<ParamValue, ParamError> {
         let cols = match rows.first() {
-            None => return Err("a matrix needs at least one row".to_string()),
+            None => return Err(ParamError::NoRows),
             Some(r) => r.len(),
         };
         if cols == 0 {
-            return Err("row 1 of the matrix is empty".to_string());
+            return Err(ParamError::EmptyRow(1));
         }
         if let Some((i, r)) = rows.iter().enumerate().find(|(_, r)| r.len() != cols) {
-            return Err(format!(
-                "row {} has {} entr{} but row 1 has {cols}",
-                i + 1,
-                r.len(),
-                if r.len() == 1 { "y" } else { "ies" }
-            ));
+            return Err(ParamError::Ragged {
+                row: i + 1,
+                len: r.len(),
+                cols,
+            });
         }
         Ok(ParamValue {
             rows: rows.len(),
@@ -148,15 +248,18 @@ fn is_name(name: &str) -> bool {
 }
 
 /// Parse one `NAME=VALUE` argument; the value as [`parse_value`] reads it.
-pub fn parse_assignment(arg: &str) -> Result<(String, ParamValue), String> {
+pub fn parse_assignment(arg: &str) -> Result<(String, ParamValue), ParamError> {
     let (name, value) = arg
         .split_once('=')
-        .ok_or_else(|| format!("`{arg}` is not of the form NAME=VALUE"))?;
+        .ok_or_else(|| ParamError::NotAssignment(arg.to_string()))?;
     let name = name.trim();
     if !is_name(name) {
-        return Err(format!("`{name}` is not a parameter name"));
+        return Err(ParamError::BadName(name.to_string()));
     }
-    let v = parse_value(value).map_err(|e| format!("the value of `{name}`: {e}"))?;
+    let v = parse_value(value).map_err(|e| ParamError::ValueOf {
+        name: name.to_string(),
+        source: Box::new(e),
+    })?;
     Ok((name.to_string(), v))
 }
 
@@ -165,40 +268,38 @@ pub fn parse_assignment(arg: &str) -> Result<(String, ParamValue), String> {
 /// numbers separated by commas and/or blanks: `[0.5; 0.45]` is a column, `[1 2 3]` a row,
 /// `[1, 2; 3, 4]` a 2x2 matrix. A trailing `;` is allowed. Entries are plain numbers (no
 /// arithmetic: `[1 -2]` has two entries, `[1 - 2]` is refused); every number must be finite.
-pub fn parse_value(text: &str) -> Result<ParamValue, String> {
+pub fn parse_value(text: &str) -> Result<ParamValue, ParamError> {
     let text = text.trim();
     if let Some(inner) = text.strip_prefix('[') {
         let inner = inner
             .strip_suffix(']')
-            .ok_or_else(|| format!("`{text}` lacks the closing `]`"))?;
+            .ok_or_else(|| ParamError::Unclosed(text.to_string()))?;
         return parse_matrix(inner);
     }
     let x = match text {
         "TRUE" | "true" => 1.0,
         "FALSE" | "false" => 0.0,
-        "" => return Err("no value after `=`".to_string()),
+        "" => return Err(ParamError::NoValue),
         _ => number(text)?,
     };
     Ok(ParamValue::scalar(x))
 }
 
 /// A finite number.
-fn number(s: &str) -> Result<f64, String> {
+fn number(s: &str) -> Result<f64, ParamError> {
     let x = s
         .parse::<f64>()
-        .map_err(|_| format!("`{s}` is not a number"))?;
+        .map_err(|_| ParamError::NotANumber(s.to_string()))?;
     if !x.is_finite() {
-        return Err(format!("`{s}` is not finite (values must be finite)"));
+        return Err(ParamError::NotFinite(s.to_string()));
     }
     Ok(x)
 }
 
 /// The inside of `[...]`.
-fn parse_matrix(inner: &str) -> Result<ParamValue, String> {
+fn parse_matrix(inner: &str) -> Result<ParamValue, ParamError> {
     if let Some(c) = inner.chars().find(|c| matches!(c, '[' | ']')) {
-        return Err(format!(
-            "unexpected `{c}` inside the matrix (write rows as `[1, 2; 3, 4]`)"
-        ));
+        return Err(ParamError::NestedBracket(c));
     }
     let mut rows: Vec<&str> = inner.split([';', '\n']).collect();
     // A trailing `;` (MATLAB accepts `[1; 2;]`).
@@ -206,26 +307,26 @@ fn parse_matrix(inner: &str) -> Result<ParamValue, String> {
         rows.pop();
     }
     if rows.len() == 1 && rows[0].trim().is_empty() {
-        return Err("the matrix `[]` is empty".to_string());
+        return Err(ParamError::EmptyMatrix);
     }
     let mut out: Vec<Vec<f64>> = Vec::with_capacity(rows.len());
     for (i, row) in rows.iter().enumerate() {
         let row = row.trim();
         if row.is_empty() {
-            return Err(format!("row {} of the matrix is empty", i + 1));
+            return Err(ParamError::EmptyRow(i + 1));
         }
         let mut entries = Vec::new();
         for field in row.split(',') {
             let field = field.trim();
             if field.is_empty() {
-                return Err(format!(
-                    "row {}: an empty entry (two commas, or a comma at an end)",
-                    i + 1
-                ));
+                return Err(ParamError::EmptyEntry(i + 1));
             }
             for tok in field.split_whitespace() {
-                let x = number(tok)
-                    .map_err(|e| format!("row {}, entry {}: {e}", i + 1, entries.len() + 1))?;
+                let x = number(tok).map_err(|e| ParamError::MatrixEntry {
+                    row: i + 1,
+                    entry: entries.len() + 1,
+                    source: Box::new(e),
+                })?;
                 entries.push(x);
             }
         }
@@ -237,22 +338,25 @@ fn parse_matrix(inner: &str) -> Result<ParamValue, String> {
 /// Read the parameter values of a TOML document: a number or Boolean is a scalar, an array of
 /// numbers a column vector, an array of arrays of numbers a matrix (one inner array per row).
 /// With a `[params]` (or `[parameters]`) table, only that table is read.
-pub fn parse_toml(text: &str) -> Result<BTreeMap<String, ParamValue>, String> {
-    let table: toml::Table = text.parse().map_err(|e: toml::de::Error| e.to_string())?;
+pub fn parse_toml(text: &str) -> Result<BTreeMap<String, ParamValue>, ParamError> {
+    let table: toml::Table = text
+        .parse()
+        .map_err(|e: toml::de::Error| ParamError::Toml(e.to_string()))?;
     let mut out = BTreeMap::new();
     // With a `[params]` table (a scenario file), other top-level entries are not parameters.
     let has_table = ["params", "parameters"]
         .iter()
         .any(|k| matches!(table.get(*k), Some(toml::Value::Table(_))));
-    let take = |t: &toml::Table, out: &mut BTreeMap<String, ParamValue>| -> Result<(), String> {
-        for (k, v) in t {
-            if matches!(v, toml::Value::Table(_)) {
-                continue;
+    let take =
+        |t: &toml::Table, out: &mut BTreeMap<String, ParamValue>| -> Result<(), ParamError> {
+            for (k, v) in t {
+                if matches!(v, toml::Value::Table(_)) {
+                    continue;
+                }
+                out.insert(k.clone(), from_toml_value(k, v)?);
             }
-            out.insert(k.clone(), from_toml_value(k, v)?);
-        }
-        Ok(())
-    };
+            Ok(())
+        };
     if !has_table {
         take(&table, &mut out)?;
     }
@@ -267,40 +371,35 @@ pub fn parse_toml(text: &str) -> Result<BTreeMap<String, ParamValue>, String> {
 /// One parameter's value from TOML data (also what the Python package converts its values
 /// to): a number or Boolean is a scalar, an array of numbers a column vector, an array of
 /// arrays of numbers a matrix. Messages name the parameter `name`.
-pub fn from_toml_value(name: &str, v: &toml::Value) -> Result<ParamValue, String> {
+pub fn from_toml_value(name: &str, v: &toml::Value) -> Result<ParamValue, ParamError> {
+    let named = |e| ParamError::Parameter {
+        name: name.to_string(),
+        source: Box::new(e),
+    };
     match v {
         toml::Value::Boolean(b) => Ok(ParamValue::scalar(f64::from(u8::from(*b)))),
-        toml::Value::Array(items) => {
-            toml_array(items).map_err(|e| format!("parameter `{name}`: {e}"))
-        }
-        other => Ok(ParamValue::scalar(
-            toml_number(other).map_err(|e| format!("parameter `{name}`: {e}"))?,
-        )),
+        toml::Value::Array(items) => toml_array(items).map_err(named),
+        other => Ok(ParamValue::scalar(toml_number(other).map_err(named)?)),
     }
 }
 
 /// A finite TOML number.
-fn toml_number(v: &toml::Value) -> Result<f64, String> {
+fn toml_number(v: &toml::Value) -> Result<f64, ParamError> {
     let x = match v {
         toml::Value::Integer(i) => *i as f64,
         toml::Value::Float(f) => *f,
-        other => {
-            return Err(format!(
-                "must be a number, a Boolean or an array of numbers, not {}",
-                other.type_str()
-            ))
-        }
+        other => return Err(ParamError::NotAValue(other.type_str())),
     };
     if !x.is_finite() {
-        return Err("values must be finite".to_string());
+        return Err(ParamError::TomlNotFinite);
     }
     Ok(x)
 }
 
 /// `[1, 2, 3]` (a column) or `[[1, 2], [3, 4]]` (rows).
-fn toml_array(items: &[toml::Value]) -> Result<ParamValue, String> {
+fn toml_array(items: &[toml::Value]) -> Result<ParamValue, ParamError> {
     if items.is_empty() {
-        return Err("the array is empty".to_string());
+        return Err(ParamError::EmptyArray);
     }
     if items.iter().all(|v| matches!(v, toml::Value::Array(_))) {
         let mut rows = Vec::with_capacity(items.len());
@@ -312,7 +411,11 @@ fn toml_array(items: &[toml::Value]) -> Result<ParamValue, String> {
                 .iter()
                 .enumerate()
                 .map(|(j, v)| {
-                    toml_entry(v).map_err(|e| format!("row {}, entry {}: {e}", i + 1, j + 1))
+                    toml_entry(v).map_err(|e| ParamError::MatrixEntry {
+                        row: i + 1,
+                        entry: j + 1,
+                        source: Box::new(e),
+                    })
                 })
                 .collect::<Result<_, _>>()?;
             rows.push(row);
@@ -322,19 +425,22 @@ fn toml_array(items: &[toml::Value]) -> Result<ParamValue, String> {
     let data: Vec<f64> = items
         .iter()
         .enumerate()
-        .map(|(i, v)| toml_entry(v).map_err(|e| format!("entry {}: {e}", i + 1)))
+        .map(|(i, v)| {
+            toml_entry(v).map_err(|e| ParamError::VectorEntry {
+                entry: i + 1,
+                source: Box::new(e),
+            })
+        })
         .collect::<Result<_, _>>()?;
     Ok(ParamValue::column(data))
 }
 
 /// One entry of an array.
-fn toml_entry(v: &toml::Value) -> Result<f64, String> {
+fn toml_entry(v: &toml::Value) -> Result<f64, ParamError> {
     match v {
         toml::Value::Integer(_) | toml::Value::Float(_) => toml_number(v),
-        toml::Value::Array(_) => {
-            Err("arrays and numbers mixed (a matrix is an array of rows)".to_string())
-        }
-        other => Err(format!("must be a number, not {}", other.type_str())),
+        toml::Value::Array(_) => Err(ParamError::Mixed),
+        other => Err(ParamError::EntryNotANumber(other.type_str())),
     }
 }
 
@@ -347,7 +453,7 @@ mod tests {
     }
 
     fn err(s: &str) -> String {
-        parse_assignment(s).expect_err(s)
+        parse_assignment(s).expect_err(s).to_string()
     }
 
     #[test]
@@ -487,29 +593,31 @@ mod tests {
         let m = parse_toml("k = [1, 2]").unwrap();
         assert_eq!(m["k"], ParamValue::column(vec![1.0, 2.0]));
 
-        let e = parse_toml("[params]\nA = [[1, 2], [3]]").unwrap_err();
+        let e = parse_toml("[params]\nA = [[1, 2], [3]]")
+            .unwrap_err()
+            .to_string();
         assert!(
             e.contains("`A`") && e.contains("row 2 has 1 entry but row 1 has 2"),
             "{e}"
         );
-        let e = parse_toml("k = [1, \"x\"]").unwrap_err();
+        let e = parse_toml("k = [1, \"x\"]").unwrap_err().to_string();
         assert!(
             e.contains("`k`") && e.contains("entry 2") && e.contains("string"),
             "{e}"
         );
-        let e = parse_toml("k = [1, true]").unwrap_err();
+        let e = parse_toml("k = [1, true]").unwrap_err().to_string();
         assert!(e.contains("boolean"), "{e}");
-        let e = parse_toml("k = [1, [2]]").unwrap_err();
+        let e = parse_toml("k = [1, [2]]").unwrap_err().to_string();
         assert!(e.contains("mixed"), "{e}");
-        let e = parse_toml("k = []").unwrap_err();
+        let e = parse_toml("k = []").unwrap_err().to_string();
         assert!(e.contains("empty"), "{e}");
-        let e = parse_toml("A = [[]]").unwrap_err();
+        let e = parse_toml("A = [[]]").unwrap_err().to_string();
         assert!(e.contains("empty"), "{e}");
-        let e = parse_toml("k = [1, inf]").unwrap_err();
+        let e = parse_toml("k = [1, inf]").unwrap_err().to_string();
         assert!(e.contains("`k`") && e.contains("finite"), "{e}");
-        let e = parse_toml("k = nan").unwrap_err();
+        let e = parse_toml("k = nan").unwrap_err().to_string();
         assert!(e.contains("finite"), "{e}");
-        let e = parse_toml("A = [[1, [2]]]").unwrap_err();
+        let e = parse_toml("A = [[1, [2]]]").unwrap_err().to_string();
         assert!(e.contains("row 1, entry 2"), "{e}");
     }
 }

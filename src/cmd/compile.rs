@@ -12,17 +12,13 @@ use std::path::{Path, PathBuf};
 pub struct ParamArgs {
     /// A parameter's value, `NAME=VALUE` (repeatable): a number, TRUE/FALSE, or a matrix
     /// literal `[0.5; 0.45]` (column), `[1 2 3]` (row), `[1, 2; 3, 4]`.
-    #[arg(long = "param", value_name = "NAME=VALUE", value_parser = parse_param)]
+    #[arg(long = "param", value_name = "NAME=VALUE", value_parser = compiler::params::parse_assignment)]
     pub param: Vec<(String, ParamValue)>,
     /// A TOML file of parameter values (`NAME = number`, `NAME = [1, 2]` for a column,
     /// `NAME = [[1, 2], [3, 4]]` for a matrix; top level or in `[params]`); `--param` wins over
     /// it.
     #[arg(long = "params", value_name = "FILE")]
     pub params: Option<PathBuf>,
-}
-
-fn parse_param(s: &str) -> Result<(String, ParamValue), String> {
-    compiler::params::parse_assignment(s)
 }
 
 impl ParamArgs {

@@ -4,7 +4,7 @@
 //! `rows: [{section, line, text, equality}]`. Also the reader of that layout.
 #![allow(non_snake_case)]
 
-use crate::mld::{Mat, Mld, RowSource};
+use crate::mld::{Mat, Mld, RowSource, ShapeError};
 use dsl::ast::{SectionKind, Span};
 use serde_json::Value;
 
@@ -139,88 +139,223 @@ fn section_of(s: &str) -> Option<SectionKind> {
     })
 }
 
-fn get_num(v: &Value, what: &str) -> Result<f64, String> {
+/// Why [`from_json`] could not read an MLD: the first problem found, with the field (and entry)
+/// it is in.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum JsonError {
+    /// The text is not JSON (serde_json's message).
+    #[error("not JSON: {0}")]
+    NotJson(String),
+    /// A required field is absent.
+    #[error("missing field `{0}`")]
+    MissingField(String),
+    /// A field that must be a string is not.
+    #[error("`{0}` must be a string")]
+    NotString(&'static str),
+    /// A count (`nx`, `line`, ...) that is not a non-negative integer.
+    #[error("`{0}` must be a non-negative integer")]
+    NotCount(String),
+    /// A vector field (or `rows`) that is not an array.
+    #[error("`{0}` must be an array")]
+    NotArray(String),
+    /// A vector field (or `rows`) of the wrong length.
+    #[error("`{field}` has {len} entries, expected {want}")]
+    Length {
+        /// The field.
+        field: String,
+        /// Its length.
+        len: usize,
+        /// The length the counts ask for.
+        want: usize,
+    },
+    /// A matrix field that is not an array.
+    #[error("`{0}` must be an array of rows")]
+    NotRows(String),
+    /// A matrix with the wrong number of rows.
+    #[error("`{field}` has {len} rows, expected {want}")]
+    RowCount {
+        /// The matrix.
+        field: String,
+        /// Its rows.
+        len: usize,
+        /// The rows the counts ask for.
+        want: usize,
+    },
+    /// A matrix row (0-based) that is not an array.
+    #[error("`{field}` row {row} must be an array")]
+    RowNotArray {
+        /// The matrix.
+        field: String,
+        /// The row, 0-based.
+        row: usize,
+    },
+    /// A matrix row (0-based) of the wrong length.
+    #[error("`{field}` row {row} has {len} entries, expected {want}")]
+    RowLength {
+        /// The matrix.
+        field: String,
+        /// The row, 0-based.
+        row: usize,
+        /// Its length.
+        len: usize,
+        /// The columns the counts ask for.
+        want: usize,
+    },
+    /// An entry (`A[0][1]`, `xl[2]`; 0-based) that is a JSON number out of `f64`'s reach.
+    #[error("{field}{}: not a number", index_text(index))]
+    NotANumber {
+        /// The matrix or vector.
+        field: String,
+        /// The entry's index (one for a vector, row and column for a matrix).
+        index: Vec<usize>,
+    },
+    /// An entry that is neither a number nor `"Inf"`, `"-Inf"`, `"NaN"`.
+    #[error("{field}{}: expected a number, \"Inf\" or \"-Inf\"", index_text(index))]
+    BadNumber {
+        /// The matrix or vector.
+        field: String,
+        /// The entry's index (one for a vector, row and column for a matrix).
+        index: Vec<usize>,
+    },
+    /// `names.<kind>` is not an array.
+    #[error("names.{0} must be an array")]
+    NamesNotArray(String),
+    /// `names.<kind>` has the wrong length.
+    #[error("names.{kind} has {len} entries, expected {want}")]
+    NamesLength {
+        /// `x`, `u`, `y`, `d` or `z`.
+        kind: String,
+        /// Its length.
+        len: usize,
+        /// The count of that kind.
+        want: usize,
+    },
+    /// `names.<kind>` holds something else than strings.
+    #[error("names.{0} must hold strings")]
+    NamesNotStrings(String),
+    /// `rows[i].section` (0-based) is not a section keyword.
+    #[error("rows[{0}].section is not a section keyword")]
+    RowSection(usize),
+    /// `rows[i].text` is not a string.
+    #[error("rows[{0}].text must be a string")]
+    RowText(usize),
+    /// `rows[i].equality` is not a Boolean.
+    #[error("rows[{0}].equality must be true or false")]
+    RowEquality(usize),
+    /// The fields read do not make a consistent MLD.
+    #[error(transparent)]
+    Shape(#[from] ShapeError),
+}
+
+/// `[i]` or `[i][j]`.
+fn index_text(index: &[usize]) -> String {
+    index.iter().map(|i| format!("[{i}]")).collect()
+}
+
+fn get_num(v: &Value, field: &str, index: &[usize]) -> Result<f64, JsonError> {
     match v {
-        Value::Number(n) => n.as_f64().ok_or_else(|| format!("{what}: not a number")),
+        Value::Number(n) => n.as_f64().ok_or_else(|| JsonError::NotANumber {
+            field: field.to_string(),
+            index: index.to_vec(),
+        }),
         Value::String(s) if s == "Inf" => Ok(f64::INFINITY),
         Value::String(s) if s == "-Inf" => Ok(f64::NEG_INFINITY),
         Value::String(s) if s == "NaN" => Ok(f64::NAN),
-        _ => Err(format!("{what}: expected a number, \"Inf\" or \"-Inf\"")),
+        _ => Err(JsonError::BadNumber {
+            field: field.to_string(),
+            index: index.to_vec(),
+        }),
     }
 }
 
-fn field<'a>(o: &'a Value, k: &str) -> Result<&'a Value, String> {
-    o.get(k).ok_or_else(|| format!("missing field `{k}`"))
+fn field<'a>(o: &'a Value, k: &str) -> Result<&'a Value, JsonError> {
+    o.get(k)
+        .ok_or_else(|| JsonError::MissingField(k.to_string()))
 }
 
-fn get_count(o: &Value, k: &str) -> Result<usize, String> {
+fn get_count(o: &Value, k: &str) -> Result<usize, JsonError> {
     field(o, k)?
         .as_u64()
         .map(|v| v as usize)
-        .ok_or_else(|| format!("`{k}` must be a non-negative integer"))
+        .ok_or_else(|| JsonError::NotCount(k.to_string()))
 }
 
-fn get_vec(o: &Value, k: &str, len: usize) -> Result<Vec<f64>, String> {
+fn get_vec(o: &Value, k: &str, len: usize) -> Result<Vec<f64>, JsonError> {
     let a = field(o, k)?
         .as_array()
-        .ok_or_else(|| format!("`{k}` must be an array"))?;
+        .ok_or_else(|| JsonError::NotArray(k.to_string()))?;
     if a.len() != len {
-        return Err(format!("`{k}` has {} entries, expected {len}", a.len()));
+        return Err(JsonError::Length {
+            field: k.to_string(),
+            len: a.len(),
+            want: len,
+        });
     }
     a.iter()
         .enumerate()
-        .map(|(i, v)| get_num(v, &format!("{k}[{i}]")))
+        .map(|(i, v)| get_num(v, k, &[i]))
         .collect()
 }
 
-fn get_mat(o: &Value, k: &str, r: usize, c: usize) -> Result<Mat, String> {
+fn get_mat(o: &Value, k: &str, r: usize, c: usize) -> Result<Mat, JsonError> {
     let a = field(o, k)?
         .as_array()
-        .ok_or_else(|| format!("`{k}` must be an array of rows"))?;
+        .ok_or_else(|| JsonError::NotRows(k.to_string()))?;
     if a.len() != r {
-        return Err(format!("`{k}` has {} rows, expected {r}", a.len()));
+        return Err(JsonError::RowCount {
+            field: k.to_string(),
+            len: a.len(),
+            want: r,
+        });
     }
     let mut m = Mat::zeros(r, c);
     for (i, row) in a.iter().enumerate() {
-        let row = row
-            .as_array()
-            .ok_or_else(|| format!("`{k}` row {i} must be an array"))?;
+        let row = row.as_array().ok_or_else(|| JsonError::RowNotArray {
+            field: k.to_string(),
+            row: i,
+        })?;
         if row.len() != c {
-            return Err(format!(
-                "`{k}` row {i} has {} entries, expected {c}",
-                row.len()
-            ));
+            return Err(JsonError::RowLength {
+                field: k.to_string(),
+                row: i,
+                len: row.len(),
+                want: c,
+            });
         }
         for (j, v) in row.iter().enumerate() {
-            m.set(i, j, get_num(v, &format!("{k}[{i}][{j}]"))?);
+            m.set(i, j, get_num(v, k, &[i, j])?);
         }
     }
     Ok(m)
 }
 
-fn get_names(o: &Value, k: &str, len: usize) -> Result<Vec<String>, String> {
+fn get_names(o: &Value, k: &str, len: usize) -> Result<Vec<String>, JsonError> {
     let a = field(o, k)?
         .as_array()
-        .ok_or_else(|| format!("names.{k} must be an array"))?;
+        .ok_or_else(|| JsonError::NamesNotArray(k.to_string()))?;
     if a.len() != len {
-        return Err(format!("names.{k} has {} entries, expected {len}", a.len()));
+        return Err(JsonError::NamesLength {
+            kind: k.to_string(),
+            len: a.len(),
+            want: len,
+        });
     }
     a.iter()
         .map(|v| {
             v.as_str()
                 .map(str::to_string)
-                .ok_or_else(|| format!("names.{k} must hold strings"))
+                .ok_or_else(|| JsonError::NamesNotStrings(k.to_string()))
         })
         .collect()
 }
 
 /// Read an MLD back from the JSON layout (source spans, column origins and the IR variable
 /// map are not part of the layout and come back empty).
-pub fn from_json(text: &str) -> Result<Mld, String> {
-    let o: Value = serde_json::from_str(text).map_err(|e| format!("not JSON: {e}"))?;
+pub fn from_json(text: &str) -> Result<Mld, JsonError> {
+    let o: Value = serde_json::from_str(text).map_err(|e| JsonError::NotJson(e.to_string()))?;
     let name = field(&o, "name")?
         .as_str()
-        .ok_or("`name` must be a string")?
+        .ok_or(JsonError::NotString("name"))?
         .to_string();
     let c = |k: &str| get_count(&o, k);
     let (nx, nu, ny, nd, nz, ne) = (c("nx")?, c("nu")?, c("ny")?, c("nd")?, c("nz")?, c("ne")?);
@@ -265,26 +400,30 @@ pub fn from_json(text: &str) -> Result<Mld, String> {
     m.names.z = get_names(n, "z", nz)?;
     let rows = field(&o, "rows")?
         .as_array()
-        .ok_or("`rows` must be an array")?;
+        .ok_or_else(|| JsonError::NotArray("rows".to_string()))?;
     if rows.len() != ne {
-        return Err(format!("`rows` has {} entries, expected {ne}", rows.len()));
+        return Err(JsonError::Length {
+            field: "rows".to_string(),
+            len: rows.len(),
+            want: ne,
+        });
     }
     for (i, r) in rows.iter().enumerate() {
         let sec = field(r, "section")?
             .as_str()
             .and_then(section_of)
-            .ok_or_else(|| format!("rows[{i}].section is not a section keyword"))?;
+            .ok_or(JsonError::RowSection(i))?;
         m.rows.push(RowSource {
             section: sec,
             line: get_count(r, "line")?,
             text: field(r, "text")?
                 .as_str()
-                .ok_or_else(|| format!("rows[{i}].text must be a string"))?
+                .ok_or(JsonError::RowText(i))?
                 .to_string(),
             part: String::new(),
             equality: field(r, "equality")?
                 .as_bool()
-                .ok_or_else(|| format!("rows[{i}].equality must be true or false"))?,
+                .ok_or(JsonError::RowEquality(i))?,
             item: None,
             span: Span::default(),
         });

@@ -43,18 +43,29 @@ impl Default for LowerOptions {
 }
 
 impl LowerOptions {
-    /// Check the settings: an error message if they are not usable.
-    pub fn validate(&self) -> Result<(), String> {
+    /// Check the settings: an error if they are not usable.
+    pub fn validate(&self) -> Result<(), LowerOptionsError> {
         if let Some(e) = self.epsilon {
             if !(e.is_finite() && e > 0.0) {
-                return Err(format!("epsilon must be a positive number, got {e}"));
+                return Err(LowerOptionsError::Epsilon(e));
             }
         }
         if self.max_clauses == 0 {
-            return Err("max_clauses must be at least 1".into());
+            return Err(LowerOptionsError::MaxClauses);
         }
         Ok(())
     }
+}
+
+/// Why [`LowerOptions::validate`] refused the settings.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum LowerOptionsError {
+    /// [`LowerOptions::epsilon`] is not a positive finite number (the value given).
+    #[error("epsilon must be a positive number, got {0}")]
+    Epsilon(f64),
+    /// [`LowerOptions::max_clauses`] is 0.
+    #[error("max_clauses must be at least 1")]
+    MaxClauses,
 }
 
 /// One big-M site: the range of an affine form that a lowering used as big-M constants.

@@ -292,7 +292,8 @@ pub fn binaries_of(mld: &Mld) -> Vec<Binary> {
 
 /// The PWA form of `mld` (see the module documentation).
 pub fn convert(mld: &Mld, opts: &Options) -> Result<Pwa, PwaError> {
-    mld.check_shapes().map_err(PwaError::BadMld)?;
+    mld.check_shapes()
+        .map_err(|e| PwaError::BadMld(e.to_string()))?;
     if mld.names.u.len() != mld.nu || mld.names.y.len() != mld.ny {
         return Err(PwaError::BadMld("names of u or y missing".into()));
     }

@@ -152,7 +152,7 @@ fn shape_params(sc: &Scenario, out: &mut BTreeMap<String, ParamValue>) -> Result
     out.insert("Delta".into(), h.delta_max.into());
     out.insert(
         "A_obs".into(),
-        ParamValue::matrix(a_rows).map_err(PlannerError::Mismatch)?,
+        ParamValue::matrix(a_rows).map_err(|e| PlannerError::Mismatch(e.to_string()))?,
     );
     out.insert("B_obs".into(), col(&t.b));
     out.insert("NF".into(), (t.a.len() as f64).into());

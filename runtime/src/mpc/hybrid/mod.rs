@@ -443,7 +443,8 @@ impl HybridMpc {
 
 /// The MLD's shapes, and no NaN or infinite entry in its matrices (NaN-free bounds).
 fn validate_mld(mld: &Mld) -> Result<(), HybridError> {
-    mld.check_shapes().map_err(HybridError::Mld)?;
+    mld.check_shapes()
+        .map_err(|e| HybridError::Mld(e.to_string()))?;
     for (name, m) in [
         ("A", &mld.A),
         ("B1", &mld.B1),
