@@ -4,8 +4,8 @@
 //! each held for `Thyb`; sampled every `Thyb`, each axis is fitted by least squares to
 //! `a(k+1) = alpha a(k) + beta a_d(k)` (`a_d(k)` the setpoint held over `[k, k+1)`).
 
-use crate::mission::scenario::{AxisFit, Identified, Scenario};
-use crate::mpc::linear::{run_closed_loop, ClosedLoop, Trace};
+use crate::mission::scenario::{AxisFit, Identified, Scenario, ScenarioError};
+use crate::mpc::linear::{run_closed_loop, ClosedLoop, LmpcError, Trace};
 use crate::plant::quadcopter::idx;
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
@@ -86,9 +86,26 @@ pub fn setpoint_sequence(steps: usize, amplitude: f64, seed: u64) -> Vec<[f64; 3
         .collect()
 }
 
+/// Why [`identify`] could not run its experiment.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum IdentifyError {
+    /// The scenario is invalid.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// The linear MPC could not be built.
+    #[error(transparent)]
+    Controller(#[from] LmpcError),
+    /// The setpoints do not separate alpha from beta on an axis (`x`, `y` or `z`).
+    #[error("axis {axis}: the experiment does not excite alpha and beta apart")]
+    NotExcited {
+        /// The axis.
+        axis: char,
+    },
+}
+
 /// Run the experiment of `sc.identify` and fit every axis; also returns the trace.
-pub fn identify(sc: &Scenario) -> Result<(IdentifyReport, Trace), String> {
-    sc.validate().map_err(|e| e.to_string())?;
+pub fn identify(sc: &Scenario) -> Result<(IdentifyReport, Trace), IdentifyError> {
+    sc.validate()?;
     let id = &sc.identify;
     let spk = sc.samples_per_hybrid_step();
     let setpoints = setpoint_sequence(id.steps, id.amplitude, id.seed);
@@ -105,11 +122,8 @@ pub fn identify(sc: &Scenario) -> Result<(IdentifyReport, Trace), String> {
         let sp: Vec<f64> = setpoints.iter().map(|s| s[a]).collect();
         let cur = &pos[..id.steps];
         let next = &pos[1..];
-        let fit = fit_axis(cur, &sp, next).ok_or_else(|| {
-            format!(
-                "axis {}: the experiment does not excite alpha and beta apart",
-                "xyz".as_bytes()[a] as char
-            )
+        let fit = fit_axis(cur, &sp, next).ok_or(IdentifyError::NotExcited {
+            axis: "xyz".as_bytes()[a] as char,
         })?;
         fits.push(fit);
         settings_rmse[a] = residual_rms(cur, &sp, next, sc.hybrid.alpha[a], sc.hybrid.beta[a]);

@@ -168,7 +168,8 @@ pub fn write_run(dir: &Path, sc: &Scenario, r: &MissionResult) -> Result<(), Fai
         trajectories_csv(r).as_bytes(),
     )?;
     let plot = plot_data(r, sc.mission.target, (sc.lower.v_min, sc.lower.v_max));
-    type Figure = fn(&runtime::report::mission::MissionPlot) -> Result<String, String>;
+    type Figure =
+        fn(&runtime::report::mission::MissionPlot) -> Result<String, runtime::report::PlotError>;
     let figures: [(&str, Figure); 4] = [
         ("trajectories_3d.svg", trajectories_3d_svg),
         ("top_view.svg", top_view_svg),

@@ -13,7 +13,9 @@ pub mod bnb;
 pub mod lp_format;
 pub mod presolve;
 
-pub use bnb::{solve, Branching, MiqpResult, MiqpSettings, MiqpSolver, MiqpStatus};
+pub use bnb::{
+    solve, Branching, MiqpResult, MiqpSettings, MiqpSettingsError, MiqpSolver, MiqpStatus,
+};
 
 use nalgebra::{DMatrix, DVector};
 use std::collections::BTreeMap;

@@ -419,7 +419,10 @@ pub fn simulate(
     let nv = starts.len();
     let mut lmpcs = Vec::with_capacity(nv);
     for _ in 0..nv {
-        lmpcs.push(LinearMpc::new(&sc.vehicle, &lset).map_err(MissionError::Scenario)?);
+        lmpcs.push(
+            LinearMpc::new(&sc.vehicle, &lset)
+                .map_err(|e| MissionError::Scenario(e.to_string()))?,
+        );
     }
     let hover = QuadInput::repeat(sc.vehicle.hover_voltage());
     for m in &mut lmpcs {

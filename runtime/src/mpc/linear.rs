@@ -17,7 +17,9 @@
 #![allow(non_snake_case)]
 
 use crate::plant::linearize::{discretize_zoh, linearize_hover, LinearModel, NXL, ZI};
-use crate::plant::quadcopter::{idx, QuadInput, QuadParams, QuadState, Quadcopter, NU};
+use crate::plant::quadcopter::{
+    idx, QuadInput, QuadParams, QuadState, Quadcopter, VehicleError, NU,
+};
 use crate::qp::active_set::{ActiveSetSolver, LdpStatus};
 use crate::qp::clarabel::ClarabelQp;
 use crate::qp::{DenseQp, QpSolver, QpStatus};
@@ -115,45 +117,45 @@ impl Default for LmpcSettings {
 
 impl LmpcSettings {
     /// Check the settings against the vehicle; the message names the first bad field.
-    pub fn validate(&self, vehicle: &QuadParams) -> Result<(), String> {
+    pub fn validate(&self, vehicle: &QuadParams) -> Result<(), LmpcError> {
         let pos = |name: &str, v: f64| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(format!("lower.{name} = {v} must be finite and positive"))
+                Err(LmpcError::NotPositive {
+                    field: name.to_string(),
+                    value: v,
+                })
             }
         };
         let nonneg = |name: &str, v: f64| {
             if v.is_finite() && v >= 0.0 {
                 Ok(())
             } else {
-                Err(format!("lower.{name} = {v} must be finite and >= 0"))
+                Err(LmpcError::Negative {
+                    field: name.to_string(),
+                    value: v,
+                })
             }
         };
         pos("ts", self.ts)?;
         if self.substeps == 0 || self.substeps > 10_000 {
-            return Err(format!(
-                "lower.substeps = {} must be in 1..=10000",
-                self.substeps
-            ));
+            return Err(LmpcError::Substeps(self.substeps));
         }
         if self.horizon == 0 || self.horizon > 500 {
-            return Err(format!(
-                "lower.horizon = {} must be in 1..=500",
-                self.horizon
-            ));
+            return Err(LmpcError::Horizon(self.horizon));
         }
         if self.control_horizon == 0 || self.control_horizon > self.horizon {
-            return Err(format!(
-                "lower.control_horizon = {} must be in 1..=horizon ({})",
-                self.control_horizon, self.horizon
-            ));
+            return Err(LmpcError::ControlHorizon {
+                control_horizon: self.control_horizon,
+                horizon: self.horizon,
+            });
         }
         if self.output_weights.len() != NXL {
-            return Err(format!(
-                "lower.output_weights has {} entries, expected {NXL}",
-                self.output_weights.len()
-            ));
+            return Err(LmpcError::OutputWeights {
+                len: self.output_weights.len(),
+                want: NXL,
+            });
         }
         for (i, w) in self.output_weights.iter().enumerate() {
             nonneg(&format!("output_weights[{i}]"), *w)?;
@@ -162,24 +164,23 @@ impl LmpcSettings {
         let vh = vehicle.hover_voltage();
         if !(self.v_min.is_finite() && self.v_max.is_finite() && self.v_min < vh && vh < self.v_max)
         {
-            return Err(format!(
-                "lower.v_min = {} and lower.v_max = {} must bracket the hover voltage {vh:.5} V",
-                self.v_min, self.v_max
-            ));
+            return Err(LmpcError::Voltages {
+                v_min: self.v_min,
+                v_max: self.v_max,
+                hover: vh,
+            });
         }
         pos("angle_max", self.angle_max)?;
         nonneg("angle_margin", self.angle_margin)?;
         if self.angle_margin >= self.angle_max {
-            return Err("lower.angle_margin must be smaller than lower.angle_max".into());
+            return Err(LmpcError::AngleMargin);
         }
         if !self.z_min.is_finite() {
-            return Err("lower.z_min must be finite".into());
+            return Err(LmpcError::ZMin);
         }
         if let Some(zmax) = self.z_max {
             if !(zmax.is_finite() && zmax > self.z_min) {
-                return Err(format!(
-                    "lower.z_max = {zmax} must be finite and above z_min"
-                ));
+                return Err(LmpcError::ZMax(zmax));
             }
         }
         pos("slack_quadratic", self.slack_quadratic)?;
@@ -197,6 +198,71 @@ impl LmpcSettings {
             WeightConvention::Diagonal => (self.output_weights.clone(), self.input_rate_weight),
         }
     }
+}
+
+/// Why the linear MPC refused its vehicle or settings; the message names the field.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LmpcError {
+    /// The vehicle's parameters are invalid.
+    #[error(transparent)]
+    Vehicle(#[from] VehicleError),
+    /// A setting (`ts`, `input_rate_weight`, ...) that must be finite and positive.
+    #[error("lower.{field} = {value} must be finite and positive")]
+    NotPositive {
+        /// The field of [`LmpcSettings`].
+        field: String,
+        /// Its value.
+        value: f64,
+    },
+    /// A setting (`angle_margin`, `output_weights[i]`, ...) that must be finite and >= 0.
+    #[error("lower.{field} = {value} must be finite and >= 0")]
+    Negative {
+        /// The field of [`LmpcSettings`] (with the index for a weight).
+        field: String,
+        /// Its value.
+        value: f64,
+    },
+    /// `substeps` outside 1..=10000 (the value).
+    #[error("lower.substeps = {0} must be in 1..=10000")]
+    Substeps(usize),
+    /// `horizon` outside 1..=500 (the value).
+    #[error("lower.horizon = {0} must be in 1..=500")]
+    Horizon(usize),
+    /// `control_horizon` outside 1..=horizon.
+    #[error("lower.control_horizon = {control_horizon} must be in 1..=horizon ({horizon})")]
+    ControlHorizon {
+        /// The control horizon.
+        control_horizon: usize,
+        /// The prediction horizon.
+        horizon: usize,
+    },
+    /// `output_weights` of the wrong length.
+    #[error("lower.output_weights has {len} entries, expected {want}")]
+    OutputWeights {
+        /// Its length.
+        len: usize,
+        /// The number of predicted outputs.
+        want: usize,
+    },
+    /// `v_min`, `v_max` not finite or not around the hover voltage.
+    #[error("lower.v_min = {v_min} and lower.v_max = {v_max} must bracket the hover voltage {hover:.5} V")]
+    Voltages {
+        /// The lowest voltage.
+        v_min: f64,
+        /// The highest voltage.
+        v_max: f64,
+        /// The vehicle's hover voltage.
+        hover: f64,
+    },
+    /// `angle_margin >= angle_max`.
+    #[error("lower.angle_margin must be smaller than lower.angle_max")]
+    AngleMargin,
+    /// `z_min` is NaN or infinite.
+    #[error("lower.z_min must be finite")]
+    ZMin,
+    /// `z_max` (the value) not finite or not above `z_min`.
+    #[error("lower.z_max = {0} must be finite and above z_min")]
+    ZMax(f64),
 }
 
 /// What happened at one controller sample.
@@ -271,7 +337,7 @@ impl std::fmt::Debug for LinearMpc {
 
 impl LinearMpc {
     /// Build the controller with the solver chosen in the settings. Fails on invalid settings.
-    pub fn new(vehicle: &QuadParams, settings: &LmpcSettings) -> Result<Self, String> {
+    pub fn new(vehicle: &QuadParams, settings: &LmpcSettings) -> Result<Self, LmpcError> {
         let backend = match settings.solver {
             LmpcSolver::ActiveSet => Backend::ActiveSet(Box::default()),
             LmpcSolver::Clarabel => Backend::Other(Box::new(ClarabelQp::new())),
@@ -285,7 +351,7 @@ impl LinearMpc {
         vehicle: &QuadParams,
         settings: &LmpcSettings,
         solver: Box<dyn QpSolver + Send>,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, LmpcError> {
         Self::build(vehicle, settings, Backend::Other(solver))
     }
 
@@ -293,7 +359,7 @@ impl LinearMpc {
         vehicle: &QuadParams,
         settings: &LmpcSettings,
         backend: Backend,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, LmpcError> {
         vehicle.validate()?;
         settings.validate(vehicle)?;
         let model = discretize_zoh(&linearize_hover(vehicle), settings.ts);
@@ -641,7 +707,7 @@ impl ClosedLoop {
         vehicle: &QuadParams,
         settings: &LmpcSettings,
         start: [f64; 3],
-    ) -> Result<Self, String> {
+    ) -> Result<Self, LmpcError> {
         let mpc = LinearMpc::new(vehicle, settings)?;
         Ok(Self::with_mpc(mpc, start))
     }

@@ -72,15 +72,18 @@ impl fmt::Display for PlannerKind {
     }
 }
 
+/// A name that is no [`PlannerKind`] (the name given).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown planner `{0}` (decentralized, centralized or potential)")]
+pub struct UnknownPlanner(pub String);
+
 impl std::str::FromStr for PlannerKind {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = UnknownPlanner;
+    fn from_str(s: &str) -> Result<Self, UnknownPlanner> {
         PlannerKind::ALL
             .into_iter()
             .find(|k| k.as_str() == s)
-            .ok_or_else(|| {
-                format!("unknown planner `{s}` (decentralized, centralized or potential)")
-            })
+            .ok_or_else(|| UnknownPlanner(s.to_string()))
     }
 }
 

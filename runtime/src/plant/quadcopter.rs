@@ -104,9 +104,20 @@ impl Default for QuadParams {
     }
 }
 
+/// A vehicle parameter that [`QuadParams::validate`] refused: NaN, infinite, or not positive
+/// (`drag` and `thrust_offset` may be zero).
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[error("vehicle.{field} = {value} must be finite and positive")]
+pub struct VehicleError {
+    /// The field of [`QuadParams`] (`mass`, `arm_length`, ...).
+    pub field: &'static str,
+    /// Its value.
+    pub value: f64,
+}
+
 impl QuadParams {
     /// Check that every parameter is finite and positive; the message names the first bad one.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), VehicleError> {
         let named = [
             ("mass", self.mass),
             ("arm_length", self.arm_length),
@@ -127,7 +138,10 @@ impl QuadParams {
                 v.is_finite() && v > 0.0
             };
             if !ok {
-                return Err(format!("vehicle.{name} = {v} must be finite and positive"));
+                return Err(VehicleError {
+                    field: name,
+                    value: v,
+                });
             }
         }
         Ok(())
@@ -298,7 +312,12 @@ mod tests {
         let mut p = QuadParams::default();
         assert!(p.validate().is_ok());
         p.mass = -1.0;
-        assert!(p.validate().unwrap_err().contains("mass"));
+        assert_eq!(p.validate().unwrap_err().field, "mass");
+        assert!(p
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("vehicle.mass"));
         p.mass = f64::NAN;
         assert!(p.validate().is_err());
     }

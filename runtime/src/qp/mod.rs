@@ -65,7 +65,8 @@ pub mod active_set;
 pub mod clarabel;
 
 pub use active_set::{
-    ActiveConstraint, ActiveSetSettings, ActiveSetSolver, LdpStatus, RowGrouping,
+    ActiveConstraint, ActiveSetSettings, ActiveSetSettingsError, ActiveSetSolver, LdpStatus,
+    RowGrouping,
 };
 pub use clarabel::{ClarabelQp, ClarabelSettings};
 

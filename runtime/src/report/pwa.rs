@@ -4,6 +4,7 @@
 
 use super::mission::style::{e2s, label_style, render, text_width, DARK, FONT, OBSTACLE_EDGE};
 use super::mission::ticks::fmt_axis;
+use crate::report::PlotError;
 use compiler::pwa::slice::{area, polygons};
 use compiler::pwa::Pwa;
 use plotters::prelude::*;
@@ -62,19 +63,19 @@ fn short_mode(pwa: &Pwa, varying: &[usize], r: usize) -> String {
 
 /// The SVG text of the slice, or why it cannot be drawn (bad axes or ranges, nothing of any
 /// region in the slice).
-pub fn pwa_slice_svg(pwa: &Pwa, plot: &SlicePlot) -> Result<String, String> {
+pub fn pwa_slice_svg(pwa: &Pwa, plot: &SlicePlot) -> Result<String, PlotError> {
     let nw = pwa.nx + pwa.nu;
     let [a0, a1] = plot.axes;
     if a0 >= nw || a1 >= nw || a0 == a1 || plot.at.len() != nw {
-        return Err("two different entries of (x, u) are needed for the axes".into());
+        return Err(PlotError::SameAxes);
     }
     let [(x0, x1), (y0, y1)] = plot.range;
     if ![x0, x1, y0, y1].iter().all(|v| v.is_finite()) || x1 <= x0 || y1 <= y0 {
-        return Err("the ranges of the axes must be finite and non-empty".into());
+        return Err(PlotError::AxisRange);
     }
     let polys = polygons(pwa, plot.axes, &plot.at, plot.range);
     if polys.is_empty() {
-        return Err("no region meets this slice (check the values of --fix)".into());
+        return Err(PlotError::EmptySlice);
     }
     let first = &pwa.regions[polys[0].region].mode;
     let varying: Vec<usize> = (0..pwa.binaries.len())
@@ -163,7 +164,7 @@ fn legend(
     pwa: &Pwa,
     polys: &[compiler::pwa::slice::Polygon],
     varying: &[usize],
-) -> Result<(), String> {
+) -> Result<(), PlotError> {
     let max_chars = 38usize;
     let mut y = 60;
     side.draw(&Text::new(

@@ -4,6 +4,7 @@
 use super::mission::ticks::range;
 use crate::mpc::linear::Trace;
 use crate::plant::quadcopter::idx;
+use crate::report::PlotError;
 use plotters::prelude::*;
 
 /// Limits drawn as dashed lines.
@@ -34,7 +35,7 @@ fn panel<DB: DrawingBackend>(
     series: &[Series],
     limits: &[f64],
     with_x_label: bool,
-) -> Result<(), String>
+) -> Result<(), PlotError>
 where
     DB::ErrorType: 'static,
 {
@@ -44,7 +45,7 @@ where
         .x_label_area_size(if with_x_label { 44 } else { 26 })
         .y_label_area_size(64)
         .build_cartesian_2d(0.0..t_end, lo..hi)
-        .map_err(|e| e.to_string())?;
+        .map_err(PlotError::draw)?;
     let mut mesh = chart.configure_mesh();
     mesh.y_desc(y_label)
         .light_line_style(WHITE.mix(0.0))
@@ -53,7 +54,7 @@ where
     if with_x_label {
         mesh.x_desc("time t [s]");
     }
-    mesh.draw().map_err(|e| e.to_string())?;
+    mesh.draw().map_err(PlotError::draw)?;
     for l in limits {
         chart
             .draw_series(DashedLineSeries::new(
@@ -62,7 +63,7 @@ where
                 4,
                 BLACK.mix(0.6).stroke_width(1),
             ))
-            .map_err(|e| e.to_string())?;
+            .map_err(PlotError::draw)?;
     }
     for (label, pts, c, dashed) in series {
         let color = COLORS[*c % COLORS.len()];
@@ -74,13 +75,13 @@ where
                     3,
                     color.stroke_width(1),
                 ))
-                .map_err(|e| e.to_string())?
+                .map_err(PlotError::draw)?
                 .label(label.as_str())
                 .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], color));
         } else {
             chart
                 .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(2)))
-                .map_err(|e| e.to_string())?
+                .map_err(PlotError::draw)?
                 .label(label.as_str())
                 .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], color));
         }
@@ -92,14 +93,18 @@ where
         .border_style(BLACK.mix(0.3))
         .position(SeriesLabelPosition::UpperRight)
         .draw()
-        .map_err(|e| e.to_string())?;
+        .map_err(PlotError::draw)?;
     Ok(())
 }
 
 /// The step-response figure of `tr` as SVG text.
-pub fn step_response_svg(tr: &Trace, title: &str, lim: &StepPlotLimits) -> Result<String, String> {
+pub fn step_response_svg(
+    tr: &Trace,
+    title: &str,
+    lim: &StepPlotLimits,
+) -> Result<String, PlotError> {
     if tr.is_empty() {
-        return Err("nothing to plot: the run has no samples".into());
+        return Err(PlotError::NoSamples);
     }
     let ts = tr.ts;
     let n = tr.len();
@@ -152,10 +157,10 @@ pub fn step_response_svg(tr: &Trace, title: &str, lim: &StepPlotLimits) -> Resul
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (900, 960)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        root.fill(&WHITE).map_err(PlotError::draw)?;
         let root = root
             .titled(title, ("sans-serif", 22))
-            .map_err(|e| e.to_string())?;
+            .map_err(PlotError::draw)?;
         let areas = root.split_evenly((3, 1));
         let a = lim.angle_max * deg;
         panel(&areas[0], t_end, "position [m]", &pos, &[], false)?;
@@ -168,9 +173,26 @@ pub fn step_response_svg(tr: &Trace, title: &str, lim: &StepPlotLimits) -> Resul
             &[lim.v_min, lim.v_max],
             true,
         )?;
-        root.present().map_err(|e| e.to_string())?;
+        root.present().map_err(PlotError::draw)?;
     }
     Ok(svg)
+}
+
+/// Why [`step_experiment`] could not run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StepError {
+    /// The axis (the value) is not 0, 1 or 2.
+    #[error("axis {0} is not 0 (x), 1 (y) or 2 (z)")]
+    Axis(usize),
+    /// A NaN or infinite step size, or a duration outside (0, 1e5] s.
+    #[error("step size must be finite and the duration in (0, 1e5] s")]
+    Range,
+    /// The scenario is invalid.
+    #[error(transparent)]
+    Scenario(#[from] crate::mission::scenario::ScenarioError),
+    /// The controller could not be built.
+    #[error(transparent)]
+    Controller(#[from] crate::mpc::linear::LmpcError),
 }
 
 /// The step experiment of `hysc step`: hover at `start`, then the setpoint moves by `size` m on
@@ -181,14 +203,14 @@ pub fn step_experiment(
     axis: usize,
     size: f64,
     seconds: f64,
-) -> Result<Trace, String> {
+) -> Result<Trace, StepError> {
     if axis > 2 {
-        return Err(format!("axis {axis} is not 0 (x), 1 (y) or 2 (z)"));
+        return Err(StepError::Axis(axis));
     }
     if !(size.is_finite() && seconds.is_finite() && seconds > 0.0 && seconds <= 1e5) {
-        return Err("step size must be finite and the duration in (0, 1e5] s".into());
+        return Err(StepError::Range);
     }
-    sc.validate().map_err(|e| e.to_string())?;
+    sc.validate()?;
     let mut cl = crate::mpc::linear::ClosedLoop::new(&sc.vehicle, &sc.lower, start)?;
     let mut target = start;
     target[axis] += size;

@@ -47,7 +47,7 @@ mod relax;
 mod search;
 mod settings;
 
-pub use settings::{Branching, MiqpResult, MiqpSettings, MiqpStatus};
+pub use settings::{Branching, MiqpResult, MiqpSettings, MiqpSettingsError, MiqpStatus};
 
 use super::presolve::{presolve_validated, PresolveOutcome};
 use super::{Miqp, MiqpError};
@@ -106,7 +106,9 @@ impl MiqpSolver {
     /// value is not 0/1).
     pub fn solve(&mut self, p: &Miqp, hint: Option<&[f64]>) -> Result<MiqpResult, MiqpError> {
         let t0 = Instant::now();
-        self.settings.validate().map_err(MiqpError::Settings)?;
+        self.settings
+            .validate()
+            .map_err(|e| MiqpError::Settings(e.to_string()))?;
         p.validate()?;
         if !self.settings.presolve {
             return self.solve_tightened(p, hint, t0);

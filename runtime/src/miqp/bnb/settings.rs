@@ -1,7 +1,7 @@
 //! Settings, statuses and results of the branch-and-bound.
 
 use crate::miqp::presolve::{PresolveSettings, PresolveStats};
-use crate::qp::ActiveSetSettings;
+use crate::qp::{ActiveSetSettings, ActiveSetSettingsError};
 
 /// Branching rule; in configuration files and the Python package `"earliest"`,
 /// `"most_fractional"`, `"pseudocost"` ([`Branching::as_str`]).
@@ -144,7 +144,7 @@ impl Default for MiqpSettings {
 
 impl MiqpSettings {
     /// Check that gaps and tolerances are finite and nonnegative, the limits positive.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), MiqpSettingsError> {
         for (name, v) in [
             ("abs_gap", self.abs_gap),
             ("rel_gap", self.rel_gap),
@@ -152,24 +152,51 @@ impl MiqpSettings {
             ("binary_regularization", self.binary_regularization),
         ] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(format!("{name} must be finite and >= 0, got {v}"));
+                return Err(MiqpSettingsError::Negative { name, value: v });
             }
         }
         if self.int_tol >= 0.5 {
-            return Err(format!("int_tol must be below 0.5, got {}", self.int_tol));
+            return Err(MiqpSettingsError::IntTol(self.int_tol));
         }
         if self.time_limit_s.is_nan() || self.time_limit_s < 0.0 {
-            return Err(format!(
-                "time_limit_s must be >= 0, got {}",
-                self.time_limit_s
-            ));
+            return Err(MiqpSettingsError::TimeLimit(self.time_limit_s));
         }
         if self.node_limit == 0 {
-            return Err("node_limit must be positive".into());
+            return Err(MiqpSettingsError::NodeLimit);
         }
-        self.presolve_settings.validate()?;
-        self.qp.validate()
+        self.presolve_settings
+            .validate()
+            .map_err(MiqpSettingsError::Presolve)?;
+        Ok(self.qp.validate()?)
     }
+}
+
+/// Why [`MiqpSettings::validate`] refused the settings.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MiqpSettingsError {
+    /// A gap or tolerance that is not finite and nonnegative.
+    #[error("{name} must be finite and >= 0, got {value}")]
+    Negative {
+        /// The field (`abs_gap`, `rel_gap`, `int_tol`, `binary_regularization`).
+        name: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// `int_tol` of 0.5 or more (the value).
+    #[error("int_tol must be below 0.5, got {0}")]
+    IntTol(f64),
+    /// A NaN or negative `time_limit_s` (the value).
+    #[error("time_limit_s must be >= 0, got {0}")]
+    TimeLimit(f64),
+    /// `node_limit` is 0.
+    #[error("node_limit must be positive")]
+    NodeLimit,
+    /// The presolve settings are invalid (`PresolveSettings::validate`'s message).
+    #[error("{0}")]
+    Presolve(String),
+    /// The node QP settings are invalid.
+    #[error(transparent)]
+    Qp(#[from] ActiveSetSettingsError),
 }
 
 impl MiqpStatus {

@@ -201,8 +201,10 @@ impl Scenario {
     /// Check ranges and consistency; the message names the field.
     pub fn validate(&self) -> Result<(), ScenarioError> {
         let inv = ScenarioError::Invalid;
-        self.vehicle.validate().map_err(inv)?;
-        self.lower.validate(&self.vehicle).map_err(inv)?;
+        self.vehicle.validate().map_err(|e| inv(e.to_string()))?;
+        self.lower
+            .validate(&self.vehicle)
+            .map_err(|e| inv(e.to_string()))?;
         self.validate_hybrid()?;
         self.validate_shapes()?;
         self.validate_mission()?;

@@ -94,7 +94,9 @@ pub use closed_loop::{run_closed_loop, Applied, ClosedLoopResult, StepRecord};
 pub use config::{
     Bounds, Formulation, HybridConfig, Reference, References, Terminal, Weight, Weights,
 };
-pub use spec::{HybridSpec, ReferenceSchedule, RunSpec, SolverSpec, StateSpec, VecOrRows};
+pub use spec::{
+    HybridSpec, ReferenceSchedule, RunSpec, SolverSpec, SpecError, StateSpec, VecOrRows,
+};
 
 use condense::{du_aff, mat_nonfinite, Aff, CheckRow, Condenser, ParamRow, StepVars};
 use config::{check_vec, pick};
@@ -496,7 +498,9 @@ fn validate_config(mld: &Mld, cfg: &HybridConfig) -> Result<CostWeights, HybridE
     if N == 0 {
         return Err(HybridError::Config("horizon must be at least 1".into()));
     }
-    cfg.solver.validate().map_err(HybridError::Config)?;
+    cfg.solver
+        .validate()
+        .map_err(|e| HybridError::Config(e.to_string()))?;
     let (nx, nu, ny, nd, nz) = (mld.nx, mld.nu, mld.ny, mld.nd, mld.nz);
     let b = &cfg.bounds;
     check_vec(&b.u_min, nu, "u_min")?;

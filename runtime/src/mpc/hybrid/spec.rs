@@ -139,6 +139,33 @@ impl HybridSpec {
     }
 }
 
+/// Why a configuration could not be read or applied to a model.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum SpecError {
+    /// Not TOML, or a key or value the configuration does not have (the TOML reader's message,
+    /// which names the line).
+    #[error("{message}")]
+    Toml {
+        /// The message.
+        message: String,
+        /// Byte span in the text, when known.
+        span: Option<std::ops::Range<usize>>,
+    },
+    /// `x0` names something that is no state of the model.
+    #[error("x0: `{name}` is not a state of {model} (states: {})", states.join(", "))]
+    UnknownState {
+        /// The name in `x0`.
+        name: String,
+        /// The model.
+        model: String,
+        /// Its states.
+        states: Vec<String>,
+    },
+    /// `x0` lacks states of the model (their names).
+    #[error("x0: no value for {}", .0.join(", "))]
+    MissingStates(Vec<String>),
+}
+
 /// The initial state: an array, or a table by state name.
 #[derive(Deserialize, Debug, Clone, PartialEq)]
 #[serde(untagged)]
@@ -151,16 +178,16 @@ pub enum StateSpec {
 
 impl StateSpec {
     /// The state vector of `mld` (every name known, none missing).
-    pub fn resolve(&self, mld: &Mld) -> Result<Vec<f64>, String> {
+    pub fn resolve(&self, mld: &Mld) -> Result<Vec<f64>, SpecError> {
         match self {
             StateSpec::Vec(v) => Ok(v.clone()),
             StateSpec::Table(t) => {
                 if let Some(k) = t.keys().find(|k| !mld.names.x.contains(k)) {
-                    return Err(format!(
-                        "x0: `{k}` is not a state of {} (states: {})",
-                        mld.name,
-                        mld.names.x.join(", ")
-                    ));
+                    return Err(SpecError::UnknownState {
+                        name: k.clone(),
+                        model: mld.name.clone(),
+                        states: mld.names.x.clone(),
+                    });
                 }
                 let missing: Vec<&str> = mld
                     .names
@@ -170,7 +197,9 @@ impl StateSpec {
                     .map(String::as_str)
                     .collect();
                 if !missing.is_empty() {
-                    return Err(format!("x0: no value for {}", missing.join(", ")));
+                    return Err(SpecError::MissingStates(
+                        missing.into_iter().map(str::to_string).collect(),
+                    ));
                 }
                 Ok(mld.names.x.iter().map(|n| t[n]).collect())
             }
@@ -276,8 +305,11 @@ pub struct RunSpec {
 
 impl RunSpec {
     /// Read the TOML text of a configuration file (messages name the key and the line).
-    pub fn from_toml(text: &str) -> Result<RunSpec, String> {
-        toml::from_str(text).map_err(|e| e.to_string())
+    pub fn from_toml(text: &str) -> Result<RunSpec, SpecError> {
+        toml::from_str(text).map_err(|e: toml::de::Error| SpecError::Toml {
+            span: e.span(),
+            message: e.to_string(),
+        })
     }
 
     /// The controller part.

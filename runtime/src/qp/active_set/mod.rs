@@ -44,7 +44,7 @@ mod prox;
 mod settings;
 mod setup;
 
-pub use settings::{ActiveSetSettings, LdpStatus, RowGrouping};
+pub use settings::{ActiveSetSettings, ActiveSetSettingsError, LdpStatus, RowGrouping};
 
 use super::{DenseQp, QpSolution, QpSolver, QpStatus};
 use grouping::{Groups, NONE};

@@ -78,7 +78,7 @@ impl Default for ActiveSetSettings {
 
 impl ActiveSetSettings {
     /// Check that every tolerance is finite and positive and the limits are nonzero.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ActiveSetSettingsError> {
         let pos = [
             ("primal_tol", self.primal_tol),
             ("dual_tol", self.dual_tol),
@@ -88,14 +88,30 @@ impl ActiveSetSettings {
         ];
         for (name, v) in pos {
             if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{name} must be finite and positive, got {v}"));
+                return Err(ActiveSetSettingsError::NotPositive { name, value: v });
             }
         }
         if self.max_iter == 0 || self.prox_max_outer == 0 {
-            return Err("max_iter and prox_max_outer must be positive".into());
+            return Err(ActiveSetSettingsError::ZeroLimit);
         }
         Ok(())
     }
+}
+
+/// Why [`ActiveSetSettings::validate`] refused the settings.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum ActiveSetSettingsError {
+    /// A tolerance that is not finite and positive.
+    #[error("{name} must be finite and positive, got {value}")]
+    NotPositive {
+        /// The field (`primal_tol`, `dual_tol`, `sing_tol`, `prox_eps`, `prox_tol`).
+        name: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// `max_iter` or `prox_max_outer` is 0.
+    #[error("max_iter and prox_max_outer must be positive")]
+    ZeroLimit,
 }
 
 impl LdpStatus {

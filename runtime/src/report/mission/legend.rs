@@ -5,6 +5,7 @@ use super::style::{
     draw_mark, e2s, label_style, text_width, vehicle_color, Mark, DARK, OBSTACLE_FILL,
 };
 use super::MissionPlot;
+use crate::report::PlotError;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};
@@ -50,7 +51,7 @@ pub(super) fn legend_strip_height(entries: &[(String, Mark)], width: u32) -> u32
 pub(super) fn legend_strip(
     area: &DrawingArea<SVGBackend<'_>, Shift>,
     entries: &[(String, Mark)],
-) -> Result<(), String> {
+) -> Result<(), PlotError> {
     let (w, _) = area.dim_in_pixel();
     let (pos, _) = legend_rows(entries, w as f64);
     for ((label, mark), (x, row)) in entries.iter().zip(pos) {
@@ -72,7 +73,7 @@ pub(super) fn legend_column(
     area: &DrawingArea<SVGBackend<'_>, Shift>,
     entries: &[(String, Mark)],
     notes: &[String],
-) -> Result<(), String> {
+) -> Result<(), PlotError> {
     let (w, _) = area.dim_in_pixel();
     let w = w as i32;
     let row = 28;

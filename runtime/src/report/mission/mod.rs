@@ -17,6 +17,7 @@ mod top;
 mod view3d;
 
 use crate::mission::scenario::{Polytope, Vec3};
+use crate::report::PlotError;
 use geometry::finite3;
 
 pub use series::{positions_svg, voltages_svg};
@@ -57,11 +58,11 @@ pub struct MissionPlot {
 }
 
 /// The sample time every figure needs: finite and positive.
-fn check_ts(p: &MissionPlot) -> Result<(), String> {
+fn check_ts(p: &MissionPlot) -> Result<(), PlotError> {
     if p.ts.is_finite() && p.ts > 0.0 {
         Ok(())
     } else {
-        Err(format!("sample time {} is not a positive number", p.ts))
+        Err(PlotError::SampleTime(p.ts))
     }
 }
 
@@ -174,7 +175,7 @@ mod tests {
         }
     }
 
-    fn all(p: &MissionPlot) -> [Result<String, String>; 4] {
+    fn all(p: &MissionPlot) -> [Result<String, PlotError>; 4] {
         [
             trajectories_3d_svg(p),
             top_view_svg(p),

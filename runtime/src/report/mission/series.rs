@@ -5,6 +5,7 @@ use super::legend::{legend_strip, legend_strip_height};
 use super::style::{e2s, render, vehicle_color, Mark, DARK, FONT, MOTOR_COLORS};
 use super::ticks::{fmt_axis, range};
 use super::{check_ts, has_positions, MissionPlot};
+use crate::report::PlotError;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -19,10 +20,10 @@ fn time_panel(
     lines: &[Line],
     limits: &[f64],
     with_x_label: bool,
-) -> Result<(), String> {
+) -> Result<(), PlotError> {
     let (lo, hi) = range(lines.iter().flat_map(|s| s.0.iter().map(|p| p.1)), limits);
     if !(lo.is_finite() && hi.is_finite() && t_end.is_finite()) {
-        return Err("values too large to plot".into());
+        return Err(PlotError::ValuesTooLarge);
     }
     let mut b = ChartBuilder::on(area);
     b.margin(8)
@@ -93,10 +94,10 @@ fn end_time(p: &MissionPlot) -> f64 {
 
 /// Three panels, x, y and z against time: each vehicle's position solid and its reference dashed
 /// in the vehicle's colour, with a legend strip under the title.
-pub fn positions_svg(p: &MissionPlot) -> Result<String, String> {
+pub fn positions_svg(p: &MissionPlot) -> Result<String, PlotError> {
     check_ts(p)?;
     if !has_positions(p) {
-        return Err("nothing to plot: no vehicle has a finite position".into());
+        return Err(PlotError::NoFinitePosition);
     }
     let t_end = end_time(p);
     let mut legend: Vec<(String, Mark)> = p
@@ -136,14 +137,14 @@ pub fn positions_svg(p: &MissionPlot) -> Result<String, String> {
 
 /// One panel per vehicle: its four motor voltages V1..V4 against time with the voltage limits
 /// dashed, and a legend strip under the title.
-pub fn voltages_svg(p: &MissionPlot) -> Result<String, String> {
+pub fn voltages_svg(p: &MissionPlot) -> Result<String, PlotError> {
     check_ts(p)?;
     if !p
         .vehicles
         .iter()
         .any(|v| v.voltages.iter().flatten().any(|u| u.is_finite()))
     {
-        return Err("nothing to plot: no vehicle has a finite voltage".into());
+        return Err(PlotError::NoFiniteVoltage);
     }
     let t_end = end_time(p);
     let limits: Vec<f64> = [p.v_limits.0, p.v_limits.1]

@@ -1,5 +1,6 @@
 //! Colours, fonts and the drawing helpers every figure shares: markers, the SVG canvas.
 
+use crate::report::PlotError;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -32,8 +33,8 @@ pub(super) fn vehicle_color(i: usize) -> RGBColor {
     VEHICLE_COLORS[i % VEHICLE_COLORS.len()]
 }
 
-pub(crate) fn e2s<E: std::fmt::Display>(e: E) -> String {
-    e.to_string()
+pub(crate) fn e2s<E: std::fmt::Display>(e: E) -> PlotError {
+    PlotError::draw(e)
 }
 
 /// Rough width (px) of `text` in DejaVu Sans (the usual `sans-serif`) at `size` px.
@@ -59,7 +60,7 @@ pub(super) fn draw_mark<CT: CoordTranslate>(
     area: &DrawingArea<SVGBackend<'_>, CT>,
     at: CT::From,
     mark: Mark,
-) -> Result<(), String> {
+) -> Result<(), PlotError> {
     let r = match mark {
         Mark::Line(c, false) => area.draw(
             &(EmptyElement::at(at) + PathElement::new(vec![(-13, 0), (13, 0)], c.stroke_width(2))),
@@ -100,8 +101,8 @@ pub(super) fn draw_mark<CT: CoordTranslate>(
 pub(crate) fn render(
     size: (u32, u32),
     title: &str,
-    draw: impl FnOnce(&DrawingArea<SVGBackend<'_>, Shift>) -> Result<(), String>,
-) -> Result<String, String> {
+    draw: impl FnOnce(&DrawingArea<SVGBackend<'_>, Shift>) -> Result<(), PlotError>,
+) -> Result<String, PlotError> {
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();

@@ -8,19 +8,20 @@ use super::style::{
 };
 use super::ticks::fmt_axis;
 use super::{check_ts, has_positions, MissionPlot};
+use crate::report::PlotError;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};
 
 /// The x-y plane seen from above at equal scale: obstacle footprints (convex hulls of the
 /// projected vertices, labelled O1, O2, ...) filled translucent, the flown paths with their
 /// starts and ends, the target, and a legend beside the plot.
-pub fn top_view_svg(p: &MissionPlot) -> Result<String, String> {
+pub fn top_view_svg(p: &MissionPlot) -> Result<String, PlotError> {
     check_ts(p)?;
     if !has_positions(p) {
-        return Err("nothing to plot: no vehicle has a finite position".into());
+        return Err(PlotError::NoFinitePosition);
     }
     let solids: Vec<Solid> = p.obstacles.iter().filter_map(solid).collect();
-    let bounds = scene_bounds(p, &solids).ok_or("nothing to plot")?;
+    let bounds = scene_bounds(p, &solids).ok_or(PlotError::NothingToPlot)?;
     let legend = path_legend(p, !solids.is_empty());
     let legend_w = 200u32;
     let (w, h) = (1040u32, 880u32);
@@ -50,7 +51,7 @@ pub fn top_view_svg(p: &MissionPlot) -> Result<String, String> {
         xr = (cx - upp * pw / 2.0, cx + upp * pw / 2.0);
         yr = (cy - upp * ph / 2.0, cy + upp * ph / 2.0);
         if ![xr.0, xr.1, yr.0, yr.1].iter().all(|v| v.is_finite()) || upp.is_nan() || upp <= 0.0 {
-            return Err("coordinates too large to plot".into());
+            return Err(PlotError::CoordinatesTooLarge);
         }
         let mut chart = build(xr, yr)?;
         chart

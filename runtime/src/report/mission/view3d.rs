@@ -11,6 +11,7 @@ use super::style::{
 use super::ticks::{fmt_tick, nice_step, ticks};
 use super::{check_ts, has_positions, MissionPlot};
 use crate::mission::scenario::Vec3;
+use crate::report::PlotError;
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
@@ -106,7 +107,7 @@ struct SceneBox {
 
 impl SceneBox {
     /// The box around the per-axis `(lo, hi)` bounds of the scene.
-    fn new(bounds: &[(f64, f64); 3]) -> Result<SceneBox, String> {
+    fn new(bounds: &[(f64, f64); 3]) -> Result<SceneBox, PlotError> {
         let hspan = (bounds[0].1 - bounds[0].0)
             .max(bounds[1].1 - bounds[1].0)
             .max(1.0);
@@ -129,7 +130,7 @@ impl SceneBox {
         }
         let spans = [0, 1, 2].map(|c| hi[c] - lo[c]);
         if !spans.iter().chain(&step).all(|v| v.is_finite() && *v > 0.0) {
-            return Err("coordinates too large to plot".into());
+            return Err(PlotError::CoordinatesTooLarge);
         }
         Ok(SceneBox { lo, hi, step })
     }
@@ -239,13 +240,13 @@ fn extent(view: &View, bx: &SceneBox) -> (f64, f64, f64, f64) {
 /// translucent shaded faces and dark edges (hidden edges dashed), in a box with x, y, z ticks in metres.
 /// x and y share one scale; z is stretched (at most 1.5 times, noted under the legend) only when
 /// the scene is very flat.
-pub fn trajectories_3d_svg(p: &MissionPlot) -> Result<String, String> {
+pub fn trajectories_3d_svg(p: &MissionPlot) -> Result<String, PlotError> {
     check_ts(p)?;
     if !has_positions(p) {
-        return Err("nothing to plot: no vehicle has a finite position".into());
+        return Err(PlotError::NoFinitePosition);
     }
     let solids: Vec<Solid> = p.obstacles.iter().filter_map(solid).collect();
-    let bounds = scene_bounds(p, &solids).ok_or("nothing to plot")?;
+    let bounds = scene_bounds(p, &solids).ok_or(PlotError::NothingToPlot)?;
     let bx = SceneBox::new(&bounds)?;
     let (mut view, sz) = camera(p, &bx);
 
@@ -302,7 +303,7 @@ fn draw_box(
     area: &DrawingArea<SVGBackend<'_>, Shift>,
     view: &View,
     bx: &SceneBox,
-) -> Result<(), String> {
+) -> Result<(), PlotError> {
     let SceneBox { lo, hi, .. } = *bx;
     let (xb, _, yb, _) = bx.sides(&view.cam);
     let (z0, z1) = (lo[2], hi[2]);
@@ -344,7 +345,7 @@ fn draw_axes(
     area: &DrawingArea<SVGBackend<'_>, Shift>,
     view: &View,
     bx: &SceneBox,
-) -> Result<(), String> {
+) -> Result<(), PlotError> {
     let SceneBox { lo, hi, step } = *bx;
     let (xb, xf, _, yf) = bx.sides(&view.cam);
     let (z0, z1) = (lo[2], hi[2]);
@@ -475,7 +476,7 @@ fn scene_items(view: &View, solids: &[Solid], paths: &[Vec<Vec3>]) -> Vec<(f64, 
 fn draw_items(
     area: &DrawingArea<SVGBackend<'_>, Shift>,
     items: &[(f64, u8, Item)],
-) -> Result<(), String> {
+) -> Result<(), PlotError> {
     for (_, _, it) in items {
         match it {
             Item::Face(pts, c) => area
@@ -510,7 +511,7 @@ fn draw_markers(
     view: &View,
     p: &MissionPlot,
     z0: f64,
-) -> Result<(), String> {
+) -> Result<(), PlotError> {
     if finite3(&p.target) {
         let t = p.target;
         area.draw(&DashedPathElement::new(
