@@ -29,7 +29,7 @@ impl ParamArgs {
             let bytes = read_file(p)?;
             let text = String::from_utf8_lossy(&bytes);
             out = compiler::params::parse_toml(&text)
-                .map_err(|e| Failure::user(format!("{}: {e}", p.display())))?;
+                .map_err(|e| Failure::in_file(p.display(), e))?;
         }
         for (k, v) in &self.param {
             out.insert(k.clone(), v.clone());

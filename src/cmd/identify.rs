@@ -34,8 +34,7 @@ pub fn load_scenario(path: &Path) -> Result<(Scenario, String), Failure> {
 /// Run `hysc identify`.
 pub fn run(a: Args) -> Result<(), Failure> {
     let (sc, text) = load_scenario(&a.scenario)?;
-    let (r, _trace) =
-        identify(&sc).map_err(|e| Failure::user(format!("{}: {e}", a.scenario.display())))?;
+    let (r, _trace) = identify(&sc).map_err(|e| Failure::in_file(a.scenario.display(), e))?;
     let f = &r.fit;
     if a.json {
         let v = serde_json::json!({
@@ -77,8 +76,8 @@ pub fn run(a: Args) -> Result<(), Failure> {
         );
     }
     if a.write {
-        let out = write_identified(&text, f)
-            .map_err(|e| Failure::user(format!("{}: {e}", a.scenario.display())))?;
+        let out =
+            write_identified(&text, f).map_err(|e| Failure::in_file(a.scenario.display(), e))?;
         write_atomic(&a.scenario, out.as_bytes())?;
         eprintln!(
             "wrote the fit to [identified] in {} (use it with hybrid.abstraction = \"identified\")",

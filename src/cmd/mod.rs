@@ -27,6 +27,10 @@ impl Failure {
         eprintln!("error: {msg}");
         Failure { code: 1 }
     }
+    /// A library error about `file` (exit 1), printed now as `error: FILE: MESSAGE`.
+    pub fn in_file(file: impl std::fmt::Display, e: impl std::fmt::Display) -> Self {
+        Failure::user(format!("{file}: {e}"))
+    }
     /// A user error (exit 1) whose diagnostics were already printed.
     pub fn reported() -> Self {
         Failure { code: 1 }

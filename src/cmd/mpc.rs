@@ -40,17 +40,17 @@ pub fn run(a: Args) -> Result<(), Failure> {
     let cfg_path = a.config.display().to_string();
     let text = std::fs::read_to_string(&a.config)
         .map_err(|e| Failure::user(format!("cannot read {cfg_path}: {e}")))?;
-    let cfg = RunSpec::from_toml(&text).map_err(|e| Failure::user(format!("{cfg_path}: {e}")))?;
+    let cfg = RunSpec::from_toml(&text).map_err(|e| Failure::in_file(&cfg_path, e))?;
     let compiled = compile_file(&a.file, &a.params, false)?;
     let mld = compiled.mld;
     let x0 = cfg
         .x0
         .resolve(&mld)
-        .map_err(|e| Failure::user(format!("{cfg_path}: {e}")))?;
+        .map_err(|e| Failure::in_file(&cfg_path, e))?;
     let u0 = cfg.u0.clone().unwrap_or_else(|| vec![0.0; mld.nu]);
     let n = cfg.horizon;
     let mut mpc = HybridMpc::new(&mld, cfg.controller().to_config())
-        .map_err(|e| Failure::user(format!("{cfg_path}: {e}")))?;
+        .map_err(|e| Failure::in_file(&cfg_path, e))?;
     let out_from = mpc.first_output_step();
     let refs = |k: usize| cfg.reference.at(k, n, out_from);
     let p = mpc.miqp();
@@ -62,7 +62,7 @@ pub fn run(a: Args) -> Result<(), Failure> {
         p.m()
     );
     let res = run_closed_loop(&mut mpc, &x0, &u0, cfg.steps, &refs, cfg.hold.as_deref())
-        .map_err(|e| Failure::user(format!("{cfg_path}: {e}")))?;
+        .map_err(|e| Failure::in_file(&cfg_path, e))?;
 
     if let Some(dir) = &a.out {
         std::fs::create_dir_all(dir)

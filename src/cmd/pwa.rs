@@ -61,7 +61,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         overlaps: true,
     };
     let pwa = compiler::pwa::convert(&c.mld, &opts)
-        .map_err(|e| Failure::user(format!("{}: {e}", args.file.display())))?;
+        .map_err(|e| Failure::in_file(args.file.display(), e))?;
     let text = match args.format {
         Format::Text => compiler::pwa::export::to_text(&pwa),
         Format::Json => compiler::pwa::export::to_json(&pwa),

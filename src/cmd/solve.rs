@@ -44,7 +44,7 @@ pub fn run(a: Args) -> Result<(), Failure> {
         read_lp(&text).map_err(|e| Failure::rendered(e.render(&name, &text, stderr_color())))?;
     let r = MiqpSolver::new(settings)
         .solve(&lp.miqp, None)
-        .map_err(|e| Failure::user(format!("{}: {e}", a.file.display())))?;
+        .map_err(|e| Failure::in_file(a.file.display(), e))?;
     let objective = lp.file_objective(r.objective);
     let bound = lp.file_objective(r.best_bound);
     if a.json {

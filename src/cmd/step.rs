@@ -69,7 +69,7 @@ pub fn run(a: Args) -> Result<(), Failure> {
     };
     let start = [start[0], start[1], start[2]];
     let tr = step_experiment(&sc, start, ai, a.size, a.duration)
-        .map_err(|e| Failure::user(format!("{}: {e}", a.scenario.display())))?;
+        .map_err(|e| Failure::in_file(a.scenario.display(), e))?;
     let lim = StepPlotLimits {
         angle_max: sc.lower.angle_max,
         v_min: sc.lower.v_min,
