@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 pub struct ParamArgs {
     /// A parameter's value, `NAME=VALUE` (repeatable): a number, TRUE/FALSE, or a matrix
     /// literal `[0.5; 0.45]` (column), `[1 2 3]` (row), `[1, 2; 3, 4]`.
-    #[arg(long = "param", value_name = "NAME=VALUE", value_parser = parse_param)]
+    #[arg(long = "param", value_name = "NAME=VALUE", value_parser = compiler::params::parse_assignment)]
     pub param: Vec<(String, ParamValue)>,
     /// A TOML file of parameter values (`NAME = number`, `NAME = [1, 2]` for a column,
     /// `NAME = [[1, 2], [3, 4]]` for a matrix; top level or in `[params]`); `--param` wins over
@@ -26,10 +26,6 @@ pub struct ParamArgs {
     /// Most scalar variables plus scalar items of the expanded model (default 1,000,000).
     #[arg(long, value_name = "N")]
     pub max_items: Option<usize>,
-}
-
-fn parse_param(s: &str) -> Result<(String, ParamValue), String> {
-    compiler::params::parse_assignment(s)
 }
 
 impl ParamArgs {
@@ -49,7 +45,7 @@ impl ParamArgs {
             let bytes = read_file(p)?;
             let text = String::from_utf8_lossy(&bytes);
             out = compiler::params::parse_toml(&text)
-                .map_err(|e| Failure::user(format!("{}: {e}", p.display())))?;
+                .map_err(|e| Failure::in_file(p.display(), e))?;
         }
         for (k, v) in &self.param {
             out.insert(k.clone(), v.clone());

@@ -95,7 +95,9 @@ pub use closed_loop::{run_closed_loop, Applied, ClosedLoopResult, StepRecord};
 pub use config::{
     Bounds, Formulation, HybridConfig, Reference, References, Terminal, Weight, Weights,
 };
-pub use spec::{HybridSpec, ReferenceSchedule, RunSpec, SolverSpec, StateSpec, VecOrRows};
+pub use spec::{
+    HybridSpec, ReferenceSchedule, RunSpec, SolverSpec, SpecError, StateSpec, VecOrRows,
+};
 
 use condense::{du_aff, mat_nonfinite, Aff, CheckRow, Condenser, ParamRow, StepVars};
 use config::{check_vec, pick};
@@ -444,7 +446,8 @@ impl HybridMpc {
 
 /// The MLD's shapes, and no NaN or infinite entry in its matrices (NaN-free bounds).
 fn validate_mld(mld: &Mld) -> Result<(), HybridError> {
-    mld.check_shapes().map_err(HybridError::Mld)?;
+    mld.check_shapes()
+        .map_err(|e| HybridError::Mld(e.to_string()))?;
     for (name, m) in [
         ("A", &mld.A),
         ("B1", &mld.B1),
@@ -496,7 +499,9 @@ fn validate_config(mld: &Mld, cfg: &HybridConfig) -> Result<CostWeights, HybridE
     if N == 0 {
         return Err(HybridError::Config("horizon must be at least 1".into()));
     }
-    cfg.solver.validate().map_err(HybridError::Config)?;
+    cfg.solver
+        .validate()
+        .map_err(|e| HybridError::Config(e.to_string()))?;
     let (nx, nu, ny, nd, nz) = (mld.nx, mld.nu, mld.ny, mld.nd, mld.nz);
     let b = &cfg.bounds;
     check_vec(&b.u_min, nu, "u_min")?;
