@@ -641,10 +641,22 @@ impl<'m> Ctx<'m> {
             };
             for &(c, a) in &f.terms {
                 match slot.get(c).copied().flatten() {
-                    Some(Slot { vec, index }) if vec == VecKind::X => on_x.add(i, index, a),
-                    Some(Slot { vec, index }) if vec == VecKind::U => on_u.add(i, index, a),
-                    Some(Slot { vec, index }) if vec == VecKind::D => on_d.add(i, index, a),
-                    Some(Slot { vec, index }) if vec == VecKind::Z => on_z.add(i, index, a),
+                    Some(Slot {
+                        vec: VecKind::X,
+                        index,
+                    }) => on_x.add(i, index, a),
+                    Some(Slot {
+                        vec: VecKind::U,
+                        index,
+                    }) => on_u.add(i, index, a),
+                    Some(Slot {
+                        vec: VecKind::D,
+                        index,
+                    }) => on_d.add(i, index, a),
+                    Some(Slot {
+                        vec: VecKind::Z,
+                        index,
+                    }) => on_z.add(i, index, a),
                     _ => self.output_read(c, src),
                 }
             }
