@@ -4,17 +4,17 @@
 //! with its affine dynamics `x+ = A x + B u + f` and outputs `y = C x + D u + g`.
 //!
 //! How ([`convert`]):
-//! 1. [`search`]: a depth-first search over the binaries (Boolean x, Boolean u, then d, in
+//! 1. `search`: a depth-first search over the binaries (Boolean x, Boolean u, then d, in
 //!    MLD order) that drops a partial assignment as soon as the LP with the remaining binaries
 //!    relaxed to [0, 1] is infeasible (an interval test on every row first), so a model with
 //!    many binaries does not examine all 2^n combinations.
-//! 2. [`leaf`]: at a full assignment, the rows are a polyhedron in (x, u, z); z must be an
+//! 2. `leaf`: at a full assignment, the rows are a polyhedron in (x, u, z); z must be an
 //!    affine function of (x, u) on it. Its implicit equalities (pairs of opposite rows first,
 //!    then by LP) give `z = Z [x; u] + z0` when they pin every z; otherwise the region is
 //!    reported as not well posed (z not unique there). z is substituted, the region's
 //!    inequalities in (x, u) are cleaned (duplicates, rows implied by the bounds, and with
 //!    [`Options::minimal`] rows implied by the others, by LP), and it is dropped if empty.
-//! 3. [`overlap`]: two regions whose (relative) interiors intersect mean d is not unique
+//! 3. `overlap`: two regions whose (relative) interiors intersect mean d is not unique
 //!    there: such pairs are reported ([`Pwa::overlaps`]).
 //!
 //! The bounds of x and u (`xl..xu`, `ul..uu`) bound every region. Boolean entries of x and u
