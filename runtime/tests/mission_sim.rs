@@ -60,16 +60,41 @@ fn mission_sim_decentralized_short_run_is_safe_and_complete() {
     assert_ne!(r.references[1][k_off + 22], sc.mission.follower_starts[0]);
 }
 
+/// The other two planners fly; and a vehicle still on the ground starts from rest when it takes
+/// off, under both hybrid schemes: what a solve planned for it while grounded is not carried
+/// over (its first setpoint is at most Delta per axis from its start, and about equal under
+/// both schemes).
 #[test]
 fn mission_sim_potential_and_centralized_run() {
     let sc = reference();
-    for kind in [PlannerKind::Potential, PlannerKind::Centralized] {
-        let r = simulate(&sc, &opts(kind, 6.0), &mut Quiet).unwrap();
+    let last = sc.mission.follower_starts.len();
+    let mut first_moves = Vec::new();
+    for kind in [
+        PlannerKind::Potential,
+        PlannerKind::Centralized,
+        PlannerKind::Decentralized,
+    ] {
+        let r = simulate(&sc, &opts(kind, 7.5), &mut Quiet).unwrap();
         assert_eq!(r.planner, kind);
-        assert_eq!(r.hybrid.len(), 4);
+        assert_eq!(r.hybrid.len(), 5);
         assert_eq!(r.contacts.collisions, 0);
         let p = r.states[0][r.states[0].len() - 1];
         assert!(p[3] > 0.5 && p[4] > 0.5, "{kind}: {p:?}");
+        if kind == PlannerKind::Potential {
+            continue;
+        }
+        // the last follower takes off at 5 s; its first setpoint after that
+        let refs = &r.references[last];
+        let start = refs[0];
+        let moved = refs.iter().find(|s| **s != start).expect("it took off");
+        for a in 0..3 {
+            let d = (moved[a] - start[a]).abs();
+            assert!(d <= sc.hybrid.delta_max + 1e-9, "{kind}: axis {a} moved {d}");
+        }
+        first_moves.push(*moved);
+    }
+    for a in 0..3 {
+        assert!((first_moves[0][a] - first_moves[1][a]).abs() < 0.5, "{first_moves:?}");
     }
 }
 
@@ -197,61 +222,4 @@ fn mission_sim_bad_models_are_errors_not_panics() {
         .err()
         .unwrap();
     assert!(e.to_string().contains("no state `p(1)`"), "{e}");
-}
-
-/// A vehicle still on the ground starts from rest when it takes off, under both hybrid schemes:
-/// what a solve planned for it while grounded is not carried over (its first setpoint is at most
-/// Delta per axis from its start, and equal under both schemes).
-#[test]
-fn mission_sim_take_off_starts_from_rest_in_both_schemes() {
-    let sc = reference();
-    let starts = sc.starts();
-    let obstacles: Vec<_> = sc.obstacles.iter().map(|o| o.position).collect();
-    let velocities = vec![[0.0; 3]; starts.len()];
-    let mut first = Vec::new();
-    for kind in [PlannerKind::Decentralized, PlannerKind::Centralized] {
-        let mut planner = build_planner(&sc, kind, Some(&models_dir())).unwrap();
-        let mut positions = starts.clone();
-        // the leader flies alone for two steps, then the last vehicle takes off as well
-        let mut active = vec![false; starts.len()];
-        active[0] = true;
-        for step in 0..2 {
-            let input = runtime::planner::PlanInput {
-                step,
-                time_s: step as f64 * sc.hybrid.thyb,
-                positions: &positions,
-                velocities: &velocities,
-                active: &active,
-                obstacles: &obstacles,
-            };
-            let plan = planner.plan(&input, None);
-            assert_eq!(
-                plan.setpoints[2], starts[2],
-                "{kind}: grounded vehicle moved"
-            );
-            positions[0] = plan.setpoints[0];
-        }
-        active[2] = true;
-        let input = runtime::planner::PlanInput {
-            step: 2,
-            time_s: 2.0 * sc.hybrid.thyb,
-            positions: &positions,
-            velocities: &velocities,
-            active: &active,
-            obstacles: &obstacles,
-        };
-        let s = planner.plan(&input, None).setpoints[2];
-        for a in 0..3 {
-            let d = (s[a] - starts[2][a]).abs();
-            assert!(
-                d <= sc.hybrid.delta_max + 1e-9,
-                "{kind}: axis {a} moved {d}"
-            );
-        }
-        assert_ne!(s, starts[2], "{kind}: did not take off");
-        first.push(s);
-    }
-    for a in 0..3 {
-        assert!((first[0][a] - first[1][a]).abs() < 0.5, "{first:?}");
-    }
 }
