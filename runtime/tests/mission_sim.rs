@@ -89,12 +89,18 @@ fn mission_sim_potential_and_centralized_run() {
         let moved = refs.iter().find(|s| **s != start).expect("it took off");
         for a in 0..3 {
             let d = (moved[a] - start[a]).abs();
-            assert!(d <= sc.hybrid.delta_max + 1e-9, "{kind}: axis {a} moved {d}");
+            assert!(
+                d <= sc.hybrid.delta_max + 1e-9,
+                "{kind}: axis {a} moved {d}"
+            );
         }
         first_moves.push(*moved);
     }
     for a in 0..3 {
-        assert!((first_moves[0][a] - first_moves[1][a]).abs() < 0.5, "{first_moves:?}");
+        assert!(
+            (first_moves[0][a] - first_moves[1][a]).abs() < 0.5,
+            "{first_moves:?}"
+        );
     }
 }
 
