@@ -2,6 +2,7 @@
 //! example, a non-unique z, overlapping regions (d not unique), pruning of the search, limits
 //! and bad input.
 
+mod common;
 mod pwa_util;
 
 use compiler::mld::{Mat, Mld};

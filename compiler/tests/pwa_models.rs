@@ -1,6 +1,7 @@
 //! The PWA form of every model in models/, and the PWA form simulated against the MLD on
 //! sampled (x, u).
 
+mod common;
 mod pwa_util;
 
 use compiler::pwa::{convert, Options, Pwa};

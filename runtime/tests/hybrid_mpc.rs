@@ -167,6 +167,46 @@ fn config(m: &Mld, n: usize) -> HybridConfig {
     }
 }
 
+/// The configuration of random case `case`: increment bounds on every fourth, a tight terminal
+/// box on the first state (infeasible for some starts) on every fifth.
+fn case_config(m: &Mld, n: usize, case: usize) -> HybridConfig {
+    let mut cfg = config(m, n);
+    if case % 4 == 1 {
+        cfg.bounds.du_min = Some(vec![-0.5]);
+        cfg.bounds.du_max = Some(vec![0.5]);
+    }
+    if case % 5 == 2 {
+        cfg.terminal = Some(Terminal {
+            H: vec![
+                (0..m.nx).map(|i| f64::from(u8::from(i == 0))).collect(),
+                (0..m.nx).map(|i| -f64::from(u8::from(i == 0))).collect(),
+            ],
+            h: vec![0.05, 0.05],
+        });
+    }
+    cfg
+}
+
+/// A random start (the Boolean state 1 on odd trials) and a random constant output reference.
+fn random_start(
+    rng: &mut SmallRng,
+    m: &Mld,
+    boolean: bool,
+    trial: usize,
+) -> (Vec<f64>, References) {
+    let mut x0: Vec<f64> = (0..m.nxr).map(|_| rng.random_range(-4.0..4.0)).collect();
+    if boolean {
+        x0.push(f64::from(u8::from(trial == 1)));
+    }
+    let refs = References {
+        y: Some(Reference::Constant(
+            (0..m.ny).map(|_| rng.random_range(-2.0..2.0)).collect(),
+        )),
+        ..Default::default()
+    };
+    (x0, refs)
+}
+
 fn rel_close(a: f64, b: f64, tol: f64) -> bool {
     (a - b).abs() <= tol * (1.0 + a.abs().max(b.abs()))
 }
@@ -182,21 +222,7 @@ fn bnb_matches_brute_force_on_random_pwa_systems() {
         let boolean = case % 3 == 0;
         let m = random_pwa(&mut rng, nxr, 1, ns, boolean);
         let n = if ns == 2 { 3 } else { 4 };
-        let mut cfg = config(&m, n);
-        if case % 4 == 1 {
-            cfg.bounds.du_min = Some(vec![-0.5]);
-            cfg.bounds.du_max = Some(vec![0.5]);
-        }
-        if case % 5 == 2 {
-            // a tight terminal box on the first state makes some cases infeasible
-            cfg.terminal = Some(Terminal {
-                H: vec![
-                    (0..m.nx).map(|i| f64::from(u8::from(i == 0))).collect(),
-                    (0..m.nx).map(|i| -f64::from(u8::from(i == 0))).collect(),
-                ],
-                h: vec![0.05, 0.05],
-            });
-        }
+        let mut cfg = case_config(&m, n, case);
         if case % 6 == 5 {
             // x1(N) >= 50 is outside the state box: infeasible for every assignment
             cfg.terminal = Some(Terminal {
@@ -206,16 +232,7 @@ fn bnb_matches_brute_force_on_random_pwa_systems() {
         }
         let mut mpc = HybridMpc::new(&m, cfg.clone()).expect("valid config");
         for trial in 0..2 {
-            let mut x0: Vec<f64> = (0..m.nxr).map(|_| rng.random_range(-4.0..4.0)).collect();
-            if boolean {
-                x0.push(f64::from(u8::from(trial == 1)));
-            }
-            let refs = References {
-                y: Some(Reference::Constant(
-                    (0..m.ny).map(|_| rng.random_range(-2.0..2.0)).collect(),
-                )),
-                ..Default::default()
-            };
+            let (x0, refs) = random_start(&mut rng, &m, boolean, trial);
             let u_prev = vec![0.0; m.nu];
             let sol = mpc.solve(&x0, &u_prev, &refs).expect("posed");
             let bf = brute_force(mpc.miqp(), Qp::Clarabel).map(|b| b.0);
@@ -466,20 +483,7 @@ fn sparse_formulation_matches_condensed_on_random_pwa_systems() {
         let ns = 1 + (case / 2) % 2;
         let boolean = case % 3 == 0;
         let m = random_pwa(&mut rng, nxr, 1, ns, boolean);
-        let mut cfg = config(&m, 3);
-        if case % 4 == 1 {
-            cfg.bounds.du_min = Some(vec![-0.5]);
-            cfg.bounds.du_max = Some(vec![0.5]);
-        }
-        if case % 5 == 2 {
-            cfg.terminal = Some(Terminal {
-                H: vec![
-                    (0..m.nx).map(|i| f64::from(u8::from(i == 0))).collect(),
-                    (0..m.nx).map(|i| -f64::from(u8::from(i == 0))).collect(),
-                ],
-                h: vec![0.05, 0.05],
-            });
-        }
+        let mut cfg = case_config(&m, 3, case);
         let mut condensed = HybridMpc::new(&m, cfg.clone()).expect("valid config");
         cfg.formulation = Formulation::Sparse;
         let mut sparse = HybridMpc::new(&m, cfg).expect("valid config");
@@ -489,16 +493,7 @@ fn sparse_formulation_matches_condensed_on_random_pwa_systems() {
             "case {case}"
         );
         for trial in 0..2 {
-            let mut x0: Vec<f64> = (0..m.nxr).map(|_| rng.random_range(-4.0..4.0)).collect();
-            if boolean {
-                x0.push(f64::from(u8::from(trial == 1)));
-            }
-            let refs = References {
-                y: Some(Reference::Constant(
-                    (0..m.ny).map(|_| rng.random_range(-2.0..2.0)).collect(),
-                )),
-                ..Default::default()
-            };
+            let (x0, refs) = random_start(&mut rng, &m, boolean, trial);
             let u_prev = vec![0.0; m.nu];
             let a = condensed.solve(&x0, &u_prev, &refs).expect("posed");
             let b = sparse.solve(&x0, &u_prev, &refs).expect("posed");

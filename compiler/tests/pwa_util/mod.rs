@@ -5,32 +5,13 @@
 // Row and column indices read like the equations they implement.
 #![allow(clippy::needless_range_loop)]
 
+use crate::common::{compile_ok, params_for};
+#[allow(unused_imports)] // each PWA test uses one of them
+pub use crate::common::{model_files, models_dir};
 use compiler::lp::{Lp, LpOutcome};
 use compiler::mld::Mld;
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
-
-pub fn models_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models")
-}
-
-pub fn model_files() -> Vec<PathBuf> {
-    let mut v: Vec<PathBuf> = std::fs::read_dir(models_dir())
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().and_then(|e| e.to_str()) == Some("hys"))
-        .collect();
-    v.sort();
-    v
-}
-
-fn params_for(stem: &str) -> BTreeMap<String, compiler::params::ParamValue> {
-    let p = models_dir().join("params").join(format!("{stem}.toml"));
-    match std::fs::read_to_string(p) {
-        Ok(t) => compiler::params::parse_toml(&t).expect("valid params file"),
-        Err(_) => BTreeMap::new(),
-    }
-}
+use std::path::Path;
 
 /// Compile a model file (parameters from models/params/STEM.toml when there is one).
 pub fn compile_file(path: &Path) -> compiler::Compiled {
@@ -48,15 +29,11 @@ fn compile_src_with(
     src: &str,
     params: BTreeMap<String, compiler::params::ParamValue>,
 ) -> compiler::Compiled {
-    let out = dsl::parse(src, "test.hys");
-    let ast = out.ast.expect("parses");
     let opts = compiler::Options {
         params,
-        source: Some(src.to_string()),
         ..Default::default()
     };
-    compiler::compile(&ast, &opts)
-        .unwrap_or_else(|d| panic!("{}", dsl::diagnostic::render(&d, "test.hys", src, false)))
+    compile_ok(src, "test.hys", &opts)
 }
 
 /// One (d, z) the MLD admits at (x, u).
