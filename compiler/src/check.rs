@@ -12,8 +12,10 @@
 //! 3. where a MUST item is violated, the MLD admits no (d, z) at all.
 //!
 //! Points strictly inside the `(0, eps)` gap of a threshold (where the MLD by design has no
-//! solution: `eps = MLD_epsilon`) and points within 1e-9 of a MUST boundary are skipped and
-//! counted. Free auxiliaries (never defined) are sampled like inputs and fixed in the MLD.
+//! solution: `eps = MLD_epsilon`), points within 1e-9 of a MUST boundary, and points where the
+//! only other d the MLD admits satisfies its rows without z within the search's tolerance but
+//! not up to rounding (a point nearer a threshold than that tolerance resolves: with a big-M
+//! of 700 it spans more than `eps`) are skipped and counted. Free auxiliaries (never defined) are sampled like inputs and fixed in the MLD.
 //!
 //! The search's bound propagation is this module's own, on purpose: `check` is an independent
 //! witness of the compiler's output, so it shares no code with the runtime's propagation
@@ -981,6 +983,10 @@ pub fn check(model: &Model, mld: &Mld, opts: &CheckOptions) -> CheckReport {
         let mut failure: Option<Counterexample> = None;
         let mut leaves = 0usize;
         let mut conflict = None;
+        // A leaf that contradicts the model but satisfies the rows only within the search's
+        // tolerance: the point is closer to a threshold than that tolerance resolves (a big-M
+        // row scales it far past `eps`), so the sample cannot decide.
+        let mut tolerance_only = false;
         let res = search(
             &mut prob,
             lo.clone(),
@@ -988,7 +994,15 @@ pub fn check(model: &Model, mld: &Mld, opts: &CheckOptions) -> CheckReport {
             &prefer,
             &mut |leaf| {
                 leaves += 1;
+                // Only claims about d are re-judged: the rows without z decide them exactly.
+                let d_claim =
+                    !must_ok || (0..nd).any(|j| declared[j] && (leaf.d[j] - prefer[j]).abs() > 0.5);
+                let exact = !d_claim || admits_exactly(mld, &x, &u, &leaf.d);
                 if !must_ok {
+                    if !exact {
+                        tolerance_only = true;
+                        return true;
+                    }
                     let i = violated_item.unwrap_or(0);
                     failure = Some(fail(
                         format!(
@@ -1002,6 +1016,10 @@ pub fn check(model: &Model, mld: &Mld, opts: &CheckOptions) -> CheckReport {
                 if let Some(f) =
                     compare_leaf(model, mld, &e, &x, &u, leaf, &declared, &prefer, opts)
                 {
+                    if !exact {
+                        tolerance_only = true;
+                        return true;
+                    }
                     failure = Some(fail(f.0, f.1));
                     return false;
                 }
@@ -1012,6 +1030,10 @@ pub fn check(model: &Model, mld: &Mld, opts: &CheckOptions) -> CheckReport {
         if let Some(f) = failure {
             report.failure = Some(f);
             break;
+        }
+        if tolerance_only {
+            report.skipped += 1;
+            continue;
         }
         match res {
             Search::Limit => {
@@ -1086,6 +1108,31 @@ fn slots_of(mld: &Mld, vec: VecKind) -> Vec<VarId> {
         }
     }
     out
+}
+
+/// Relative tolerance of [`admits_exactly`]: rounding only.
+const EXACT_TOL: f64 = 1e-11;
+
+/// Whether the binaries `d` satisfy every MLD row without z at `(x, u)` up to rounding
+/// (relative to the row's absolute activity), not only within the search's tolerance.
+fn admits_exactly(mld: &Mld, x: &[f64], u: &[f64], d: &[f64]) -> bool {
+    let dot_abs = |row: &[f64], v: &[f64]| -> f64 {
+        row.iter().zip(v).map(|(a, b)| (a * b).abs()).sum::<f64>()
+    };
+    let dot = |row: &[f64], v: &[f64]| -> f64 { row.iter().zip(v).map(|(a, b)| a * b).sum() };
+    (0..mld.ne).all(|i| {
+        if mld.E3.row(i).iter().any(|&a| a != 0.0) {
+            return true;
+        }
+        let slack =
+            mld.E5[i] + dot(mld.E1.row(i), u) + dot(mld.E4.row(i), x) - dot(mld.E2.row(i), d);
+        let scale = 1.0
+            + mld.E5[i].abs()
+            + dot_abs(mld.E1.row(i), u)
+            + dot_abs(mld.E4.row(i), x)
+            + dot_abs(mld.E2.row(i), d);
+        slack >= -EXACT_TOL * scale
+    })
 }
 
 /// Compare a feasible leaf with the evaluation: `Some((what, item))` on a difference.

@@ -240,3 +240,33 @@ fn thresholds_through_linear_definitions() {
     assert!(r.passed(), "{}", r.to_text());
     assert_eq!(r.threshold, 4, "{}", r.summary());
 }
+
+/// Found by fuzzing (fuzz/corpus/compile/regression_check_tolerance_must): with a coefficient
+/// of 100 the AD's big-M is about 700, so the search's tolerance (relative to the row) spans
+/// more than `eps` in `h`, and the threshold sample at `h = eps` looked as if the MLD admitted
+/// d = 1. Such a sample cannot decide: it is skipped, and a wrong MLD is still caught.
+#[test]
+fn threshold_samples_below_the_tolerance_are_skipped() {
+    let c = compile_src(
+        "SYSTEM t {
+  INTERFACE { STATE { REAL x [4, 10]; } INPUT { REAL u [-4, 7]; REAL v [-19, 2]; } }
+  IMPLEMENTATION {
+    AUX { BOOL d; }
+    AD { d = -x - v + 100*u - 3 <= 0.1; }
+    CONTINUOUS { x = 0.5*x + 3*(REAL d); }
+  }
+}
+",
+    );
+    let r = check_of(&c, &c.mld);
+    assert!(r.passed(), "{}", r.to_text());
+    assert!(r.skipped >= 1, "{}", r.summary());
+    // A d = 1 row shifted by 1e-3 (far more than rounding) is still a counterexample.
+    let mut m = c.mld.clone();
+    let i = (0..m.ne)
+        .find(|&i| m.E2.get(i, 0) > 0.0)
+        .expect("the d = 1 row");
+    m.E5[i] += 1e-3;
+    let r = check_of(&c, &m);
+    assert!(r.failure.is_some(), "{}", r.to_text());
+}

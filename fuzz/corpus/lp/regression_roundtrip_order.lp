@@ -1,0 +1,12 @@
+minimise
+ obj: [ 4 a ^2 + 2 c * b + 2 b ^2 ] + a - b
+st
+ r1: a + b > 1
+ r2: a - b < 3
+ r3:
+  ds
+ -1 <1
+ b <= +inf
+binary
+ c
+end

@@ -1,0 +1,6 @@
+,
+        ),
+    ];
+    for (text, token, what) in cases {
+        let e = read_lp(text).expect_err(text);
+        assert_eq!(&text[e.span.start..e.span.end], *token, 
