@@ -187,7 +187,11 @@ fn infeasibility_is_detected() {
     p.add_row("eq", vec![(d1, 1.0), (d2, -1.0)], 0.0, 0.0);
     p.add_row("off", vec![(x, 1.0), (d2, 5.0)], -INF, 2.0);
     match presolve(&p, &PresolveSettings::default()).unwrap() {
-        PresolveOutcome::Infeasible { reason } => assert!(!reason.is_empty()),
+        PresolveOutcome::Infeasible { reason } => {
+            // the message names the row or variable that proved it
+            let m = reason.to_string();
+            assert!(m.contains("row ") || m.contains("variable "), "{m}");
+        }
         PresolveOutcome::Reduced(r) => panic!("not detected: {:?}", r.stats),
     }
     // a binary whose bounds exclude 0 and 1

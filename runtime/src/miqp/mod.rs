@@ -96,7 +96,7 @@ pub enum MiqpError {
     /// `P` is not positive semidefinite (the problem is not a convex MIQP).
     NotConvex,
     /// Invalid settings.
-    Settings(String),
+    Settings(MiqpSettingsError),
 }
 
 impl fmt::Display for MiqpError {

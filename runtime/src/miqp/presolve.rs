@@ -47,9 +47,10 @@
 //! original relative order.
 #![allow(clippy::needless_range_loop)]
 use super::activity::{term, Activity as Act};
-use super::{Miqp, MiqpError, Row, Variable};
+use super::{Miqp, MiqpError, MiqpSettingsError, Row, Variable};
 use crate::sparse::Csr;
 use std::collections::BTreeMap;
+use std::fmt;
 
 const INF: f64 = f64::INFINITY;
 
@@ -109,7 +110,7 @@ impl Default for PresolveSettings {
 
 impl PresolveSettings {
     /// Check that the tolerances are finite and nonnegative (`tol` below 0.1).
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), PresolveSettingsError> {
         for (name, v) in [
             ("tol", self.tol),
             ("bound_margin", self.bound_margin),
@@ -117,11 +118,11 @@ impl PresolveSettings {
             ("indicator_gap", self.indicator_gap),
         ] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(format!("{name} must be finite and >= 0, got {v}"));
+                return Err(PresolveSettingsError::Negative { name, value: v });
             }
         }
         if self.tol >= 0.1 {
-            return Err(format!("tol must be below 0.1, got {}", self.tol));
+            return Err(PresolveSettingsError::Tol(self.tol));
         }
         Ok(())
     }
@@ -154,6 +155,189 @@ pub struct PresolveStats {
     pub rounds: usize,
 }
 
+/// A variable of the original problem, as presolve's messages name it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct VarRef {
+    /// Its name (empty when the problem has none).
+    pub name: String,
+    /// Its index.
+    pub index: usize,
+}
+
+impl fmt::Display for VarRef {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "variable {} ({})", self.name, self.index)
+    }
+}
+
+/// A row of the original problem, as presolve's messages name it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RowRef {
+    /// Its name (empty when the problem has none).
+    pub name: String,
+    /// Its index.
+    pub index: usize,
+}
+
+impl fmt::Display for RowRef {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "row {} ({})", self.name, self.index)
+    }
+}
+
+/// Why presolve proved a problem infeasible: the first contradiction it met.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Infeasibility {
+    /// A variable's given bounds cross.
+    #[error("{var} has bounds [{lo}, {hi}]")]
+    Bounds {
+        /// The variable.
+        var: VarRef,
+        /// Its lower bound.
+        lo: f64,
+        /// Its upper bound.
+        hi: f64,
+    },
+    /// A binary's given bounds leave neither 0 nor 1.
+    #[error("binary {var} has bounds [{lo}, {hi}]")]
+    BinaryBounds {
+        /// The binary.
+        var: VarRef,
+        /// Its given lower bound.
+        lo: f64,
+        /// Its given upper bound.
+        hi: f64,
+    },
+    /// A fixed variable lies outside bounds implied later.
+    #[error("{var} fixed at {value} outside [{lo}, {hi}]")]
+    FixedOutside {
+        /// The variable.
+        var: VarRef,
+        /// Its fixed value.
+        value: f64,
+        /// The implied lower bound.
+        lo: f64,
+        /// The implied upper bound.
+        hi: f64,
+    },
+    /// Implied bounds leave a binary neither 0 nor 1.
+    #[error("binary {var} cannot be 0 or 1 (bounds [{lo}, {hi}])")]
+    BinaryExcluded {
+        /// The binary.
+        var: VarRef,
+        /// The implied lower bound.
+        lo: f64,
+        /// The implied upper bound.
+        hi: f64,
+    },
+    /// A variable's bounds cross after an exact tightening (singleton row or given bounds).
+    #[error("{var} has crossing bounds [{lo}, {hi}]")]
+    CrossingBounds {
+        /// The variable.
+        var: VarRef,
+        /// The tightened lower bound.
+        lo: f64,
+        /// The tightened upper bound.
+        hi: f64,
+    },
+    /// A variable's propagation bounds cross by more than their margins.
+    #[error("{var} has implied bounds [{lo}, {hi}]")]
+    ImpliedBounds {
+        /// The variable.
+        var: VarRef,
+        /// The implied lower bound.
+        lo: f64,
+        /// The implied upper bound.
+        hi: f64,
+    },
+    /// A row's own bounds cross.
+    #[error("{row}: bounds [{lo}, {hi}] cross")]
+    RowBounds {
+        /// The row.
+        row: RowRef,
+        /// Its lower bound.
+        lo: f64,
+        /// Its upper bound.
+        hi: f64,
+    },
+    /// Every variable of a row is fixed and its constant activity violates it.
+    #[error("{row}: constant activity {activity} outside [{lo}, {hi}]")]
+    ConstantActivity {
+        /// The row.
+        row: RowRef,
+        /// Its activity.
+        activity: f64,
+        /// Its lower bound.
+        lo: f64,
+        /// Its upper bound.
+        hi: f64,
+    },
+    /// The least activity of a row over the bounds exceeds its upper bound.
+    #[error("{row}: minimum activity {activity} above {hi}")]
+    MinActivity {
+        /// The row.
+        row: RowRef,
+        /// The least activity.
+        activity: f64,
+        /// The row's upper bound.
+        hi: f64,
+    },
+    /// The largest activity of a row over the bounds is below its lower bound.
+    #[error("{row}: maximum activity {activity} below {lo}")]
+    MaxActivity {
+        /// The row.
+        row: RowRef,
+        /// The largest activity.
+        activity: f64,
+        /// The row's lower bound.
+        lo: f64,
+    },
+    /// A row leaves one of its binaries neither 0 nor 1.
+    #[error("{row}: binary {var} can be neither 0 nor 1")]
+    RowExcludesBinary {
+        /// The row.
+        row: RowRef,
+        /// The binary.
+        var: VarRef,
+    },
+    /// A row implies crossing bounds on one of its variables.
+    #[error("{row}: {var} has implied bounds [{lo}, {hi}]")]
+    RowImpliedBounds {
+        /// The row.
+        row: RowRef,
+        /// The variable.
+        var: VarRef,
+        /// The implied lower bound.
+        lo: f64,
+        /// The implied upper bound.
+        hi: f64,
+    },
+    /// Two rows on proportional expressions whose bounds contradict.
+    #[error("{row} and {other} are contradicting multiples")]
+    ContradictingMultiples {
+        /// The first row.
+        row: RowRef,
+        /// The row merged into it.
+        other: RowRef,
+    },
+}
+
+/// Why [`PresolveSettings::validate`] refused the settings.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PresolveSettingsError {
+    /// A tolerance that is not finite and nonnegative.
+    #[error("{name} must be finite and >= 0, got {value}")]
+    Negative {
+        /// The field (`tol`, `bound_margin`, `min_tightening`, `indicator_gap`).
+        name: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// `tol` of 0.1 or more (the value).
+    #[error("tol must be below 0.1, got {0}")]
+    Tol(f64),
+}
+
 /// The outcome of presolve.
 #[derive(Debug, Clone)]
 #[allow(clippy::large_enum_variant)] // made once per presolve; matched by value
@@ -161,7 +345,7 @@ pub enum PresolveOutcome {
     /// The problem has no feasible point.
     Infeasible {
         /// Which row or variable proved it.
-        reason: String,
+        reason: Infeasibility,
     },
     /// The reduced problem and the maps back.
     Reduced(Presolved),
@@ -284,7 +468,8 @@ impl Presolved {
 /// Presolve `p`. Invalid problems (see `Miqp::validate`) and settings are errors; a problem
 /// proved infeasible is an outcome.
 pub fn presolve(p: &Miqp, s: &PresolveSettings) -> Result<PresolveOutcome, MiqpError> {
-    s.validate().map_err(MiqpError::Settings)?;
+    s.validate()
+        .map_err(|e| MiqpError::Settings(MiqpSettingsError::Presolve(e)))?;
     p.validate()?;
     presolve_validated(p, s, true)
 }
@@ -296,7 +481,8 @@ pub(crate) fn presolve_validated(
     s: &PresolveSettings,
     names: bool,
 ) -> Result<PresolveOutcome, MiqpError> {
-    s.validate().map_err(MiqpError::Settings)?;
+    s.validate()
+        .map_err(|e| MiqpError::Settings(MiqpSettingsError::Presolve(e)))?;
     let mut w = Work::new(p, s);
     match w.run() {
         Err(reason) => Ok(PresolveOutcome::Infeasible { reason }),
@@ -446,12 +632,18 @@ impl<'a> Work<'a> {
         }
     }
 
-    fn var_name(&self, j: usize) -> String {
-        format!("variable {} ({j})", self.p.vars[j].name)
+    fn var_name(&self, j: usize) -> VarRef {
+        VarRef {
+            name: self.p.vars[j].name.clone(),
+            index: j,
+        }
     }
 
-    fn row_name(&self, r: usize) -> String {
-        format!("row {} ({r})", self.p.rows[r].name)
+    fn row_name(&self, r: usize) -> RowRef {
+        RowRef {
+            name: self.p.rows[r].name.clone(),
+            index: r,
+        }
     }
 
     fn touch(&mut self, j: usize) {
@@ -486,14 +678,16 @@ impl<'a> Work<'a> {
 
     /// Intersect the explicit (and propagation) bounds of `j` with `[nl, nu]` (exact: from the
     /// variable's own bounds or a singleton row); `slack` is the tolerance in `x_j` units.
-    fn set_bounds(&mut self, j: usize, nl: f64, nu: f64, slack: f64) -> Result<(), String> {
+    fn set_bounds(&mut self, j: usize, nl: f64, nu: f64, slack: f64) -> Result<(), Infeasibility> {
         if self.fixed[j].is_some() {
             let v = self.lb[j];
             if v < nl - slack || v > nu + slack {
-                return Err(format!(
-                    "{} fixed at {v} outside [{nl}, {nu}]",
-                    self.var_name(j)
-                ));
+                return Err(Infeasibility::FixedOutside {
+                    var: self.var_name(j),
+                    value: v,
+                    lo: nl,
+                    hi: nu,
+                });
             }
             return Ok(());
         }
@@ -505,10 +699,11 @@ impl<'a> Work<'a> {
                 (true, false) => self.fix(j, 0.0),
                 (false, true) => self.fix(j, 1.0),
                 (false, false) => {
-                    return Err(format!(
-                        "binary {} cannot be 0 or 1 (bounds [{nl}, {nu}])",
-                        self.var_name(j)
-                    ))
+                    return Err(Infeasibility::BinaryExcluded {
+                        var: self.var_name(j),
+                        lo: nl,
+                        hi: nu,
+                    })
                 }
             }
             return Ok(());
@@ -519,10 +714,11 @@ impl<'a> Work<'a> {
         let scale = 1.0 + finite_max(l, u);
         if l > u {
             if l - u > slack.max(self.s.tol * scale) {
-                return Err(format!(
-                    "{} has crossing bounds [{l}, {u}]",
-                    self.var_name(j)
-                ));
+                return Err(Infeasibility::CrossingBounds {
+                    var: self.var_name(j),
+                    lo: l,
+                    hi: u,
+                });
             }
             self.fix(j, 0.5 * (l + u));
             return Ok(());
@@ -541,10 +737,11 @@ impl<'a> Work<'a> {
                 // the propagation bounds carry margins: crossing by more than them is real
                 let (a, b) = (self.plb[j], self.pub_[j]);
                 if a - b > slack.max(self.s.tol * scale) {
-                    return Err(format!(
-                        "{} has implied bounds [{a}, {b}]",
-                        self.var_name(j)
-                    ));
+                    return Err(Infeasibility::ImpliedBounds {
+                        var: self.var_name(j),
+                        lo: a,
+                        hi: b,
+                    });
                 }
                 self.plb[j] = l;
                 self.pub_[j] = u;
@@ -555,7 +752,7 @@ impl<'a> Work<'a> {
     }
 
     /// Initial fixings from the variable bounds.
-    fn init_bounds(&mut self) -> Result<(), String> {
+    fn init_bounds(&mut self) -> Result<(), Infeasibility> {
         for j in 0..self.n {
             let (l, u) = (self.lb[j], self.ub[j]);
             if self.binary[j] {
@@ -563,12 +760,11 @@ impl<'a> Work<'a> {
                 let l = if l > tol { 1.0 } else { 0.0 };
                 let u = if u < 1.0 - tol { 0.0 } else { 1.0 };
                 if l > u {
-                    return Err(format!(
-                        "binary {} has bounds [{}, {}]",
-                        self.var_name(j),
-                        self.p.vars[j].lb,
-                        self.p.vars[j].ub
-                    ));
+                    return Err(Infeasibility::BinaryBounds {
+                        var: self.var_name(j),
+                        lo: self.p.vars[j].lb,
+                        hi: self.p.vars[j].ub,
+                    });
                 }
                 self.lb[j] = l;
                 self.ub[j] = u;
@@ -580,7 +776,11 @@ impl<'a> Work<'a> {
             } else {
                 let scale = 1.0 + finite_max(l, u);
                 if l > u + self.s.tol * scale {
-                    return Err(format!("{} has bounds [{l}, {u}]", self.var_name(j)));
+                    return Err(Infeasibility::Bounds {
+                        var: self.var_name(j),
+                        lo: l,
+                        hi: u,
+                    });
                 }
                 if u - l <= self.s.tol * scale {
                     self.fix(j, if l == u { l } else { 0.5 * (l + u) });
@@ -590,7 +790,7 @@ impl<'a> Work<'a> {
         Ok(())
     }
 
-    fn run(&mut self) -> Result<(), String> {
+    fn run(&mut self) -> Result<(), Infeasibility> {
         self.init_bounds()?;
         let mut dual_passes = 0;
         let mut duplicates_done = !self.s.duplicate_rows;
@@ -658,7 +858,7 @@ impl<'a> Work<'a> {
 
     /// Check a row against the current bounds; drop redundant sides; with `reduce`, also turn
     /// a singleton into a bound and propagate bounds.
-    fn process_row(&mut self, r: usize, reduce: bool) -> Result<(), String> {
+    fn process_row(&mut self, r: usize, reduce: bool) -> Result<(), Infeasibility> {
         let (st, en) = (self.rows.ptr[r], self.rows.ptr[r + 1]);
         let mut cst = 0.0;
         let mut nfree = 0usize;
@@ -691,21 +891,20 @@ impl<'a> Work<'a> {
         let scale = 1.0 + bscale(self.rlo[r]).max(bscale(self.rhi[r])).max(cst.abs());
         let tol = self.s.tol * scale;
         if self.rlo[r] > self.rhi[r] + tol {
-            return Err(format!(
-                "{}: bounds [{}, {}] cross",
-                self.row_name(r),
-                self.rlo[r],
-                self.rhi[r]
-            ));
+            return Err(Infeasibility::RowBounds {
+                row: self.row_name(r),
+                lo: self.rlo[r],
+                hi: self.rhi[r],
+            });
         }
         if nfree == 0 {
             if lo > tol || hi < -tol {
-                return Err(format!(
-                    "{}: constant activity {cst} outside [{}, {}]",
-                    self.row_name(r),
-                    self.rlo[r],
-                    self.rhi[r]
-                ));
+                return Err(Infeasibility::ConstantActivity {
+                    row: self.row_name(r),
+                    activity: cst,
+                    lo: self.rlo[r],
+                    hi: self.rhi[r],
+                });
             }
             self.kill(r);
             return Ok(());
@@ -713,20 +912,18 @@ impl<'a> Work<'a> {
         // infeasibility over the propagation bounds
         let ptol = tol + self.s.tol * pa.mag;
         if pa.min_inf == 0 && pa.min > hi + ptol {
-            return Err(format!(
-                "{}: minimum activity {} above {}",
-                self.row_name(r),
-                pa.min + cst,
-                self.rhi[r]
-            ));
+            return Err(Infeasibility::MinActivity {
+                row: self.row_name(r),
+                activity: pa.min + cst,
+                hi: self.rhi[r],
+            });
         }
         if pa.max_inf == 0 && pa.max < lo - ptol {
-            return Err(format!(
-                "{}: maximum activity {} below {}",
-                self.row_name(r),
-                pa.max + cst,
-                self.rlo[r]
-            ));
+            return Err(Infeasibility::MaxActivity {
+                row: self.row_name(r),
+                activity: pa.max + cst,
+                lo: self.rlo[r],
+            });
         }
         // redundant sides over the explicit bounds
         let drop_lo = lo > -INF && ea.min_inf == 0 && ea.min >= lo - tol;
@@ -792,7 +989,7 @@ impl<'a> Work<'a> {
         hi: f64,
         pa: &Act,
         tol: f64,
-    ) -> Result<(), String> {
+    ) -> Result<(), Infeasibility> {
         let use_hi = hi < INF && pa.min_inf <= 1;
         let use_lo = lo > -INF && pa.max_inf <= 1;
         if !use_hi && !use_lo {
@@ -857,11 +1054,10 @@ impl<'a> Work<'a> {
                 let must0 = nu < 1.0 - xtol.max(self.s.tol);
                 let must1 = nl > xtol.max(self.s.tol);
                 if must0 && must1 {
-                    return Err(format!(
-                        "{}: binary {} can be neither 0 nor 1",
-                        self.row_name(r),
-                        self.var_name(j)
-                    ));
+                    return Err(Infeasibility::RowExcludesBinary {
+                        row: self.row_name(r),
+                        var: self.var_name(j),
+                    });
                 }
                 if must0 || must1 {
                     self.fix(j, if must0 { 0.0 } else { 1.0 });
@@ -898,11 +1094,12 @@ impl<'a> Work<'a> {
                 continue;
             }
             if newl > newu {
-                return Err(format!(
-                    "{}: {} has implied bounds [{nl}, {nu}]",
-                    self.row_name(r),
-                    self.var_name(j)
-                ));
+                return Err(Infeasibility::RowImpliedBounds {
+                    row: self.row_name(r),
+                    var: self.var_name(j),
+                    lo: nl,
+                    hi: nu,
+                });
             }
             self.plb[j] = newl;
             self.pub_[j] = newu;
@@ -1271,7 +1468,7 @@ impl<'a> Work<'a> {
 
     /// Merge live rows with the same free support and proportional coefficients into the
     /// first of them (with the intersected bounds).
-    fn merge_duplicates(&mut self) -> Result<(), String> {
+    fn merge_duplicates(&mut self) -> Result<(), Infeasibility> {
         let m = self.alive.len();
         let mut pats: Vec<(u64, usize, f64)> = Vec::with_capacity(m);
         for r in 0..m {
@@ -1305,7 +1502,7 @@ impl<'a> Work<'a> {
     }
 
     /// Merge row `r` (free part `f / f0` times that of `r0`) into `r0`.
-    fn merge_rows(&mut self, r0: usize, f0: f64, r: usize, f: f64) -> Result<(), String> {
+    fn merge_rows(&mut self, r0: usize, f0: f64, r: usize, f: f64) -> Result<(), Infeasibility> {
         let cst0 = self.row_constant(r0);
         let cst = self.row_constant(r);
         let t = f / f0;
@@ -1320,11 +1517,10 @@ impl<'a> Work<'a> {
         let nh = (self.rhi[r0] - cst0).min(h0);
         let scale = 1.0 + finite_max(nl, nh);
         if nl > nh + self.s.tol * scale {
-            return Err(format!(
-                "{} and {} are contradicting multiples",
-                self.row_name(r0),
-                self.row_name(r)
-            ));
+            return Err(Infeasibility::ContradictingMultiples {
+                row: self.row_name(r0),
+                other: self.row_name(r),
+            });
         }
         let (nl, nh) = if nl > nh {
             let mid = 0.5 * (nl + nh);

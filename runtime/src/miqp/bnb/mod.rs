@@ -108,7 +108,7 @@ impl MiqpSolver {
         let t0 = Instant::now();
         self.settings
             .validate()
-            .map_err(|e| MiqpError::Settings(e.to_string()))?;
+            .map_err(MiqpError::Settings)?;
         p.validate()?;
         if !self.settings.presolve {
             return self.solve_tightened(p, hint, t0);

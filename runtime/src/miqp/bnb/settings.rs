@@ -1,6 +1,6 @@
 //! Settings, statuses and results of the branch-and-bound.
 
-use crate::miqp::presolve::{PresolveSettings, PresolveStats};
+use crate::miqp::presolve::{PresolveSettings, PresolveSettingsError, PresolveStats};
 use crate::qp::{ActiveSetSettings, ActiveSetSettingsError};
 
 /// Branching rule; in configuration files and the Python package `"earliest"`,
@@ -173,9 +173,7 @@ impl MiqpSettings {
         if self.node_limit == 0 {
             return Err(MiqpSettingsError::NodeLimit);
         }
-        self.presolve_settings
-            .validate()
-            .map_err(MiqpSettingsError::Presolve)?;
+        self.presolve_settings.validate()?;
         Ok(self.qp.validate()?)
     }
 }
@@ -204,9 +202,9 @@ pub enum MiqpSettingsError {
     /// `node_limit` is 0.
     #[error("node_limit must be positive")]
     NodeLimit,
-    /// The presolve settings are invalid (`PresolveSettings::validate`'s message).
-    #[error("{0}")]
-    Presolve(String),
+    /// The presolve settings are invalid.
+    #[error(transparent)]
+    Presolve(#[from] PresolveSettingsError),
     /// The node QP settings are invalid.
     #[error(transparent)]
     Qp(#[from] ActiveSetSettingsError),
