@@ -9,13 +9,14 @@
 #![allow(non_snake_case)]
 #![allow(clippy::needless_range_loop)]
 
-mod activity;
 pub mod bnb;
 pub mod lp_format;
 pub mod presolve;
+mod propagation;
 
 pub use bnb::{
     solve, Branching, MiqpResult, MiqpSettings, MiqpSettingsError, MiqpSolver, MiqpStatus,
+    PropagationSettings,
 };
 
 use nalgebra::{DMatrix, DVector};

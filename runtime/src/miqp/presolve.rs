@@ -46,7 +46,7 @@
 //! fractional): removed binaries are always exactly 0 or 1. Kept variables stay in their
 //! original relative order.
 #![allow(clippy::needless_range_loop)]
-use super::activity::{term, Activity as Act};
+use super::propagation::{binary_implication, term, Activity as Act, BinaryImplication};
 use super::{Miqp, MiqpError, MiqpSettingsError, Row, Variable};
 use crate::sparse::Csr;
 use std::collections::BTreeMap;
@@ -911,14 +911,14 @@ impl<'a> Work<'a> {
         }
         // infeasibility over the propagation bounds
         let ptol = tol + self.s.tol * pa.mag;
-        if pa.min_inf == 0 && pa.min > hi + ptol {
+        if pa.min_exceeds(hi, ptol) {
             return Err(Infeasibility::MinActivity {
                 row: self.row_name(r),
                 activity: pa.min + cst,
                 hi: self.rhi[r],
             });
         }
-        if pa.max_inf == 0 && pa.max < lo - ptol {
+        if pa.max_below(lo, ptol) {
             return Err(Infeasibility::MaxActivity {
                 row: self.row_name(r),
                 activity: pa.max + cst,
@@ -990,8 +990,7 @@ impl<'a> Work<'a> {
         pa: &Act,
         tol: f64,
     ) -> Result<(), Infeasibility> {
-        let use_hi = hi < INF && pa.min_inf <= 1;
-        let use_lo = lo > -INF && pa.max_inf <= 1;
+        let (use_lo, use_hi) = pa.usable_sides(lo, hi);
         if !use_hi && !use_lo {
             return Ok(());
         }
@@ -1022,45 +1021,19 @@ impl<'a> Work<'a> {
             if hi_c - lo_c <= slack {
                 continue;
             }
-            let mut amax = INF; // a x_j <= amax
-            let mut amin = -INF; // a x_j >= amin
-            if use_hi {
-                let others = if lo_c == -INF {
-                    (pa.min_inf == 1).then_some(pa.min)
-                } else {
-                    (pa.min_inf == 0).then_some(pa.min - lo_c)
-                };
-                if let Some(o) = others {
-                    amax = hi - o;
-                }
-            }
-            if use_lo {
-                let others = if hi_c == INF {
-                    (pa.max_inf == 1).then_some(pa.max)
-                } else {
-                    (pa.max_inf == 0).then_some(pa.max - hi_c)
-                };
-                if let Some(o) = others {
-                    amin = lo - o;
-                }
-            }
-            let (nl, nu) = if a > 0.0 {
-                (amin / a, amax / a)
-            } else {
-                (amax / a, amin / a)
-            };
+            let (nl, nu) = pa.implied_bounds(a, (lo_c, hi_c), (lo, hi), (use_lo, use_hi));
             let xtol = rtol / a.abs();
             if self.binary[j] {
-                let must0 = nu < 1.0 - xtol.max(self.s.tol);
-                let must1 = nl > xtol.max(self.s.tol);
-                if must0 && must1 {
-                    return Err(Infeasibility::RowExcludesBinary {
-                        row: self.row_name(r),
-                        var: self.var_name(j),
-                    });
-                }
-                if must0 || must1 {
-                    self.fix(j, if must0 { 0.0 } else { 1.0 });
+                match binary_implication(nl, nu, xtol.max(self.s.tol)) {
+                    BinaryImplication::Neither => {
+                        return Err(Infeasibility::RowExcludesBinary {
+                            row: self.row_name(r),
+                            var: self.var_name(j),
+                        })
+                    }
+                    BinaryImplication::Zero => self.fix(j, 0.0),
+                    BinaryImplication::One => self.fix(j, 1.0),
+                    BinaryImplication::Free => {}
                 }
                 continue;
             }

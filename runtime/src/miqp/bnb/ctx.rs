@@ -38,6 +38,8 @@ pub(super) struct Ctx {
     pub(super) slack_skip: bool,
     /// Relative feasibility tolerance (`MiqpSettings::feasibility_tol`).
     pub(super) tol: f64,
+    /// How propagation applies continuous bounds (`MiqpSettings::propagation`).
+    pub(super) prop: super::settings::PropagationSettings,
     /// Merge buffer.
     pub(super) tmp: Vec<(usize, f64)>,
     /// Fill positions of `refresh_columns`.

@@ -47,7 +47,9 @@ mod relax;
 mod search;
 mod settings;
 
-pub use settings::{Branching, MiqpResult, MiqpSettings, MiqpSettingsError, MiqpStatus};
+pub use settings::{
+    Branching, MiqpResult, MiqpSettings, MiqpSettingsError, MiqpStatus, PropagationSettings,
+};
 
 use super::presolve::{presolve_validated, PresolveOutcome};
 use super::{Miqp, MiqpError};
@@ -106,9 +108,7 @@ impl MiqpSolver {
     /// value is not 0/1).
     pub fn solve(&mut self, p: &Miqp, hint: Option<&[f64]>) -> Result<MiqpResult, MiqpError> {
         let t0 = Instant::now();
-        self.settings
-            .validate()
-            .map_err(MiqpError::Settings)?;
+        self.settings.validate().map_err(MiqpError::Settings)?;
         p.validate()?;
         if !self.settings.presolve {
             return self.solve_tightened(p, hint, t0);
@@ -167,6 +167,7 @@ impl MiqpSolver {
         let mut sc = std::mem::take(&mut self.prop);
         ctx.build(p);
         ctx.tol = self.settings.feasibility_tol;
+        ctx.prop = self.settings.propagation;
         sc.reset(ctx.m());
         let mut root_state = None;
         if self.settings.propagate && !ctx.bins.is_empty() {

@@ -3,7 +3,7 @@
 //! rows and detects infeasible nodes.
 
 use super::ctx::Ctx;
-use crate::miqp::activity::{term, Activity};
+use crate::miqp::propagation::{binary_implication, term, Activity, BinaryImplication};
 
 /// The bounds of one row.
 #[derive(Clone, Copy)]
@@ -116,7 +116,7 @@ impl Ctx {
         let before = fix.iter().filter(|&&v| v >= 0).count();
         // bounded work: continuous bounds can creep by small steps along cycles of rows
         let mut visits = 0usize;
-        let max_visits = 3 * self.nprop + 100;
+        let max_visits = self.prop.visits_per_row * self.nprop + 100;
         while let Some(r) = sc.queue.pop_front() {
             sc.queued[r] = false;
             visits += 1;
@@ -148,120 +148,44 @@ impl Ctx {
             lo: self.rlo[r],
             hi: self.rhi[r],
         };
-        let mut act = Activity::default();
-        for (&j, &a) in idx.iter().zip(val) {
-            act.add(a, vlo[j], vhi[j]);
-        }
-        let Activity {
-            min: minf,
-            min_inf: mininf,
-            max: maxf,
-            max_inf: maxinf,
-            mag,
-            range,
-        } = act;
+        let act = Activity::of_row(idx.iter().copied().zip(val.iter().copied()), vlo, vhi);
         let tol_hi = self.tol * (1.0 + row.hi.abs());
         let tol_lo = self.tol * (1.0 + row.lo.abs());
-        if mininf == 0 && minf > row.hi + tol_hi.max(self.tol * minf.abs()) {
+        if act.min_exceeds(row.hi, tol_hi.max(self.tol * act.min.abs()))
+            || act.max_below(row.lo, tol_lo.max(self.tol * act.max.abs()))
+        {
             return false;
         }
-        if maxinf == 0 && maxf < row.lo - tol_lo.max(self.tol * maxf.abs()) {
-            return false;
-        }
-        let mut use_hi = row.hi < f64::INFINITY && mininf <= 1;
-        let mut use_lo = row.lo > f64::NEG_INFINITY && maxinf <= 1;
-        if self.slack_skip && range.is_finite() {
-            // a side whose slack exceeds every term's range implies no bound (the tightening
-            // below needs `hi - (minf - lo_c) < hi_c`, resp. `lo - (maxf - hi_c) > lo_c`, far
-            // beyond the rounding of these sums): skip it
-            if use_hi && mininf == 0 {
-                let safety = self.tol * (row.hi.abs() + mag + range) + 1e-300;
-                use_hi = row.hi - minf < range + safety;
-            }
-            if use_lo && maxinf == 0 {
-                let safety = self.tol * (row.lo.abs() + mag + range) + 1e-300;
-                use_lo = maxf - row.lo < range + safety;
-            }
-        }
-        if !use_hi && !use_lo {
+        let sides = self.useful_sides(&act, row);
+        if sides == (false, false) {
             return true;
         }
         for (&j, &a) in idx.iter().zip(val) {
-            let (lo_c, hi_c) = term(a, vlo[j], vhi[j]);
-            // implied bounds on a * x_j from the other terms
-            let mut amax = f64::INFINITY; // a x_j <= amax
-            let mut amin = f64::NEG_INFINITY; // a x_j >= amin
-            if use_hi {
-                let others = if lo_c == f64::NEG_INFINITY {
-                    (mininf == 1).then_some(minf)
-                } else {
-                    (mininf == 0).then_some(minf - lo_c)
-                };
-                if let Some(o) = others {
-                    amax = row.hi - o;
-                }
-            }
-            if use_lo {
-                let others = if hi_c == f64::INFINITY {
-                    (maxinf == 1).then_some(maxf)
-                } else {
-                    (maxinf == 0).then_some(maxf - hi_c)
-                };
-                if let Some(o) = others {
-                    amin = row.lo - o;
-                }
-            }
-            let (mut nlo, mut nhi) = if a > 0.0 {
-                (amin / a, amax / a)
-            } else {
-                (amax / a, amin / a)
-            };
-            if nlo.is_nan() {
-                nlo = f64::NEG_INFINITY;
-            }
-            if nhi.is_nan() {
-                nhi = f64::INFINITY;
-            }
+            let (nlo, nhi) =
+                act.implied_bounds(a, term(a, vlo[j], vhi[j]), (row.lo, row.hi), sides);
             let k = self.bin_of_var[j];
-            let mut requeue = false;
-            if k != usize::MAX {
+            let requeue = if k != usize::MAX {
                 if fix[k] >= 0 {
                     continue;
                 }
                 let tol =
                     self.tol * (1.0 + a.abs().recip() * (row.hi.abs().min(row.lo.abs()).min(1e12)));
-                let must0 = nhi < 1.0 - tol.max(self.tol);
-                let must1 = nlo > tol.max(self.tol);
-                if must0 && must1 {
-                    return false;
-                }
-                if must0 || must1 {
-                    let v = if must0 { 0 } else { 1 };
-                    fix[k] = v;
-                    vlo[j] = v as f64;
-                    vhi[j] = v as f64;
-                    requeue = true;
-                }
-            } else {
-                let (ol, oh) = (vlo[j], vhi[j]);
-                let margin = |b: f64| 1e-7 * (1.0 + b.abs());
-                if nlo > ol + margin(ol) && nlo.is_finite() {
-                    vlo[j] = nlo;
-                }
-                if nhi < oh - margin(oh) && nhi.is_finite() {
-                    vhi[j] = nhi;
-                }
-                if vlo[j] > vhi[j] + 1e-7 * (1.0 + vhi[j].abs()) {
-                    return false;
-                }
-                // revisit the other rows only for a real change (1e-3 of the range)
-                let width = if (oh - ol).is_finite() {
-                    oh - ol
-                } else {
-                    1.0 + vlo[j].abs().max(vhi[j].abs()).min(1e6)
+                let v = match binary_implication(nlo, nhi, tol.max(self.tol)) {
+                    BinaryImplication::Neither => return false,
+                    BinaryImplication::Free => continue,
+                    BinaryImplication::Zero => 0,
+                    BinaryImplication::One => 1,
                 };
-                requeue = (vlo[j] - ol) > 5e-2 * width || (oh - vhi[j]) > 5e-2 * width;
-            }
+                fix[k] = v;
+                vlo[j] = v as f64;
+                vhi[j] = v as f64;
+                true
+            } else {
+                match self.tighten_continuous(j, nlo, nhi, vlo, vhi) {
+                    Some(requeue) => requeue,
+                    None => return false,
+                }
+            };
             if requeue {
                 for &r2 in &self.cols.idx[self.cols.ptr[j]..self.cols.ptr[j + 1]] {
                     if r2 != r && !sc.queued[r2] {
@@ -272,6 +196,57 @@ impl Ctx {
             }
         }
         true
+    }
+
+    /// The sides of the row that can imply a bound (`(lo side, hi side)`): usable ones, less
+    /// those whose slack exceeds every term's range when `slack_skip` is on (the tightening
+    /// needs `hi - (minf - lo_c) < hi_c`, resp. `lo - (maxf - hi_c) > lo_c`, far beyond the
+    /// rounding of these sums).
+    fn useful_sides(&self, act: &Activity, row: RowBounds) -> (bool, bool) {
+        let (mut use_lo, mut use_hi) = act.usable_sides(row.lo, row.hi);
+        if self.slack_skip && act.range.is_finite() {
+            if use_hi && act.min_inf == 0 {
+                let safety = self.tol * (row.hi.abs() + act.mag + act.range) + 1e-300;
+                use_hi = row.hi - act.min < act.range + safety;
+            }
+            if use_lo && act.max_inf == 0 {
+                let safety = self.tol * (row.lo.abs() + act.mag + act.range) + 1e-300;
+                use_lo = act.max - row.lo < act.range + safety;
+            }
+        }
+        (use_lo, use_hi)
+    }
+
+    /// Narrow the local bounds of continuous `j` to the implied `[nlo, nhi]` where that gains
+    /// more than `propagation.bound_tol`; `None` when they cross, else whether the change is
+    /// large enough (`propagation.requeue_fraction` of the range) to revisit `j`'s rows.
+    fn tighten_continuous(
+        &self,
+        j: usize,
+        nlo: f64,
+        nhi: f64,
+        vlo: &mut [f64],
+        vhi: &mut [f64],
+    ) -> Option<bool> {
+        let (ol, oh) = (vlo[j], vhi[j]);
+        let btol = self.prop.bound_tol;
+        let margin = |b: f64| btol * (1.0 + b.abs());
+        if nlo > ol + margin(ol) && nlo.is_finite() {
+            vlo[j] = nlo;
+        }
+        if nhi < oh - margin(oh) && nhi.is_finite() {
+            vhi[j] = nhi;
+        }
+        if vlo[j] > vhi[j] + margin(vhi[j]) {
+            return None;
+        }
+        let width = if (oh - ol).is_finite() {
+            oh - ol
+        } else {
+            1.0 + vlo[j].abs().max(vhi[j].abs()).min(1e6)
+        };
+        let f = self.prop.requeue_fraction;
+        Some((vlo[j] - ol) > f * width || (oh - vhi[j]) > f * width)
     }
 }
 

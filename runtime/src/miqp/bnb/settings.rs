@@ -31,6 +31,33 @@ impl Branching {
     }
 }
 
+/// Tolerances of the bound propagation at the nodes and in rounding (`miqp::propagation`'s
+/// engine; presolve applies it with its own, [`PresolveSettings`]). Implied continuous bounds
+/// only narrow the local bounds the propagation works on; they never enter a node QP.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PropagationSettings {
+    /// Continuous bounds, relative to `1 + |bound|`: a tightening smaller than this is not
+    /// applied, and bounds crossing by more than this prove a node infeasible (1e-7).
+    pub bound_tol: f64,
+    /// A tightened continuous bound revisits the variable's other rows only when it moved by
+    /// at least this fraction of the variable's range (5e-2): along cycles of rows, bounds
+    /// would otherwise creep by small steps.
+    pub requeue_fraction: f64,
+    /// Row visits of one propagation, at most `visits_per_row` times the propagation rows,
+    /// plus 100 (3).
+    pub visits_per_row: usize,
+}
+
+impl Default for PropagationSettings {
+    fn default() -> Self {
+        PropagationSettings {
+            bound_tol: 1e-7,
+            requeue_fraction: 5e-2,
+            visits_per_row: 3,
+        }
+    }
+}
+
 /// Branch-and-bound settings.
 #[derive(Debug, Clone)]
 pub struct MiqpSettings {
@@ -54,6 +81,8 @@ pub struct MiqpSettings {
     /// tightening: a row violated by more than `feasibility_tol (1 + |bound|)` over the
     /// propagated bounds is infeasible; a binary's bound within it of 0 or 1 fixes it.
     pub feasibility_tol: f64,
+    /// How the node propagation applies what it infers on continuous bounds.
+    pub propagation: PropagationSettings,
     /// Presolve (`miqp::presolve`) before branch-and-bound; solutions are mapped back.
     pub presolve: bool,
     /// Settings of that presolve.
@@ -137,6 +166,7 @@ impl Default for MiqpSettings {
             branching: Branching::EarliestIndex,
             propagate: true,
             feasibility_tol: 1e-9,
+            propagation: PropagationSettings::default(),
             presolve: true,
             presolve_settings: PresolveSettings::default(),
             linearized_bound: true,
@@ -156,6 +186,11 @@ impl MiqpSettings {
             ("int_tol", self.int_tol),
             ("feasibility_tol", self.feasibility_tol),
             ("binary_regularization", self.binary_regularization),
+            ("propagation.bound_tol", self.propagation.bound_tol),
+            (
+                "propagation.requeue_fraction",
+                self.propagation.requeue_fraction,
+            ),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(MiqpSettingsError::Negative { name, value: v });
@@ -185,7 +220,7 @@ pub enum MiqpSettingsError {
     #[error("{name} must be finite and >= 0, got {value}")]
     Negative {
         /// The field (`abs_gap`, `rel_gap`, `int_tol`, `feasibility_tol`,
-        /// `binary_regularization`).
+        /// `binary_regularization`, `propagation.bound_tol`, `propagation.requeue_fraction`).
         name: &'static str,
         /// Its value.
         value: f64,
