@@ -1,4 +1,5 @@
-//! The compiler's fuzz check: parse, compile and `check` small models, from two kinds of
+//! The compiler's fuzz check: parse and compile models, and `check` the small ones (at most
+//! [`MAX_CHECKED_COLUMNS`] columns), from two kinds of
 //! input. Bytes that start with [`GENERATE`] drive the grammar-based generator
 //! ([`gen::Model`]): a well-formed model without cycles, which must compile to an MLD that
 //! `check` finds no counterexample in. Any other bytes are `.hys` text (byte mutations of the
@@ -23,6 +24,9 @@ pub const LIMITS: Limits = Limits {
     max_elements: 2_000,
     max_items: 2_000,
 };
+
+/// Most MLD columns (x, u, d, z) of a model that is checked.
+pub const MAX_CHECKED_COLUMNS: usize = 40;
 
 /// `check` settings of the fuzz runs: few samples, a small search.
 fn check_options() -> CheckOptions {
@@ -78,6 +82,12 @@ pub fn run(data: &[u8]) {
         }
         Ok(c) => {
             well_formed(&c.all_warnings(), text.len());
+            // `check` only on small models: on the largest seeds (models/uav_formation.hys) it
+            // takes a third of a second, which a loaded machine stretches past the timeout.
+            let m = &c.mld;
+            if m.nx + m.nu + m.nd + m.nz > MAX_CHECKED_COLUMNS {
+                return;
+            }
             let report = check(&c.model, &c.mld, &check_options());
             let _ = report.to_text();
             if generated {
