@@ -13,9 +13,10 @@
 //!
 //! Points strictly inside the `(0, eps)` gap of a threshold (where the MLD by design has no
 //! solution: `eps = MLD_epsilon`), points within 1e-9 of a MUST boundary, and points where the
-//! only other d the MLD admits satisfies its rows without z within the search's tolerance but
-//! not up to rounding (a point nearer a threshold than that tolerance resolves: with a big-M
-//! of 700 it spans more than `eps`) are skipped and counted. Free auxiliaries (never defined) are sampled like inputs and fixed in the MLD.
+//! only other d the MLD admits satisfies its rows within the search's tolerance but not up to
+//! rounding, with the leaf's z or the model's (a point nearer a threshold than that tolerance
+//! resolves: with a big-M of 700 it spans more than `eps`), are skipped and counted. Free
+//! auxiliaries (never defined) are sampled like inputs and fixed in the MLD.
 //!
 //! The search's bound propagation is this module's own, on purpose: `check` is an independent
 //! witness of the compiler's output, so it shares no code with the runtime's propagation
@@ -994,10 +995,15 @@ pub fn check(model: &Model, mld: &Mld, opts: &CheckOptions) -> CheckReport {
             &prefer,
             &mut |leaf| {
                 leaves += 1;
-                // Only claims about d are re-judged: the rows without z decide them exactly.
+                // Only claims about d are re-judged.
                 let d_claim =
                     !must_ok || (0..nd).any(|j| declared[j] && (leaf.d[j] - prefer[j]).abs() > 0.5);
-                let exact = !d_claim || admits_exactly(mld, &x, &u, &leaf.d);
+                let exact = !d_claim || {
+                    // z as the leaf has it (pinned only to 1e-7) or as the model defines it
+                    let model_z = &prefer[nd..];
+                    admits_exactly(mld, &x, &u, &leaf.d, &leaf.z)
+                        || admits_exactly(mld, &x, &u, &leaf.d, model_z)
+                };
                 if !must_ok {
                     if !exact {
                         tolerance_only = true;
@@ -1113,24 +1119,20 @@ fn slots_of(mld: &Mld, vec: VecKind) -> Vec<VarId> {
 /// Relative tolerance of [`admits_exactly`]: rounding only.
 const EXACT_TOL: f64 = 1e-11;
 
-/// Whether the binaries `d` satisfy every MLD row without z at `(x, u)` up to rounding
-/// (relative to the row's absolute activity), not only within the search's tolerance.
-fn admits_exactly(mld: &Mld, x: &[f64], u: &[f64], d: &[f64]) -> bool {
+/// Whether `(d, z)` satisfies every MLD row at `(x, u)` up to rounding (relative to the row's
+/// absolute activity), not only within the search's tolerance.
+fn admits_exactly(mld: &Mld, x: &[f64], u: &[f64], d: &[f64], z: &[f64]) -> bool {
     let dot_abs = |row: &[f64], v: &[f64]| -> f64 {
         row.iter().zip(v).map(|(a, b)| (a * b).abs()).sum::<f64>()
     };
-    let dot = |row: &[f64], v: &[f64]| -> f64 { row.iter().zip(v).map(|(a, b)| a * b).sum() };
-    (0..mld.ne).all(|i| {
-        if mld.E3.row(i).iter().any(|&a| a != 0.0) {
-            return true;
-        }
-        let slack =
-            mld.E5[i] + dot(mld.E1.row(i), u) + dot(mld.E4.row(i), x) - dot(mld.E2.row(i), d);
+    let slacks = mld.slacks(x, u, d, z);
+    slacks.iter().enumerate().all(|(i, &slack)| {
         let scale = 1.0
             + mld.E5[i].abs()
             + dot_abs(mld.E1.row(i), u)
             + dot_abs(mld.E4.row(i), x)
-            + dot_abs(mld.E2.row(i), d);
+            + dot_abs(mld.E2.row(i), d)
+            + dot_abs(mld.E3.row(i), z);
         slack >= -EXACT_TOL * scale
     })
 }

@@ -270,3 +270,24 @@ fn threshold_samples_below_the_tolerance_are_skipped() {
     let r = check_of(&c, &m);
     assert!(r.failure.is_some(), "{}", r.to_text());
 }
+
+/// The same through a LINEAR definition (fuzz/corpus/compile/regression_check_tolerance_through_z):
+/// the AD row holds z, and the other d is judged with the model's z.
+#[test]
+fn threshold_samples_through_z_below_the_tolerance_are_skipped() {
+    let c = compile_src(
+        "SYSTEM t {
+  INTERFACE { STATE { REAL x [3, 17]; REAL w [-11, -3]; } INPUT { REAL u [-8, 15]; } }
+  IMPLEMENTATION {
+    AUX { REAL z; BOOL d; }
+    LINEAR { z = 10*u + 7*w; }
+    AD { d = 100*z + 100.1*x >= 1; }
+    CONTINUOUS { x = 0.5*x + (REAL d); w = 0.5*w - 2; }
+  }
+}
+",
+    );
+    let r = check_of(&c, &c.mld);
+    assert!(r.passed(), "{}", r.to_text());
+    assert!(r.threshold >= 1, "{}", r.summary());
+}
