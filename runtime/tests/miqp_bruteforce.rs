@@ -269,3 +269,110 @@ fn miqp_node_qp_failures_fall_back_to_clarabel() {
     }
     assert!(fallbacks > 10, "only {fallbacks} fallback solves");
 }
+
+/// Pathological MIQPs (issue 12): huge big-Ms, duplicate and near-parallel rows, degenerate
+/// vertices, badly scaled rows, singular costs, free variables. Each, as an LP file, against
+/// clarabel brute force over exact 0/1 assignments: same status and optimum, and the reported
+/// point with its binaries exactly 0 or 1 meets every row and has the reported objective.
+#[test]
+fn miqp_pathological_vs_brute_force() {
+    let cases: [(&str, &str); 10] = [
+        (
+            // a relaxation may take b = 6.5e-9 (integral within int_tol) and x = 6.5: wrong
+            // optimum 0 once b is rounded; the exact one is 6.45 at b = 1
+            "big-M 1e9, x free",
+            "min\n obj: 6.45 b - 6.5 x + [ x ^2 ] / 2 + 21.125\nst\n c1: x - 1e9 b <= 0\n\
+             bounds\n x free\nbinaries\n b\nend\n",
+        ),
+        (
+            "big-M 1e9, x >= 0",
+            "min\n obj: 6.45 b - 6.5 x + [ x ^2 ] / 2 + 21.125\nst\n c1: x - 1e9 b <= 0\n\
+             bounds\n x >= 0\nbinaries\n b\nend\n",
+        ),
+        (
+            "two indicators with 1e8 and 1e9, one of them on",
+            "min\n obj: 0.01 b1 + 0.02 b2 + [ x ^2 + y ^2 ] / 2 - 3 x - 4 y\nst\n\
+             c1: x - 1e9 b1 <= 0\n c2: y - 1e8 b2 <= 0\n c3: b1 + b2 = 1\n\
+             bounds\n x free\n y free\nbinaries\n b1\n b2\nend\n",
+        ),
+        (
+            "duplicate and near-parallel rows",
+            "min\n obj: [ x ^2 + y ^2 ] / 2 + 2 b\nst\n r1: x + y >= 1\n r2: x + y >= 1\n\
+             r3: 2 x + 2 y >= 2\n r4: x + 1.000000000001 y >= 1\n r5: x - 5 b <= 0\n\
+             bounds\n -10 <= x <= 10\n -10 <= y <= 10\nbinaries\n b\nend\n",
+        ),
+        (
+            "degenerate vertex: many rows active at the optimum",
+            "min\n obj: - x - y + [ x ^2 + y ^2 ] / 2 + 0.1 b1 + 0.1 b2\nst\n r1: x + y <= 1\n\
+             r2: x - y <= 0\n r3: - x + y <= 0\n r4: 2 x + 2 y <= 2\n r5: x - b1 <= 0\n\
+             r6: y - b2 <= 0\nbounds\n x >= 0\n y >= 0\nbinaries\n b1\n b2\nend\n",
+        ),
+        (
+            "badly scaled row (1e-6 and 1e6 in one row)",
+            "min\n obj: [ x ^2 + y ^2 ] / 2 - x + b\nst\n r1: 1e-6 x + 1e6 y - 1e6 b <= 1e-6\n\
+             r2: x + y >= 0.5\nbounds\n -1 <= x <= 1\n -1 <= y <= 1\nbinaries\n b\nend\n",
+        ),
+        (
+            "singular cost: a free variable only in an equality row, cost-free binaries",
+            "min\n obj: [ x ^2 ] / 2 - x\nst\n r1: y - b1 - b2 = 0\n r2: x - 0.5 y <= 0\n\
+             r3: b1 + b2 <= 1\nbounds\n x free\n y free\nbinaries\n b1\n b2\nend\n",
+        ),
+        (
+            "equality with binaries and a fixed continuous",
+            "min\n obj: [ x ^2 ] / 2 + b1 + 2 b2 + 3 b3\nst\n r1: b1 + b2 + b3 - x = 0\n\
+             bounds\n x = 2\nbinaries\n b1\n b2\n b3\nend\n",
+        ),
+        (
+            "infeasible: binaries cannot reach the row",
+            "min\n obj: b1 + b2 + [ x ^2 ] / 2\nst\n r1: b1 + b2 + x >= 3.5\nbounds\n\
+             0 <= x <= 1\nbinaries\n b1\n b2\nend\n",
+        ),
+        (
+            // clarabel itself fails on b = 1 (rows 1e9 apart): the reference is by hand,
+            // b = 0 needs 1 <= x <= 0.5 and b = 1 needs x >= 1e9 + 1 and x <= 0.5 - 1e9
+            "infeasible only for exact binaries (1e9 big-M both ways)",
+            "min\n obj: [ x ^2 ] / 2\nst\n r1: x - 1e9 b >= 1\n r2: x + 1e9 b <= 0.5\n\
+             bounds\n x free\nbinaries\n b\nend\n",
+        ),
+    ];
+    for (label, text) in cases {
+        let p = miqp::lp_format::read_lp(text)
+            .unwrap_or_else(|e| panic!("{label}: {e:?}"))
+            .miqp;
+        let reference = if label.starts_with("infeasible only") {
+            None
+        } else {
+            brute_force(&p, Qp::Clarabel).map(|(obj, _)| obj)
+        };
+        for s in [MiqpSettings::default(), tight_settings()] {
+            let r = miqp::solve(&p, &s).expect("valid problem");
+            match reference {
+                None => assert_eq!(r.status, MiqpStatus::Infeasible, "{label}: {r:?}"),
+                Some(b) => {
+                    assert_eq!(r.status, MiqpStatus::Optimal, "{label}: {r:?}");
+                    let tol = 1e-6 * b.abs().max(1.0);
+                    assert!(
+                        (r.objective - b).abs() <= tol,
+                        "{label}: ours {} brute force {b}",
+                        r.objective
+                    );
+                    let x = r.x.as_ref().expect("incumbent");
+                    for j in p.binaries() {
+                        assert!(x[j] == 0.0 || x[j] == 1.0, "{label}: binary {j} = {}", x[j]);
+                    }
+                    let v = p.max_violation(x);
+                    assert!(v <= 1e-6, "{label}: violation {v} at {x:?}");
+                    assert!((p.objective(x) - r.objective).abs() <= 1e-9 * b.abs().max(1.0));
+                }
+            }
+        }
+    }
+    // an unbounded relaxation with a feasible assignment is reported as such
+    let p = miqp::lp_format::read_lp(
+        "min\n obj: - x + b\nst\n c1: x - b >= 0\nbounds\n x free\nbinaries\n b\nend\n",
+    )
+    .expect("valid")
+    .miqp;
+    let r = miqp::solve(&p, &MiqpSettings::default()).expect("valid problem");
+    assert_eq!(r.status, MiqpStatus::Unbounded, "{r:?}");
+}

@@ -178,12 +178,20 @@ impl MiqpSolver {
     }
 
     /// The least integral free binary (where polishing an integral-looking point failed).
-    pub(super) fn least_integral(ctx: &Ctx, fix: &[i8], x: &[f64]) -> Option<usize> {
+    pub(super) fn most_influential(ctx: &Ctx, fix: &[i8], x: &[f64]) -> Option<usize> {
         let mut branch = None;
         let mut worst = -1.0;
         for (k, &j) in ctx.bins.iter().enumerate() {
-            if fix[k] < 0 && (x[j] - x[j].round()).abs() > worst {
-                worst = (x[j] - x[j].round()).abs();
+            if fix[k] >= 0 {
+                continue;
+            }
+            let (c0, c1) = (ctx.cols.ptr[j], ctx.cols.ptr[j + 1]);
+            let amax = ctx.cols.val[c0..c1]
+                .iter()
+                .fold(1.0f64, |m, a| m.max(a.abs()));
+            let effect = (x[j] - x[j].round()).abs() * amax;
+            if effect > worst {
+                worst = effect;
                 branch = Some(k);
             }
         }

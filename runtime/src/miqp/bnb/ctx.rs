@@ -4,6 +4,11 @@
 use super::Miqp;
 use crate::sparse::Csr;
 
+/// Ratio of the largest to the smallest coefficient magnitude of a row beyond which the node
+/// QP's verdicts are checked (`Ctx::wide_rows`): at 1e6 our dual active-set QP was measured to
+/// call `x - 1e6 b <= 0` with `b = 0` fixed infeasible.
+pub(super) const WIDE_ROW: f64 = 1e5;
+
 /// The problem's rows and variables as the branch-and-bound uses them, kept in the solver and
 /// rebuilt in place at every solve (no per-solve allocation once the sizes are reached).
 #[derive(Debug, Clone, Default)]
@@ -36,6 +41,10 @@ pub(super) struct Ctx {
     /// `propagate_row` may skip a row side whose slack exceeds every term's range (off when
     /// some continuous variable's bounds cross: the skipped pass would report that).
     pub(super) slack_skip: bool,
+    /// Some row's coefficients span more than [`WIDE_ROW`] (e.g. a big-M of 1e9 beside 1):
+    /// the node QP's unit-norm rows then carry the small coefficients near its tolerances, so
+    /// its infeasible verdicts and optimal points are checked.
+    pub(super) wide_rows: bool,
     /// Relative feasibility tolerance (`MiqpSettings::feasibility_tol`).
     pub(super) tol: f64,
     /// How propagation applies continuous bounds (`MiqpSettings::propagation`).
@@ -81,6 +90,7 @@ impl Ctx {
         self.rprop.clear();
         self.rows.ptr.push(0);
         self.nprop = 0;
+        self.wide_rows = false;
         for row in &p.rows {
             let plain = row.coeffs.windows(2).all(|w| w[0].0 < w[1].0);
             if plain {
@@ -98,6 +108,11 @@ impl Ctx {
                 }
             }
             self.rows.ptr.push(self.rows.idx.len());
+            let vals = &self.rows.val[self.rows.ptr[self.rows.ptr.len() - 2]..];
+            let (amin, amax) = vals.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), a| {
+                (lo.min(a.abs()), hi.max(a.abs()))
+            });
+            self.wide_rows |= amax > WIDE_ROW * amin;
             self.rlo.push(row.lo);
             self.rhi.push(row.hi);
             let prop = !row.coeffs.is_empty();
@@ -197,6 +212,40 @@ impl Ctx {
             }
         }
         a
+    }
+
+    /// `x` meets every row and variable bound within `tol (1 + |bound|)` (plus `1e-9` of the
+    /// row's absolute term sum), and its binaries are exactly 0 or 1.
+    pub(super) fn feasible(&self, x: &[f64], tol: f64) -> bool {
+        let slack = |b: f64| tol * (1.0 + b.abs());
+        for j in 0..x.len() {
+            if !(x[j] >= self.lb[j] - slack(self.lb[j]) && x[j] <= self.ub[j] + slack(self.ub[j])) {
+                return false;
+            }
+            if self.is_bin[j] && x[j] != 0.0 && x[j] != 1.0 {
+                return false;
+            }
+        }
+        self.rows_hold(x, tol)
+    }
+
+    /// `x` meets every row within `tol (1 + |bound|)` plus `1e-9` of the row's absolute term
+    /// sum (variable bounds and integrality not looked at).
+    pub(super) fn rows_hold(&self, x: &[f64], tol: f64) -> bool {
+        let slack = |b: f64| tol * (1.0 + b.abs());
+        for r in 0..self.m() {
+            let (mut act, mut mag) = (0.0, 0.0);
+            for e in self.rows.ptr[r]..self.rows.ptr[r + 1] {
+                let t = self.rows.val[e] * x[self.rows.idx[e]];
+                act += t;
+                mag += t.abs();
+            }
+            let (lo, hi) = (self.rlo[r], self.rhi[r]);
+            if !(act >= lo - slack(lo) - 1e-9 * mag && act <= hi + slack(hi) + 1e-9 * mag) {
+                return false;
+            }
+        }
+        true
     }
 }
 

@@ -123,8 +123,16 @@ impl MiqpSolver {
             res.qp_solves += 1;
             res.qp_iterations += self.qp.iterations();
         }
+        if ctx.wide_rows && st == LdpStatus::Optimal && !ctx.rows_hold(self.qp.x(), 1e-6) {
+            // a point off its rows: the QP's tolerances lost a small coefficient
+            st = LdpStatus::NumericalError;
+        }
         match st {
             LdpStatus::Optimal => {}
+            LdpStatus::Infeasible if ctx.wide_rows => {
+                x.clear();
+                return self.fallback_relax(p, ctx, res, x);
+            }
             LdpStatus::Infeasible => return Relaxed::Infeasible,
             LdpStatus::Cutoff => return Relaxed::Cutoff,
             LdpStatus::Unbounded => return Relaxed::Unbounded,
@@ -199,7 +207,9 @@ impl MiqpSolver {
     }
 
     /// The node's relaxation by the interior-point reference solver, where the active-set QP
-    /// failed twice (e.g. cycling on a degenerate infeasible node).
+    /// failed twice (e.g. cycling on a degenerate infeasible node) or its verdict is checked
+    /// (`Ctx::wide_rows`). Fixed variables (the node's binaries) are substituted out first: a
+    /// big-M column of a fixed binary would otherwise dominate its rows' scaling.
     fn fallback_relax(
         &mut self,
         p: &Miqp,
@@ -210,23 +220,77 @@ impl MiqpSolver {
         let n = ctx.lb.len();
         self.qp.clear_working_set();
         let (lo, hi) = (self.qp.row_lower(), self.qp.row_upper());
+        let free: Vec<usize> = (0..n).filter(|&j| lo[j] != hi[j]).collect();
+        let mut xfull: Vec<f64> = (0..n).map(|j| lo[j]).collect();
+        let h = nalgebra::DMatrix::from_column_slice(n, n, &self.h);
+        let a = ctx.dense_a();
+        let nf = free.len();
+        let mut f = DVector::from_fn(nf, |i, _| self.f[free[i]]);
+        for (i, &j) in free.iter().enumerate() {
+            for k in (0..n).filter(|&k| lo[k] == hi[k]) {
+                f[i] += h[(j, k)] * xfull[k];
+            }
+            xfull[j] = 0.0;
+        }
+        let m = a.nrows();
+        let fixed: Vec<usize> = (0..n).filter(|&k| lo[k] == hi[k]).collect();
+        let shift: Vec<f64> = (0..m)
+            .map(|r| fixed.iter().map(|&k| a[(r, k)] * xfull[k]).sum())
+            .collect();
+        let mut keep = Vec::with_capacity(m);
+        for r in 0..m {
+            let (bl, bu) = (lo[n + r] - shift[r], hi[n + r] - shift[r]);
+            if free.iter().any(|&j| a[(r, j)] != 0.0) {
+                keep.push(r);
+            } else if bl > 1e-9 * (1.0 + bl.abs()) || bu < -1e-9 * (1.0 + bu.abs()) {
+                return Relaxed::Infeasible;
+            }
+        }
         let node_qp = DenseQp {
-            H: nalgebra::DMatrix::from_column_slice(n, n, &self.h),
-            f: DVector::from_column_slice(&self.f),
-            A: ctx.dense_a(),
-            bl: DVector::from_column_slice(&lo[n..]),
-            bu: DVector::from_column_slice(&hi[n..]),
-            lb: DVector::from_column_slice(&lo[..n]),
-            ub: DVector::from_column_slice(&hi[..n]),
+            H: h.select_rows(free.iter()).select_columns(free.iter()),
+            f,
+            A: a.select_rows(keep.iter()).select_columns(free.iter()),
+            bl: DVector::from_fn(keep.len(), |i, _| lo[n + keep[i]] - shift[keep[i]]),
+            bu: DVector::from_fn(keep.len(), |i, _| hi[n + keep[i]] - shift[keep[i]]),
+            lb: DVector::from_fn(nf, |i, _| lo[free[i]]),
+            ub: DVector::from_fn(nf, |i, _| hi[free[i]]),
         };
-        let c = ClarabelQp::new().solve(&node_qp);
+        // bounds far beyond the data (a big-M's implied 1e9) can stall the interior point
+        // method: first without them, kept if its point meets them
+        let far = |v: f64| v.abs() >= 1e7;
+        let mut near_qp = node_qp.clone();
+        let open = |v: &mut DVector<f64>, inf: f64| {
+            v.iter_mut().filter(|b| far(**b)).for_each(|b| *b = inf);
+        };
+        open(&mut near_qp.bl, f64::NEG_INFINITY);
+        open(&mut near_qp.lb, f64::NEG_INFINITY);
+        open(&mut near_qp.bu, f64::INFINITY);
+        open(&mut near_qp.ub, f64::INFINITY);
+        let mut c = ClarabelQp::new().solve(&near_qp);
         res.qp_solves += 1;
         res.fallback_solves += 1;
+        let meets = |x: &DVector<f64>| {
+            let ax = &node_qp.A * x;
+            let ok = |v: f64, l: f64, u: f64| {
+                v >= l - 1e-9 * (1.0 + l.abs()) && v <= u + 1e-9 * (1.0 + u.abs())
+            };
+            (0..x.len()).all(|i| ok(x[i], node_qp.lb[i], node_qp.ub[i]))
+                && (0..ax.len()).all(|r| ok(ax[r], node_qp.bl[r], node_qp.bu[r]))
+        };
+        if c.status != QpStatus::Optimal || !meets(&c.x) {
+            c = ClarabelQp::new().solve(&node_qp);
+            res.qp_solves += 1;
+        }
         match c.status {
             QpStatus::Optimal => {
-                x.extend_from_slice(c.x.as_slice());
+                for (i, &j) in free.iter().enumerate() {
+                    xfull[j] = c.x[i];
+                }
+                let hx = &h * DVector::from_column_slice(&xfull);
+                let obj: f64 = (0..n).map(|j| xfull[j] * (0.5 * hx[j] + self.f[j])).sum();
+                x.extend_from_slice(&xfull);
                 Relaxed::Solved {
-                    relax: c.objective + p.c,
+                    relax: obj + p.c,
                     lin_bound: None,
                 }
             }

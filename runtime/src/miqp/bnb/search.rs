@@ -185,7 +185,9 @@ impl MiqpSolver {
             match ctx.simple_round(&srch.x, &node.fix, self.settings.int_tol, rs, &mut srch.xr) {
                 Ok(()) => {
                     let obj = p.objective(&srch.xr);
-                    if srch.incumbent.as_ref().is_none_or(|(o, _)| obj < *o) {
+                    if srch.incumbent.as_ref().is_none_or(|(o, _)| obj < *o)
+                        && ctx.feasible(&srch.xr, self.settings.incumbent_tol)
+                    {
                         rounded = Some(obj);
                     }
                 }
@@ -218,12 +220,22 @@ impl MiqpSolver {
                 }
                 Some(xs)
             };
-            if let Some(xs) = polished {
-                srch.offer(p.objective(&xs), xs);
-                return Flow::Continue;
+            let tol = self.settings.incumbent_tol;
+            if let Some(xs) = polished.filter(|xs| ctx.feasible(xs, tol)) {
+                let obj = p.objective(&xs);
+                // the relaxation's own objective at its (nearly integral) point: a polished
+                // point much worse than it means the relaxation leaned on binaries integral
+                // only within `int_tol` (a huge big-M): then the node is not solved yet
+                let at_x = p.objective(&srch.x);
+                let slack = self.settings.abs_gap.max(self.settings.rel_gap * obj.abs());
+                srch.offer(obj, xs);
+                if obj <= at_x + slack || at_x.is_nan() {
+                    return Flow::Continue;
+                }
             }
-            // polishing failed: branch on the least integral free binary
-            branch = Self::least_integral(ctx, &node.fix, &srch.x);
+            // polishing failed or lost the relaxation's value: branch on the free binary that
+            // moves its rows most
+            branch = Self::most_influential(ctx, &node.fix, &srch.x);
             self.qp.clear_working_set();
             if branch.is_none() {
                 srch.failures += 1;
@@ -247,7 +259,11 @@ impl MiqpSolver {
             // a new incumbent from rounding; polish its continuous part with every binary
             // fixed (the near child then starts from the polished working set)
             let mut best = (obj, srch.xr.clone());
-            if let Some(xs) = self.polish(ctx, root, &srch.xr, &mut srch.res) {
+            let tol = self.settings.incumbent_tol;
+            if let Some(xs) = self
+                .polish(ctx, root, &srch.xr, &mut srch.res)
+                .filter(|xs| ctx.feasible(xs, tol))
+            {
                 let o = p.objective(&xs);
                 if o < best.0 {
                     best = (o, xs);

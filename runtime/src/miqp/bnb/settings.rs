@@ -83,6 +83,11 @@ pub struct MiqpSettings {
     pub feasibility_tol: f64,
     /// How the node propagation applies what it infers on continuous bounds.
     pub propagation: PropagationSettings,
+    /// An incumbent (binaries set to exactly 0 or 1) must meet every row and bound within
+    /// `incumbent_tol (1 + |bound|)`, plus `1e-9` times the sum of the row's `|a_j x_j|` for
+    /// the rounding of that sum: a relaxation whose binaries are integral only within
+    /// `int_tol` can lean on huge big-M coefficients, and rounding it must not hide that.
+    pub incumbent_tol: f64,
     /// Presolve (`miqp::presolve`) before branch-and-bound; solutions are mapped back.
     pub presolve: bool,
     /// Settings of that presolve.
@@ -167,6 +172,7 @@ impl Default for MiqpSettings {
             propagate: true,
             feasibility_tol: 1e-9,
             propagation: PropagationSettings::default(),
+            incumbent_tol: 1e-6,
             presolve: true,
             presolve_settings: PresolveSettings::default(),
             linearized_bound: true,
@@ -186,6 +192,7 @@ impl MiqpSettings {
             ("int_tol", self.int_tol),
             ("feasibility_tol", self.feasibility_tol),
             ("binary_regularization", self.binary_regularization),
+            ("incumbent_tol", self.incumbent_tol),
             ("propagation.bound_tol", self.propagation.bound_tol),
             (
                 "propagation.requeue_fraction",
@@ -220,7 +227,8 @@ pub enum MiqpSettingsError {
     #[error("{name} must be finite and >= 0, got {value}")]
     Negative {
         /// The field (`abs_gap`, `rel_gap`, `int_tol`, `feasibility_tol`,
-        /// `binary_regularization`, `propagation.bound_tol`, `propagation.requeue_fraction`).
+        /// `binary_regularization`, `incumbent_tol`, `propagation.bound_tol`,
+        /// `propagation.requeue_fraction`).
         name: &'static str,
         /// Its value.
         value: f64,
