@@ -7,7 +7,7 @@
 //! every step. Prints time, nodes and QP iterations per solve: median / p95 / max.
 //!
 //! Run: `cargo run --release -p runtime --example hybrid_uav_bench -- [--steps K] [--dump DIR]
-//! [--time-limit S] [--csv FILE] [--verbose] [--branching B] [--breg C] [--rel-gap G]
+//! [--dump-plain DIR] [--time-limit S] [--csv FILE] [--verbose] [--branching B] [--breg C] [--rel-gap G]
 //! [--bound-rounds K] [--no-presolve] [--formulation condensed|sparse] [--repeat-step K --repeat R]`; `--repeat-step K`
 //! solves step K R more times on copies of the controller and prints their median time (to
 //! profile one solve).
@@ -48,6 +48,7 @@ fn main() {
     };
     let steps: usize = arg("--steps").map_or(60, |s| s.parse().expect("--steps K"));
     let dump = arg("--dump");
+    let dump_plain = arg("--dump-plain");
     let verbose = args.iter().any(|a| a == "--verbose");
     let time_limit: f64 = arg("--time-limit").map_or(f64::INFINITY, |s| s.parse().expect("S"));
     let repeat_step: Option<usize> =
@@ -134,6 +135,19 @@ fn main() {
         if let Some(dir) = &dump {
             std::fs::create_dir_all(dir).expect("dump dir");
             std::fs::write(format!("{dir}/uav_{k:03}.lp"), write_lp(mpc.miqp())).expect("dump");
+        }
+        if let Some(dir) = &dump_plain {
+            // the problem as another tool would pose it: without our c/2 (d^2 - d) terms
+            let mut p = mpc.miqp().clone();
+            let c = mpc.binary_regularization();
+            for j in p.binaries() {
+                if p.quad.get(&(j, j)) == Some(&c) {
+                    p.quad.remove(&(j, j));
+                    p.q[j] += 0.5 * c;
+                }
+            }
+            std::fs::create_dir_all(dir).expect("dump dir");
+            std::fs::write(format!("{dir}/uav_{k:03}.lp"), write_lp(&p)).expect("dump");
         }
         times.push(sol.solve_time_s * 1e3);
         nodes.push(sol.nodes() as f64);

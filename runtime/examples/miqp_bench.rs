@@ -152,6 +152,7 @@ fn main() {
         .position(|a| a == "--dump")
         .and_then(|i| args.get(i + 1))
         .cloned();
+    let verbose = args.iter().any(|a| a == "--verbose");
     let steps: usize = args
         .iter()
         .position(|a| a == "--steps")
@@ -267,8 +268,17 @@ fn main() {
         let worse = rec[vi]
             .iter()
             .zip(&rec[1])
-            .filter(|(a, b)| {
-                a.3 > b.3 + 1e-3 * b.3.abs().max(1.0) || b.3 > a.3 + 1e-3 * a.3.abs().max(1.0)
+            .enumerate()
+            .filter(|(k, (a, b))| {
+                let differs =
+                    a.3 > b.3 + 1e-3 * b.3.abs().max(1.0) || b.3 > a.3 + 1e-3 * a.3.abs().max(1.0);
+                if differs && verbose {
+                    eprintln!(
+                        "{name}: step {k}: objective {} ({:?}), earliest {} ({:?})",
+                        a.3, a.4, b.3, b.4
+                    );
+                }
+                differs
             })
             .count();
         let mid = t.len() / 2;

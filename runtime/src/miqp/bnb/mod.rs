@@ -58,6 +58,7 @@ use ctx::Ctx;
 use heuristics::RoundScratch;
 use node::{root_fixings, Root, RootState};
 use propagate::PropScratch;
+use relax::RegScale;
 use search::{Flow, Search};
 use std::time::Instant;
 
@@ -81,6 +82,12 @@ pub struct MiqpSolver {
     /// Dense `P` (n x n column-major) with the binary regularization, and `q` with it.
     h: Vec<f64>,
     f: Vec<f64>,
+    /// The binary regularization `c` of the solve in progress (`binary_regularization`,
+    /// scaled down at the root by `regularization_budget`).
+    c_reg: f64,
+    /// The binaries without quadratic cost (those `c` applies to), and the least `c` the
+    /// scaling may reach; rescalings left.
+    reg: RegScale,
 }
 
 impl MiqpSolver {
@@ -95,6 +102,8 @@ impl MiqpSolver {
             round: RoundScratch::default(),
             h: Vec::new(),
             f: Vec::new(),
+            c_reg: 0.0,
+            reg: RegScale::default(),
         }
     }
 
@@ -212,6 +221,9 @@ impl MiqpSolver {
         hint: Option<&[f64]>,
         t0: Instant,
     ) -> Result<MiqpResult, MiqpError> {
+        self.c_reg = self.settings.binary_regularization;
+        self.reg
+            .prepare(p, ctx, self.settings.regularization_budget > 0.0);
         self.load_relaxation(p, ctx)?;
         let mut res = MiqpResult::empty();
         let Some(root_fix) = root_fixings(ctx) else {

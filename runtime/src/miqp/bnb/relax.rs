@@ -24,6 +24,37 @@ pub(super) enum Relaxed {
     Failed,
 }
 
+/// What the scaling of the binaries' regularization needs (see
+/// `MiqpSolver::rescale_regularization`).
+#[derive(Debug, Clone, Default)]
+pub(super) struct RegScale {
+    /// Binaries without quadratic cost.
+    bare: Vec<usize>,
+    /// The least `c`.
+    floor: f64,
+    /// Rescalings left in this solve.
+    left: usize,
+}
+
+impl RegScale {
+    /// Before a solve of `p`: up to three rescalings when `on` and some binary has no cost.
+    pub(super) fn prepare(&mut self, p: &Miqp, ctx: &Ctx, on: bool) {
+        self.bare.clear();
+        self.bare.extend(
+            ctx.bins
+                .iter()
+                .copied()
+                .filter(|&j| p.quad.get(&(j, j)).is_none_or(|&v| v == 0.0)),
+        );
+        let curv = (0..p.n())
+            .filter(|&j| !ctx.is_bin[j])
+            .map(|j| p.quad.get(&(j, j)).copied().unwrap_or(0.0).abs())
+            .fold(0.0f64, f64::max);
+        self.floor = (1e-3 * curv).max(1e-9);
+        self.left = if on && !self.bare.is_empty() { 3 } else { 0 };
+    }
+}
+
 impl MiqpSolver {
     /// Load `P` (dense, with the binary regularization where a binary has no quadratic cost;
     /// on every binary when the QP still needs regularizing) and the merged rows into the QP.
@@ -44,7 +75,7 @@ impl MiqpSolver {
         let f = &mut self.f;
         f.clear();
         f.extend_from_slice(&p.q);
-        let c_reg = self.settings.binary_regularization;
+        let c_reg = self.c_reg;
         let mut regularized = vec![false; n];
         for &j in bins {
             if P[j * n + j] == 0.0 && c_reg > 0.0 {
@@ -71,6 +102,51 @@ impl MiqpSolver {
             return Err(MiqpError::NotConvex);
         }
         Ok(())
+    }
+
+    /// The scaling of the binaries' regularization at the root, from its relaxed point `x`:
+    /// the `c/2 (d - d^2)` terms weaken the relaxation by `w`; when `w` exceeds
+    /// `regularization_budget (1 + |value|)`, `c` shrinks in proportion (not below `1e-6` of
+    /// the largest continuous curvature, where the node QPs would turn ill-conditioned) and
+    /// the QP is reloaded: the root is then solved again (at most three times). A problem
+    /// scaled like the condensed MPCs keeps its `c`; one whose curvatures are far below 1 (the
+    /// sparse form's 0.02 to 0.4) gets a `c` that no longer costs more than its objective.
+    /// True when `c` changed.
+    pub(super) fn rescale_regularization(&mut self, p: &Miqp, ctx: &Ctx, x: &[f64]) -> bool {
+        if self.reg.left == 0 || self.c_reg <= 0.0 {
+            return false;
+        }
+        self.reg.left -= 1;
+        let c = self.c_reg;
+        let weakening: f64 = self
+            .reg
+            .bare
+            .iter()
+            .map(|&j| {
+                let d = x[j].clamp(0.0, 1.0);
+                0.5 * c * (d - d * d)
+            })
+            .sum();
+        let value = p.objective(x);
+        let allowed = self.settings.regularization_budget * (1.0 + value.abs());
+        if weakening.is_nan() || weakening <= allowed {
+            self.reg.left = 0;
+            return false;
+        }
+        let c_new = (c * allowed / weakening).max(self.reg.floor);
+        if c_new >= c {
+            self.reg.left = 0;
+            return false;
+        }
+        self.c_reg = c_new;
+        // the root's bound rounds re-centered the costs of the old `c`
+        self.qp.uncenter();
+        // same data with a smaller c: cannot turn non-finite or nonconvex
+        if self.load_relaxation(p, ctx).is_err() {
+            self.reg.left = 0;
+        }
+        self.qp.clear_working_set();
+        true
     }
 
     /// Set the QP's bounds for the binaries' fixings `fix` (free binaries and the rest at

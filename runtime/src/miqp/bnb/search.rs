@@ -165,6 +165,11 @@ impl MiqpSolver {
                     return Flow::Continue;
                 }
             };
+        if node.depth == 0 && !node.hint && self.rescale_regularization(p, ctx, &srch.x) {
+            // the root again, with the smaller regularization
+            srch.queue.next = Some(node);
+            return Flow::Continue;
+        }
         if relax >= level {
             srch.pruned_min = srch.pruned_min.min(relax.max(node.bound));
             return Flow::Continue;
