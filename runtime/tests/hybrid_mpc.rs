@@ -12,8 +12,8 @@ use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
 use runtime::miqp::MiqpStatus;
 use runtime::mpc::hybrid::{
-    run_closed_loop, Applied, Bounds, Formulation, HybridConfig, HybridError, HybridMpc, Reference,
-    References, Terminal, Weight, Weights,
+    run_closed_loop, Applied, Bounds, Formulation, HybridConfig, HybridError, HybridMpc,
+    InputError, Reference, ReferenceError, References, Terminal, Weight, Weights,
 };
 
 fn src(equality: bool) -> RowSource {
@@ -350,7 +350,7 @@ fn bad_configurations_are_errors() {
     let m = random_pwa(&mut rng, 2, 1, 1, false);
     let base = config(&m, 3);
     let expect_config = |cfg: HybridConfig, what: &str| match HybridMpc::new(&m, cfg) {
-        Err(HybridError::Config(msg)) => assert!(msg.contains(what), "{msg}"),
+        Err(HybridError::Config(e)) => assert!(e.to_string().contains(what), "{e}"),
         other => panic!("expected a config error about {what}, got {other:?}"),
     };
     let mut c = base.clone();
@@ -400,7 +400,19 @@ fn bad_configurations_are_errors() {
         ..Default::default()
     };
     match mpc.solve(&[0.0, 0.0], &[0.0], &refs) {
-        Err(HybridError::Input(msg)) => assert!(msg.contains("horizon"), "{msg}"),
+        Err(HybridError::Input(e)) => {
+            assert!(e.to_string().contains("horizon"), "{e}");
+            assert!(
+                matches!(
+                    &e,
+                    InputError::Reference {
+                        problem: ReferenceError::Steps { len: 2, horizon: 3 },
+                        ..
+                    }
+                ),
+                "{e:?}"
+            );
+        }
         other => panic!("expected an input error, got {other:?}"),
     }
     assert!(matches!(

@@ -28,7 +28,8 @@ mod poly;
 mod search;
 pub mod slice;
 
-use crate::mld::{Mat, Mld, Names, VecKind};
+use crate::lp::LpOutcome;
+use crate::mld::{Mat, Mld, Names, ShapeError, VecKind};
 
 /// Settings of [`convert`].
 #[derive(Debug, Clone, PartialEq)]
@@ -56,11 +57,19 @@ impl Default for Options {
 }
 
 /// Why [`convert`] gave up.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PwaError {
     /// The MLD's matrices do not have the shapes its counts say.
-    BadMld(String),
+    #[error("malformed MLD: {0}")]
+    BadMld(#[from] ShapeError),
+    /// The MLD lacks the names of its inputs or outputs.
+    #[error("malformed MLD: names of u or y missing")]
+    MissingNames,
     /// More regions than [`Options::max_regions`].
+    #[error(
+        "more than {limit} regions (after {nodes} search nodes); raise the limit \
+         (--max-regions) if you want them all"
+    )]
     TooManyRegions {
         /// The limit.
         limit: usize,
@@ -68,36 +77,46 @@ pub enum PwaError {
         nodes: usize,
     },
     /// More search nodes than [`Options::max_nodes`].
+    #[error(
+        "the search over the binaries passed {limit} nodes ({regions} regions so far); \
+         raise the limit (--max-nodes) if you want them all"
+    )]
     TooManyNodes {
         /// The limit.
         limit: usize,
         /// Regions found until then.
         regions: usize,
     },
-    /// An LP failed to solve (numerical trouble); what it was for.
-    Solver(String),
+    /// An LP failed to solve (numerical trouble).
+    #[error("an LP did not solve: {lp}: {outcome:?}")]
+    Solver {
+        /// What the LP was for.
+        lp: LpRole,
+        /// What it returned (unbounded or failed).
+        outcome: LpOutcome,
+    },
 }
 
-impl std::fmt::Display for PwaError {
+/// What an LP of the conversion was for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LpRole {
+    /// The feasibility of a search node's relaxation.
+    Relaxation,
+    /// The slacks of a region's candidate rows.
+    Slack,
+    /// The largest ball in a region (its interior).
+    Interior,
+}
+
+impl std::fmt::Display for LpRole {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            PwaError::BadMld(m) => write!(f, "malformed MLD: {m}"),
-            PwaError::TooManyRegions { limit, nodes } => write!(
-                f,
-                "more than {limit} regions (after {nodes} search nodes); raise the limit \
-                 (--max-regions) if you want them all"
-            ),
-            PwaError::TooManyNodes { limit, regions } => write!(
-                f,
-                "the search over the binaries passed {limit} nodes ({regions} regions so far); \
-                 raise the limit (--max-nodes) if you want them all"
-            ),
-            PwaError::Solver(m) => write!(f, "an LP did not solve: {m}"),
-        }
+        f.write_str(match self {
+            LpRole::Relaxation => "relaxation at a search node",
+            LpRole::Slack => "slack LP",
+            LpRole::Interior => "interior LP",
+        })
     }
 }
-
-impl std::error::Error for PwaError {}
 
 /// A binary that the regions fix: a Boolean state, a Boolean input or a d.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -292,10 +311,9 @@ pub fn binaries_of(mld: &Mld) -> Vec<Binary> {
 
 /// The PWA form of `mld` (see the module documentation).
 pub fn convert(mld: &Mld, opts: &Options) -> Result<Pwa, PwaError> {
-    mld.check_shapes()
-        .map_err(|e| PwaError::BadMld(e.to_string()))?;
+    mld.check_shapes()?;
     if mld.names.u.len() != mld.nu || mld.names.y.len() != mld.ny {
-        return Err(PwaError::BadMld("names of u or y missing".into()));
+        return Err(PwaError::MissingNames);
     }
     let binaries = binaries_of(mld);
     let mut s = search::Search::new(mld, &binaries, opts);

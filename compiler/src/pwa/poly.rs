@@ -2,7 +2,7 @@
 //! implicit equalities by LP, the largest slack of every row at once (interior test),
 //! redundant rows, independent rows and square solves.
 
-use super::PwaError;
+use super::{LpRole, PwaError};
 use crate::lp::{Lp, LpOutcome};
 
 /// A row `a'y <= b`, dense.
@@ -67,7 +67,10 @@ fn slacks(
     match lp.minimize(&c) {
         LpOutcome::Optimal { x, .. } => Ok(Some(x[n..].to_vec())),
         LpOutcome::Infeasible => Ok(None),
-        o => Err(PwaError::Solver(format!("slack LP: {o:?}"))),
+        outcome => Err(PwaError::Solver {
+            lp: LpRole::Slack,
+            outcome,
+        }),
     }
 }
 
@@ -133,7 +136,10 @@ pub(super) fn interior(
     match lp.minimize(&c) {
         LpOutcome::Optimal { x, .. } => Ok(Some(x[n])),
         LpOutcome::Infeasible => Ok(None),
-        o => Err(PwaError::Solver(format!("interior LP: {o:?}"))),
+        outcome => Err(PwaError::Solver {
+            lp: LpRole::Interior,
+            outcome,
+        }),
     }
 }
 

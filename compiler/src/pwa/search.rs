@@ -8,7 +8,7 @@
 //! on them last keeps the part of the tree with LPs narrow.
 
 use super::leaf::{self, Cache};
-use super::{Binary, Options, PwaError, Region};
+use super::{Binary, LpRole, Options, PwaError, Region};
 use crate::lp::{Lp, LpOutcome};
 use crate::mld::{Mld, VecKind};
 
@@ -301,9 +301,10 @@ impl<'a> Search<'a> {
         match lp.minimize(&vec![0.0; n]) {
             LpOutcome::Optimal { .. } => Ok(true),
             LpOutcome::Infeasible => Ok(false),
-            o => Err(PwaError::Solver(format!(
-                "relaxation at a search node: {o:?}"
-            ))),
+            outcome => Err(PwaError::Solver {
+                lp: LpRole::Relaxation,
+                outcome,
+            }),
         }
     }
 }

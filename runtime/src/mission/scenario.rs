@@ -7,10 +7,11 @@ use crate::mpc::hybrid::Formulation;
 use crate::mpc::linear::LmpcSettings;
 use crate::plant::QuadParams;
 use serde::{Deserialize, Serialize};
-use std::ops::Range;
 
+mod error;
 mod validate;
 
+pub use error::ScenarioError;
 use validate::check_array_lengths;
 pub use validate::key_path_at;
 
@@ -484,48 +485,6 @@ pub struct Identified {
     pub z: AxisFit,
 }
 
-/// Why a scenario could not be loaded.
-#[derive(Debug, Clone, PartialEq)]
-pub enum ScenarioError {
-    /// Not TOML, or a value of the wrong type or an unknown field.
-    Parse {
-        /// What is wrong.
-        message: String,
-        /// Byte span in the source, when known.
-        span: Option<Range<usize>>,
-    },
-    /// Well-formed but inconsistent or out of range.
-    Invalid(String),
-}
-
-impl std::fmt::Display for ScenarioError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            ScenarioError::Parse { message, .. } => write!(f, "{}", message.trim_end()),
-            ScenarioError::Invalid(m) => write!(f, "{m}"),
-        }
-    }
-}
-
-impl std::error::Error for ScenarioError {}
-
-impl ScenarioError {
-    /// The message with `line:column` prefixed when the span is known in `source`.
-    pub fn located(&self, source: &str) -> String {
-        match self {
-            ScenarioError::Parse {
-                span: Some(span), ..
-            } => {
-                let upto = &source[..span.start.min(source.len())];
-                let line = upto.matches('\n').count() + 1;
-                let col = upto.len() - upto.rfind('\n').map(|i| i + 1).unwrap_or(0) + 1;
-                format!("{line}:{col}: {self}")
-            }
-            _ => self.to_string(),
-        }
-    }
-}
-
 impl Scenario {
     /// Parse and validate a scenario from TOML text.
     ///
@@ -589,11 +548,7 @@ impl Scenario {
                     [id.x.alpha, id.y.alpha, id.z.alpha],
                     [id.x.beta, id.y.beta, id.z.beta],
                 )),
-                None => Err(ScenarioError::Invalid(
-                    "hybrid.abstraction = \"identified\" needs an [identified] table (run \
-                     `hysc identify --write`)"
-                        .into(),
-                )),
+                None => Err(ScenarioError::NoIdentified),
             },
         }
     }
@@ -654,11 +609,7 @@ pub fn write_identified(text: &str, fit: &Identified) -> Result<String, Scenario
     let mut expect = before;
     expect.identified = Some(*fit);
     if after != expect {
-        return Err(ScenarioError::Invalid(
-            "could not rewrite the [identified] table without changing other values (is \
-             `identified` set inline elsewhere?)"
-                .into(),
-        ));
+        return Err(ScenarioError::IdentifiedRewrite);
     }
     Ok(out)
 }

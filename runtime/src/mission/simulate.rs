@@ -8,9 +8,9 @@
 
 use super::geometry::PolytopeGeometry;
 use super::metrics::{self, Metrics};
-use super::scenario::{Polytope, Scenario, Vec3};
+use super::scenario::{Polytope, Scenario, ScenarioError, Vec3};
 use crate::miqp::Miqp;
-use crate::mpc::linear::{LinearMpc, LmpcSettings};
+use crate::mpc::linear::{LinearMpc, LmpcError, LmpcSettings};
 use crate::planner::model::{ModelSource, BUILTIN_FORMATION_MODEL, BUILTIN_VEHICLE_MODEL};
 use crate::planner::{
     Centralized, Decentralized, PlanInput, Planner, PlannerError, PlannerKind, PotentialFields,
@@ -130,29 +130,23 @@ pub struct MissionResult {
 }
 
 /// Why a mission could not run (a bad scenario or model; never a solver outcome).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, thiserror::Error)]
 pub enum MissionError {
     /// The scenario is inconsistent.
-    Scenario(String),
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// An obstacle without a shape (its index).
+    #[error("obstacles[{0}]: no shape")]
+    NoShape(usize),
+    /// An obstacle whose shape is empty or unbounded (its index).
+    #[error("obstacles[{0}]: the shape is empty or unbounded")]
+    EmptyShape(usize),
+    /// The lower layer's linear MPC refused the vehicle or its settings.
+    #[error(transparent)]
+    Lower(#[from] LmpcError),
     /// A planner could not be built.
-    Planner(PlannerError),
-}
-
-impl std::fmt::Display for MissionError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            MissionError::Scenario(s) => f.write_str(s),
-            MissionError::Planner(e) => write!(f, "{e}"),
-        }
-    }
-}
-
-impl std::error::Error for MissionError {}
-
-impl From<PlannerError> for MissionError {
-    fn from(e: PlannerError) -> Self {
-        MissionError::Planner(e)
-    }
+    #[error(transparent)]
+    Planner(#[from] PlannerError),
 }
 
 /// Minimum distances and penetrations along the flown paths.
@@ -222,10 +216,8 @@ impl World {
         for (i, o) in sc.obstacles.iter().enumerate() {
             let poly = sc
                 .obstacle_polytope(i, &o.position)
-                .ok_or_else(|| MissionError::Scenario(format!("obstacles[{i}]: no shape")))?;
-            shapes.push(PolytopeGeometry::new(&poly).ok_or_else(|| {
-                MissionError::Scenario(format!("obstacles[{i}]: the shape is empty or unbounded"))
-            })?);
+                .ok_or(MissionError::NoShape(i))?;
+            shapes.push(PolytopeGeometry::new(&poly).ok_or(MissionError::EmptyShape(i))?);
         }
         let starts = sc.starts();
         let states = starts
@@ -388,8 +380,7 @@ pub fn effective_scenario(sc: &Scenario, opts: &SimOptions) -> Result<Scenario, 
     if let Some(b) = opts.between_samples {
         sc.hybrid.between_samples = b;
     }
-    sc.validate()
-        .map_err(|e| MissionError::Scenario(e.to_string()))?;
+    sc.validate()?;
     Ok(sc)
 }
 
@@ -419,10 +410,7 @@ pub fn simulate(
     let nv = starts.len();
     let mut lmpcs = Vec::with_capacity(nv);
     for _ in 0..nv {
-        lmpcs.push(
-            LinearMpc::new(&sc.vehicle, &lset)
-                .map_err(|e| MissionError::Scenario(e.to_string()))?,
-        );
+        lmpcs.push(LinearMpc::new(&sc.vehicle, &lset)?);
     }
     let hover = QuadInput::repeat(sc.vehicle.hover_voltage());
     for m in &mut lmpcs {

@@ -30,16 +30,17 @@ const AX: [&str; 3] = ["x", "y", "z"];
 impl Layout {
     fn of(m: &Mld, nv: usize, nobs: usize, faces: usize) -> Result<Layout, PlannerError> {
         let x = |n: String| model::find(&m.names.x, &n, "state");
-        let per =
-            |names: &[String], base: &str, what: &str| -> Result<Vec<[usize; 3]>, PlannerError> {
-                (1..=nv)
-                    .map(|v| {
-                        let f =
-                            |a: usize| model::find(names, &format!("{base}{}({v})", AX[a]), what);
-                        Ok([f(0)?, f(1)?, f(2)?])
-                    })
-                    .collect()
-            };
+        let per = |names: &[String],
+                   base: &str,
+                   what: &'static str|
+         -> Result<Vec<[usize; 3]>, PlannerError> {
+            (1..=nv)
+                .map(|v| {
+                    let f = |a: usize| model::find(names, &format!("{base}{}({v})", AX[a]), what);
+                    Ok([f(0)?, f(1)?, f(2)?])
+                })
+                .collect()
+        };
         let grid = |base: &str, rows: usize| -> Result<Vec<Vec<usize>>, PlannerError> {
             (1..=rows)
                 .map(|i| (1..=faces).map(|j| x(format!("{base}({i},{j})"))).collect())
@@ -89,7 +90,7 @@ impl Centralized {
         let mld = compile_model(src, model::formation_params(sc, nv)?)?;
         let lay = Layout::of(&mld, nv, sc.obstacles.len(), sc.tetrahedron.a.len())?;
         let cfg = hybrid_config(sc, &mld);
-        let mpc = HybridMpc::new(&mld, cfg).map_err(|e| PlannerError::Hybrid(e.to_string()))?;
+        let mpc = HybridMpc::new(&mld, cfg)?;
         let r = vec![0.0; mld.ny];
         Ok(Centralized {
             sc: sc.clone(),

@@ -105,7 +105,7 @@ impl VehiclePlanner {
         let bodies = sc.obstacles.len() + neighbours;
         let lay = Layout::of(&mld, bodies, sc.tetrahedron.a.len())?;
         let cfg = hybrid_config(sc, &mld);
-        let mpc = HybridMpc::new(&mld, cfg).map_err(|e| PlannerError::Hybrid(e.to_string()))?;
+        let mpc = HybridMpc::new(&mld, cfg)?;
         Ok(VehiclePlanner {
             me,
             sc: sc.clone(),

@@ -24,9 +24,11 @@ pub mod model;
 pub mod potential;
 
 use crate::miqp::Miqp;
-use crate::mission::scenario::Vec3;
+use crate::mission::scenario::{ScenarioError, Vec3};
 use crate::mpc::hybrid::{HybridError, HybridSolution};
+use compiler::params::ParamError;
 use std::fmt;
+use std::sync::Arc;
 
 pub use centralized::Centralized;
 pub use decentralized::{Decentralized, VehiclePlanner};
@@ -154,11 +156,31 @@ pub enum PlannerError {
         diagnostics: Vec<dsl::diagnostic::Diagnostic>,
     },
     /// The model could not be read.
-    Read(String),
-    /// The compiled model lacks a variable the planner needs, or the scenario does not fit it.
-    Mismatch(String),
+    Read {
+        /// The model's path.
+        path: String,
+        /// Why.
+        error: Arc<std::io::Error>,
+    },
+    /// The scenario names no usable abstraction.
+    Scenario(ScenarioError),
+    /// A parameter of the model could not be built from the scenario.
+    Param(ParamError),
+    /// The reference shape has another number of faces than the models' 4 (the number).
+    FaceCount(usize),
+    /// The per-vehicle model without obstacles and neighbours.
+    NoObstacleOrNeighbour,
+    /// The centralized model without real obstacles.
+    NoObstacle,
+    /// The compiled model lacks a variable the planner needs.
+    Missing {
+        /// `state`, `input` or `output`.
+        kind: &'static str,
+        /// The variable's name.
+        name: String,
+    },
     /// The hybrid MPC refused the model or configuration.
-    Hybrid(String),
+    Hybrid(HybridError),
 }
 
 impl fmt::Display for PlannerError {
@@ -170,14 +192,47 @@ impl fmt::Display for PlannerError {
                 let n = diagnostics.iter().filter(|d| d.is_error()).count();
                 write!(f, "{file}: the model does not compile ({n} errors)")
             }
-            PlannerError::Read(s) | PlannerError::Mismatch(s) | PlannerError::Hybrid(s) => {
-                f.write_str(s)
+            PlannerError::Read { path, error } => write!(f, "cannot read model {path}: {error}"),
+            PlannerError::Scenario(e) => write!(f, "{e}"),
+            PlannerError::Param(e) => write!(f, "{e}"),
+            PlannerError::FaceCount(n) => write!(
+                f,
+                "tetrahedron: the hybrid models are written for 4-face shapes, this one has {n} \
+                 faces"
+            ),
+            PlannerError::NoObstacleOrNeighbour => {
+                f.write_str("the per-vehicle model needs at least one obstacle or neighbour")
             }
+            PlannerError::NoObstacle => f.write_str(
+                "the centralized model needs at least one real obstacle ([[obstacles]])",
+            ),
+            PlannerError::Missing { kind, name } => write!(
+                f,
+                "the compiled model has no {kind} `{name}` (the planner needs it)"
+            ),
+            PlannerError::Hybrid(e) => write!(f, "{e}"),
         }
     }
 }
 
-impl std::error::Error for PlannerError {}
+// `Model` keeps its source text in a field called `source`, so the trait is written by hand.
+impl std::error::Error for PlannerError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            PlannerError::Read { error, .. } => Some(error.as_ref()),
+            PlannerError::Scenario(e) => Some(e),
+            PlannerError::Param(e) => Some(e),
+            PlannerError::Hybrid(e) => Some(e),
+            _ => None,
+        }
+    }
+}
+
+impl From<HybridError> for PlannerError {
+    fn from(e: HybridError) -> Self {
+        PlannerError::Hybrid(e)
+    }
+}
 
 impl PlannerError {
     /// The message with the model's diagnostics rendered against its source.

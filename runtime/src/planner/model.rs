@@ -14,6 +14,7 @@ use compiler::mld::Mld;
 use compiler::params::ParamValue;
 use std::collections::BTreeMap;
 use std::path::Path;
+use std::sync::Arc;
 
 /// The per-vehicle model shipped with hysc (models/uav_vehicle.hys), used when the scenario
 /// names none.
@@ -49,8 +50,9 @@ impl ModelSource {
                     Some(b) if Path::new(name).is_relative() => b.join(name),
                     _ => Path::new(name).to_path_buf(),
                 };
-                let text = std::fs::read_to_string(&path).map_err(|e| {
-                    PlannerError::Read(format!("cannot read model {}: {e}", path.display()))
+                let text = std::fs::read_to_string(&path).map_err(|e| PlannerError::Read {
+                    path: path.display().to_string(),
+                    error: Arc::new(e),
                 })?;
                 Ok(ModelSource {
                     file: path.display().to_string(),
@@ -133,16 +135,11 @@ fn col(v: &[f64]) -> ParamValue {
 }
 
 fn shape_params(sc: &Scenario, out: &mut BTreeMap<String, ParamValue>) -> Result<(), PlannerError> {
-    let (alpha, beta) = sc
-        .abstraction()
-        .map_err(|e| PlannerError::Mismatch(e.to_string()))?;
+    let (alpha, beta) = sc.abstraction().map_err(PlannerError::Scenario)?;
     let h = &sc.hybrid;
     let t = &sc.tetrahedron;
     if t.a.len() != 4 {
-        return Err(PlannerError::Mismatch(format!(
-            "tetrahedron: the hybrid models are written for 4-face shapes, this one has {} faces",
-            t.a.len()
-        )));
+        return Err(PlannerError::FaceCount(t.a.len()));
     }
     let (lo, hi) = mission_area(sc);
     let a_rows: Vec<Vec<f64>> = t.a.iter().map(|r| r.to_vec()).collect();
@@ -152,7 +149,7 @@ fn shape_params(sc: &Scenario, out: &mut BTreeMap<String, ParamValue>) -> Result
     out.insert("Delta".into(), h.delta_max.into());
     out.insert(
         "A_obs".into(),
-        ParamValue::matrix(a_rows).map_err(|e| PlannerError::Mismatch(e.to_string()))?,
+        ParamValue::matrix(a_rows).map_err(PlannerError::Param)?,
     );
     out.insert("B_obs".into(), col(&t.b));
     out.insert("NF".into(), (t.a.len() as f64).into());
@@ -184,9 +181,7 @@ pub fn vehicle_params(
     let mut k: Vec<f64> = sc.obstacles.iter().map(|o| o.scale).collect();
     k.extend(std::iter::repeat_n(kv, neighbours));
     if k.is_empty() {
-        return Err(PlannerError::Mismatch(
-            "the per-vehicle model needs at least one obstacle or neighbour".into(),
-        ));
+        return Err(PlannerError::NoObstacleOrNeighbour);
     }
     let kmax = k.iter().copied().fold(0.0, f64::max);
     let (cmin, cmax) = c_range(sc, neighbours > 0);
@@ -207,9 +202,7 @@ pub fn formation_params(
     let mut out = BTreeMap::new();
     shape_params(sc, &mut out)?;
     if sc.obstacles.is_empty() {
-        return Err(PlannerError::Mismatch(
-            "the centralized model needs at least one real obstacle ([[obstacles]])".into(),
-        ));
+        return Err(PlannerError::NoObstacle);
     }
     let k: Vec<f64> = sc.obstacles.iter().map(|o| o.scale).collect();
     let kv = sc.hybrid.vehicle_scale;
@@ -226,12 +219,18 @@ pub fn formation_params(
 }
 
 /// Index of a named entry in a list of names, or a mismatch error naming the model.
-pub(crate) fn find(names: &[String], name: &str, what: &str) -> Result<usize, PlannerError> {
-    names.iter().position(|n| n == name).ok_or_else(|| {
-        PlannerError::Mismatch(format!(
-            "the compiled model has no {what} `{name}` (the planner needs it)"
-        ))
-    })
+pub(crate) fn find(
+    names: &[String],
+    name: &str,
+    kind: &'static str,
+) -> Result<usize, PlannerError> {
+    names
+        .iter()
+        .position(|n| n == name)
+        .ok_or_else(|| PlannerError::Missing {
+            kind,
+            name: name.to_string(),
+        })
 }
 
 /// `C_i = b + k a q`: the right-hand sides of the body `q + T0 / k`.

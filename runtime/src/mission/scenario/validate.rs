@@ -162,16 +162,14 @@ pub(super) fn check_array_lengths(text: &str, sc: &Scenario) -> Result<(), Scena
     walk(&DeValue::Table(src.into_inner()), span, &ser, "")
 }
 
-fn fmt3(v: &Vec3) -> String {
-    format!("[{}, {}, {}]", v[0], v[1], v[2])
-}
-
 /// `name` must be finite on every axis.
 fn fin3(name: &str, v: &Vec3) -> Result<(), ScenarioError> {
     if v.iter().all(|x| x.is_finite()) {
         Ok(())
     } else {
-        Err(ScenarioError::Invalid(format!("{name} must be finite")))
+        Err(ScenarioError::NotFinite {
+            field: name.to_string(),
+        })
     }
 }
 
@@ -180,9 +178,10 @@ fn pos(name: &str, v: f64) -> Result<(), ScenarioError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(ScenarioError::Invalid(format!(
-            "{name} = {v} must be finite and positive"
-        )))
+        Err(ScenarioError::NotPositive {
+            field: name.to_string(),
+            value: v,
+        })
     }
 }
 
@@ -191,20 +190,18 @@ fn nonneg(name: &str, v: f64) -> Result<(), ScenarioError> {
     if v.is_finite() && v >= 0.0 {
         Ok(())
     } else {
-        Err(ScenarioError::Invalid(format!(
-            "{name} = {v} must be finite and >= 0"
-        )))
+        Err(ScenarioError::Negative {
+            field: name.to_string(),
+            value: v,
+        })
     }
 }
 
 impl Scenario {
     /// Check ranges and consistency; the message names the field.
     pub fn validate(&self) -> Result<(), ScenarioError> {
-        let inv = ScenarioError::Invalid;
-        self.vehicle.validate().map_err(|e| inv(e.to_string()))?;
-        self.lower
-            .validate(&self.vehicle)
-            .map_err(|e| inv(e.to_string()))?;
+        self.vehicle.validate()?;
+        self.lower.validate(&self.vehicle)?;
         self.validate_hybrid()?;
         self.validate_shapes()?;
         self.validate_mission()?;
@@ -215,21 +212,17 @@ impl Scenario {
 
     /// The `[hybrid]` table.
     fn validate_hybrid(&self) -> Result<(), ScenarioError> {
-        let inv = ScenarioError::Invalid;
         let h = &self.hybrid;
         pos("hybrid.thyb", h.thyb)?;
         let ratio = h.thyb / self.lower.ts;
         if ratio.round() < 1.0 || (ratio - ratio.round()).abs() > 1e-6 {
-            return Err(inv(format!(
-                "hybrid.thyb = {} must be a whole multiple of lower.ts = {}",
-                h.thyb, self.lower.ts
-            )));
+            return Err(ScenarioError::ThybMultiple {
+                thyb: h.thyb,
+                ts: self.lower.ts,
+            });
         }
         if h.horizon == 0 || h.horizon > 200 {
-            return Err(inv(format!(
-                "hybrid.horizon = {} must be in 1..=200",
-                h.horizon
-            )));
+            return Err(ScenarioError::Horizon(h.horizon));
         }
         fin3("hybrid.alpha", &h.alpha)?;
         fin3("hybrid.beta", &h.beta)?;
@@ -238,7 +231,7 @@ impl Scenario {
         pos("hybrid.r", h.r)?;
         nonneg("hybrid.q_gamma", h.q_gamma)?;
         if !(h.z_min.is_finite() && h.z_max.is_finite() && h.z_min < h.z_max) {
-            return Err(inv("hybrid.z_min must be below hybrid.z_max".into()));
+            return Err(ScenarioError::AltitudeRange);
         }
         pos("hybrid.vehicle_scale", h.vehicle_scale)?;
         nonneg("hybrid.safety_factor", h.safety_factor)?;
@@ -250,9 +243,7 @@ impl Scenario {
             ("hybrid.formation_model", &h.formation_model),
         ] {
             if path.as_deref().is_some_and(|p| p.trim().is_empty()) {
-                return Err(inv(format!(
-                    "{name} must not be empty (leave it out for the built-in model)"
-                )));
+                return Err(ScenarioError::EmptyModelPath(name));
             }
         }
         Ok(())
@@ -260,23 +251,21 @@ impl Scenario {
 
     /// The reference tetrahedron and the obstacles.
     fn validate_shapes(&self) -> Result<(), ScenarioError> {
-        let inv = ScenarioError::Invalid;
         let t = &self.tetrahedron;
         if t.a.len() != t.b.len() || t.a.is_empty() {
-            return Err(inv(format!(
-                "tetrahedron.a has {} rows and tetrahedron.b {} entries; they must match",
-                t.a.len(),
-                t.b.len()
-            )));
+            return Err(ScenarioError::TetrahedronShape {
+                rows: t.a.len(),
+                entries: t.b.len(),
+            });
         }
         for (i, row) in t.a.iter().enumerate() {
             fin3(&format!("tetrahedron.a[{i}]"), row)?;
             if row.iter().all(|v| *v == 0.0) {
-                return Err(inv(format!("tetrahedron.a[{i}] is a zero row")));
+                return Err(ScenarioError::ZeroFace(i));
             }
         }
         if !t.b.iter().all(|v| v.is_finite()) {
-            return Err(inv("tetrahedron.b must be finite".into()));
+            return Err(ScenarioError::TetrahedronOffsets);
         }
         for (i, o) in self.obstacles.iter().enumerate() {
             fin3(&format!("obstacles[{i}].position"), &o.position)?;
@@ -289,17 +278,16 @@ impl Scenario {
 
     /// The `[mission]` table.
     fn validate_mission(&self) -> Result<(), ScenarioError> {
-        let inv = ScenarioError::Invalid;
         let m = &self.mission;
         fin3("mission.leader_start", &m.leader_start)?;
         fin3("mission.target", &m.target)?;
         let nf = m.follower_starts.len();
         if m.follower_offsets.len() != nf || m.takeoff_delays.len() != nf {
-            return Err(inv(format!(
-                "mission: {nf} follower_starts but {} follower_offsets and {} takeoff_delays",
-                m.follower_offsets.len(),
-                m.takeoff_delays.len()
-            )));
+            return Err(ScenarioError::FollowerCounts {
+                starts: nf,
+                offsets: m.follower_offsets.len(),
+                delays: m.takeoff_delays.len(),
+            });
         }
         for j in 0..nf {
             fin3(
@@ -316,21 +304,19 @@ impl Scenario {
         fin3("mission.area_min", &m.area_min)?;
         fin3("mission.area_max", &m.area_max)?;
         if !(0..3).all(|a| m.area_min[a] < m.area_max[a]) {
-            return Err(inv(format!(
-                "mission.area_min = {} must be below mission.area_max = {} on every axis",
-                fmt3(&m.area_min),
-                fmt3(&m.area_max)
-            )));
+            return Err(ScenarioError::AreaOrder {
+                min: m.area_min,
+                max: m.area_max,
+            });
         }
         if m.duration / self.lower.ts > 1e8 {
-            return Err(inv("mission.duration is too long (over 1e8 samples)".into()));
+            return Err(ScenarioError::DurationTooLong);
         }
         Ok(())
     }
 
     /// The potential-field planner, the figures of merit and the identification.
     fn validate_settings(&self) -> Result<(), ScenarioError> {
-        let inv = ScenarioError::Invalid;
         let p = &self.potential;
         nonneg("potential.k_t", p.k_t)?;
         pos("potential.r_q", p.r_q)?;
@@ -340,9 +326,7 @@ impl Scenario {
         pos("potential.z_max", p.z_max)?;
         let mt = &self.metrics;
         if mt.first_sample > mt.last_sample {
-            return Err(inv(
-                "metrics.first_sample must not exceed metrics.last_sample".into(),
-            ));
+            return Err(ScenarioError::MetricsWindow);
         }
         pos("metrics.target_tolerance", mt.target_tolerance)?;
         pos(
@@ -351,16 +335,13 @@ impl Scenario {
         )?;
         let id = &self.identify;
         if id.steps < 3 || id.steps > 1_000_000 {
-            return Err(inv(format!(
-                "identify.steps = {} must be in 3..=1000000",
-                id.steps
-            )));
+            return Err(ScenarioError::IdentifySteps(id.steps));
         }
         pos("identify.amplitude", id.amplitude)?;
         if let Some(fit) = &self.identified {
             for (n, a) in [("x", fit.x), ("y", fit.y), ("z", fit.z)] {
                 if !(a.alpha.is_finite() && a.beta.is_finite() && a.rmse.is_finite()) {
-                    return Err(inv(format!("identified.{n} must be finite")));
+                    return Err(ScenarioError::IdentifiedNotFinite(n));
                 }
             }
         }
@@ -371,13 +352,9 @@ impl Scenario {
     /// and obstacles in the mission box, no start or target inside an obstacle, no two starts
     /// overlapping.
     fn validate_placement(&self) -> Result<(), ScenarioError> {
-        let inv = ScenarioError::Invalid;
         let (lo, hi) = (self.mission.area_min, self.mission.area_max);
         let in_box = |p: &Vec3| (0..3).all(|a| lo[a] <= p[a] && p[a] <= hi[a]);
-        let box_text = format!(
-            "the mission area [{}, {}] x [{}, {}] x [{}, {}] (mission.area_min, mission.area_max)",
-            lo[0], hi[0], lo[1], hi[1], lo[2], hi[2]
-        );
+        let area = [lo, hi];
         let m = &self.mission;
         let starts: Vec<(String, Vec3)> = self
             .starts()
@@ -389,25 +366,30 @@ impl Scenario {
         points.push(("mission.target".into(), m.target));
         for (name, p) in &points {
             if !in_box(p) {
-                return Err(inv(format!("{name} = {} is outside {box_text}", fmt3(p))));
+                return Err(ScenarioError::OutsideArea {
+                    name: name.clone(),
+                    point: *p,
+                    area,
+                });
             }
         }
         for (i, o) in self.obstacles.iter().enumerate() {
             if !in_box(&o.position) {
-                return Err(inv(format!(
-                    "obstacles[{i}].position = {} is outside {box_text}",
-                    fmt3(&o.position)
-                )));
+                return Err(ScenarioError::OutsideArea {
+                    name: format!("obstacles[{i}].position"),
+                    point: o.position,
+                    area,
+                });
             }
             let end = [0, 1, 2].map(|a| o.position[a] + o.velocity[a] * m.duration);
             if !in_box(&end) {
-                return Err(inv(format!(
-                    "obstacles[{i}].velocity = {} takes obstacles[{i}] outside {box_text} (its \
-                     position at the end of the mission, t = {} s, is {})",
-                    fmt3(&o.velocity),
-                    m.duration,
-                    fmt3(&end)
-                )));
+                return Err(ScenarioError::ObstacleLeavesArea {
+                    obstacle: i,
+                    velocity: o.velocity,
+                    duration: m.duration,
+                    end,
+                    area,
+                });
             }
         }
         for (i, o) in self.obstacles.iter().enumerate() {
@@ -416,12 +398,13 @@ impl Scenario {
             };
             for (name, p) in &points {
                 if poly.contains(p, INSIDE_TOL) {
-                    return Err(inv(format!(
-                        "{name} = {} is inside obstacles[{i}] (position {}, scale {})",
-                        fmt3(p),
-                        fmt3(&o.position),
-                        o.scale
-                    )));
+                    return Err(ScenarioError::InsideObstacle {
+                        name: name.clone(),
+                        point: *p,
+                        obstacle: i,
+                        position: o.position,
+                        scale: o.scale,
+                    });
                 }
             }
         }
@@ -432,22 +415,23 @@ impl Scenario {
                 let (nb, pb) = &starts[b];
                 let d = (0..3).map(|k| (pa[k] - pb[k]).powi(2)).sum::<f64>().sqrt();
                 if d < dmin {
-                    return Err(inv(format!(
-                        "{na} = {} and {nb} = {} overlap: {d} m apart, closer than \
-                         metrics.vehicle_collision_distance = {dmin} m",
-                        fmt3(pa),
-                        fmt3(pb)
-                    )));
+                    return Err(ScenarioError::StartsOverlap {
+                        first: na.clone(),
+                        first_point: *pa,
+                        second: nb.clone(),
+                        second_point: *pb,
+                        distance: d,
+                        min: dmin,
+                    });
                 }
                 for ((n1, p1), (n2, p2)) in [((na, pa), (nb, pb)), ((nb, pb), (na, pa))] {
                     if self.vehicle_polytope(p2).contains(p1, INSIDE_TOL) {
-                        return Err(inv(format!(
-                            "{n1} = {} is inside the shape of the vehicle at {n2} = {} (T0 / \
-                             hybrid.vehicle_scale around it): the hybrid planners keep vehicles \
-                             outside each other's shape, so every hybrid step would be infeasible",
-                            fmt3(p1),
-                            fmt3(p2)
-                        )));
+                        return Err(ScenarioError::InsideVehicle {
+                            name: n1.to_string(),
+                            point: *p1,
+                            other: n2.to_string(),
+                            other_point: *p2,
+                        });
                     }
                 }
             }

@@ -9,7 +9,7 @@
 //! input is not admissible for the model and the loop stops with an error.
 #![allow(clippy::type_complexity)]
 
-use super::{HybridError, HybridMpc, References};
+use super::{HybridError, HybridMpc, InputError, PlantError, References};
 use crate::miqp::{Miqp, MiqpSettings, MiqpStatus};
 use compiler::mld::Mld;
 
@@ -136,10 +136,7 @@ pub fn run_closed_loop(
     let mld = mpc.mld().clone();
     if let Some(h) = hold {
         if h.len() != mld.nu || h.iter().any(|v| !v.is_finite()) {
-            return Err(HybridError::Input(format!(
-                "hold input must have nu = {} finite entries",
-                mld.nu
-            )));
+            return Err(InputError::Hold { nu: mld.nu }.into());
         }
     }
     let settings = mpc.solver.settings().clone();
@@ -192,10 +189,12 @@ pub fn run_closed_loop(
                     match consistent_aux(&mld, &x, &h, &settings)? {
                         Some(a) if applied != Applied::Hold => (h, Applied::Hold, a),
                         _ => {
-                            return Err(HybridError::Plant(format!(
-                                "step {k}: no auxiliary values satisfy the MLD for the \
-                                 applied input {u:?} at state {x:?}"
-                            )))
+                            return Err(PlantError::NoAuxiliary {
+                                step: k,
+                                input: u,
+                                state: x,
+                            }
+                            .into())
                         }
                     }
                 }

@@ -17,39 +17,46 @@ pub enum Weight {
 impl Weight {
     /// The dense matrix after validation (dimension `dim`, finite, symmetric, PSD).
     pub(super) fn matrix(&self, dim: usize, what: &str) -> Result<DMatrix<f64>, HybridError> {
-        let err = |s: String| Err(HybridError::Config(format!("weight {what}: {s}")));
+        let err = |problem| {
+            Err(ConfigError::Weight {
+                name: what.to_string(),
+                problem,
+            }
+            .into())
+        };
         let m = match self {
             Weight::Diag(w) => {
                 if w.len() != dim {
-                    return err(format!("has {} entries, expected {dim}", w.len()));
+                    return err(WeightError::Length {
+                        len: w.len(),
+                        expected: dim,
+                    });
                 }
                 if let Some(v) = w.iter().find(|v| !v.is_finite()) {
-                    return err(format!("entry {v} is not finite"));
+                    return err(WeightError::NotFinite(*v));
                 }
                 if let Some(v) = w.iter().find(|v| **v < 0.0) {
-                    return err(format!("entry {v} is negative"));
+                    return err(WeightError::Negative(*v));
                 }
                 DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(w))
             }
             Weight::Full(rows) => {
                 if rows.len() != dim || rows.iter().any(|r| r.len() != dim) {
-                    return err(format!("must be {dim}x{dim}"));
+                    return err(WeightError::Shape(dim));
                 }
                 let m = DMatrix::from_fn(dim, dim, |i, j| rows[i][j]);
                 if m.iter().any(|v| !v.is_finite()) {
-                    return err("has a NaN or infinite entry".into());
+                    return err(WeightError::NonFinite);
                 }
                 let scale = m.iter().fold(1.0f64, |a, v| a.max(v.abs()));
                 if (&m - m.transpose()).iter().any(|v| v.abs() > 1e-12 * scale) {
-                    return err("is not symmetric".into());
+                    return err(WeightError::NotSymmetric);
                 }
                 if dim > 0 {
                     let ev = m.clone().symmetric_eigen().eigenvalues;
                     let min = ev.iter().fold(f64::INFINITY, |a, &v| a.min(v));
                     if min < -1e-10 * scale {
-                        return err(format!(
-                            "is not positive semidefinite (eigenvalue {min:.3e})"
-                        ));
+                        return err(WeightError::NotPsd(min));
                     }
                 }
                 m
@@ -77,22 +84,34 @@ impl Reference {
     }
 
     pub(super) fn check(&self, dim: usize, n: usize, what: &str) -> Result<(), HybridError> {
-        let bad = |s: String| Err(HybridError::Input(format!("reference {what}: {s}")));
+        let bad = |problem| {
+            Err(InputError::Reference {
+                name: what.to_string(),
+                problem,
+            }
+            .into())
+        };
         let rows: Vec<&Vec<f64>> = match self {
             Reference::Constant(v) => vec![v],
             Reference::Trajectory(r) => {
                 if r.len() != n {
-                    return bad(format!("has {} steps, expected the horizon {n}", r.len()));
+                    return bad(ReferenceError::Steps {
+                        len: r.len(),
+                        horizon: n,
+                    });
                 }
                 r.iter().collect()
             }
         };
         for r in rows {
             if r.len() != dim {
-                return bad(format!("has {} entries, expected {dim}", r.len()));
+                return bad(ReferenceError::Length {
+                    len: r.len(),
+                    expected: dim,
+                });
             }
             if r.iter().any(|v| !v.is_finite()) {
-                return bad("has a NaN or infinite entry".into());
+                return bad(ReferenceError::NonFinite);
             }
         }
         Ok(())
@@ -204,16 +223,22 @@ pub enum Formulation {
     Sparse,
 }
 
-pub(super) fn check_vec(v: &Option<Vec<f64>>, dim: usize, what: &str) -> Result<(), HybridError> {
+pub(super) fn check_vec(
+    v: &Option<Vec<f64>>,
+    dim: usize,
+    what: &'static str,
+) -> Result<(), HybridError> {
     if let Some(v) = v {
         if v.len() != dim {
-            return Err(HybridError::Config(format!(
-                "{what} has {} entries, expected {dim}",
-                v.len()
-            )));
+            return Err(ConfigError::BoundLength {
+                name: what,
+                len: v.len(),
+                expected: dim,
+            }
+            .into());
         }
         if v.iter().any(|x| x.is_nan()) {
-            return Err(HybridError::Config(format!("{what} has a NaN entry")));
+            return Err(ConfigError::BoundNan { name: what }.into());
         }
     }
     Ok(())

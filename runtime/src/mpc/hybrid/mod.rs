@@ -80,20 +80,23 @@
     clippy::too_many_arguments
 )]
 
-use crate::miqp::{Miqp, MiqpError, MiqpResult, MiqpSettings, MiqpSolver, MiqpStatus};
+use crate::miqp::{Miqp, MiqpResult, MiqpSettings, MiqpSolver, MiqpStatus};
 use compiler::mld::{Mat, Mld};
 use nalgebra::DMatrix;
 use std::collections::HashMap;
-use std::fmt;
 
 pub mod closed_loop;
 mod condense;
 mod config;
+mod error;
 mod pose;
 pub mod spec;
 pub use closed_loop::{run_closed_loop, Applied, ClosedLoopResult, StepRecord};
 pub use config::{
     Bounds, Formulation, HybridConfig, Reference, References, Terminal, Weight, Weights,
+};
+pub use error::{
+    ConfigError, HybridError, InputError, MldError, PlantError, ReferenceError, WeightError,
 };
 pub use spec::{
     HybridSpec, ReferenceSchedule, RunSpec, SolverSpec, SpecError, StateSpec, VecOrRows,
@@ -102,36 +105,6 @@ pub use spec::{
 use condense::{du_aff, mat_nonfinite, Aff, CheckRow, Condenser, ParamRow, StepVars};
 use config::{check_vec, pick};
 use pose::{add_quadratic_costs, cost_terms, regularize, CostTerm};
-
-/// Why a hybrid MPC could not be built or a solve could not be posed (bad input; an infeasible
-/// step is a status, not an error).
-#[derive(Debug, Clone, PartialEq)]
-pub enum HybridError {
-    /// The MLD is malformed (shapes, NaN entries).
-    Mld(String),
-    /// The configuration is invalid (weights, bounds, horizon, settings).
-    Config(String),
-    /// A per-step input is invalid (state, previous input, reference).
-    Input(String),
-    /// The posed MIQP was refused by the solver.
-    Solver(MiqpError),
-    /// The plant (the MLD) could not be advanced.
-    Plant(String),
-}
-
-impl fmt::Display for HybridError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            HybridError::Mld(s) => write!(f, "invalid MLD: {s}"),
-            HybridError::Config(s) => write!(f, "invalid hybrid MPC configuration: {s}"),
-            HybridError::Input(s) => write!(f, "invalid hybrid MPC input: {s}"),
-            HybridError::Solver(e) => write!(f, "MIQP refused: {e}"),
-            HybridError::Plant(s) => write!(f, "plant: {s}"),
-        }
-    }
-}
-
-impl std::error::Error for HybridError {}
 
 /// The solution of one hybrid MPC step.
 #[derive(Debug, Clone)]
@@ -446,8 +419,7 @@ impl HybridMpc {
 
 /// The MLD's shapes, and no NaN or infinite entry in its matrices (NaN-free bounds).
 fn validate_mld(mld: &Mld) -> Result<(), HybridError> {
-    mld.check_shapes()
-        .map_err(|e| HybridError::Mld(e.to_string()))?;
+    mld.check_shapes().map_err(MldError::from)?;
     for (name, m) in [
         ("A", &mld.A),
         ("B1", &mld.B1),
@@ -463,16 +435,12 @@ fn validate_mld(mld: &Mld) -> Result<(), HybridError> {
         ("E4", &mld.E4),
     ] {
         if mat_nonfinite(m) {
-            return Err(HybridError::Mld(format!(
-                "{name} has a NaN or infinite entry"
-            )));
+            return Err(MldError::NonFinite { name }.into());
         }
     }
     for (name, v) in [("B5", &mld.B5), ("D5", &mld.D5), ("E5", &mld.E5)] {
         if v.iter().any(|x| !x.is_finite()) {
-            return Err(HybridError::Mld(format!(
-                "{name} has a NaN or infinite entry"
-            )));
+            return Err(MldError::NonFinite { name }.into());
         }
     }
     for (name, v) in [
@@ -484,7 +452,7 @@ fn validate_mld(mld: &Mld) -> Result<(), HybridError> {
         ("zu", &mld.zu),
     ] {
         if v.iter().any(|x| x.is_nan()) {
-            return Err(HybridError::Mld(format!("{name} has a NaN entry")));
+            return Err(MldError::NanBound { name }.into());
         }
     }
     Ok(())
@@ -497,11 +465,9 @@ type CostWeights = [Option<DMatrix<f64>>; 7];
 fn validate_config(mld: &Mld, cfg: &HybridConfig) -> Result<CostWeights, HybridError> {
     let N = cfg.horizon;
     if N == 0 {
-        return Err(HybridError::Config("horizon must be at least 1".into()));
+        return Err(ConfigError::Horizon.into());
     }
-    cfg.solver
-        .validate()
-        .map_err(|e| HybridError::Config(e.to_string()))?;
+    cfg.solver.validate().map_err(ConfigError::from)?;
     let (nx, nu, ny, nd, nz) = (mld.nx, mld.nu, mld.ny, mld.nd, mld.nz);
     let b = &cfg.bounds;
     check_vec(&b.u_min, nu, "u_min")?;
@@ -514,16 +480,17 @@ fn validate_config(mld: &Mld, cfg: &HybridConfig) -> Result<CostWeights, HybridE
     check_vec(&b.y_max, ny, "y_max")?;
     if let Some(t) = &cfg.terminal {
         if t.H.len() != t.h.len() || t.H.iter().any(|r| r.len() != nx) {
-            return Err(HybridError::Config(format!(
-                "terminal: H must have nx = {nx} columns and as many rows as h ({})",
-                t.h.len()
-            )));
+            return Err(ConfigError::TerminalShape {
+                nx,
+                rows: t.h.len(),
+            }
+            .into());
         }
         if t.H.iter().flatten().chain(&t.h).any(|v| v.is_nan()) {
-            return Err(HybridError::Config("terminal: NaN entry".into()));
+            return Err(ConfigError::TerminalNan.into());
         }
         if t.H.iter().flatten().any(|v| !v.is_finite()) {
-            return Err(HybridError::Config("terminal: infinite entry in H".into()));
+            return Err(ConfigError::TerminalInfinite.into());
         }
     }
     let w = &cfg.weights;
@@ -545,9 +512,11 @@ fn validate_config(mld: &Mld, cfg: &HybridConfig) -> Result<CostWeights, HybridE
     ] {
         if let Some(c) = v {
             if !(c.is_finite() && c >= 0.0) {
-                return Err(HybridError::Config(format!(
-                    "{what} must be finite and >= 0, got {c}"
-                )));
+                return Err(ConfigError::Regularization {
+                    name: what,
+                    value: c,
+                }
+                .into());
             }
         }
     }

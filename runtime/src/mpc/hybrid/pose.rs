@@ -33,24 +33,20 @@ impl HybridMpc {
     ) -> Result<Option<String>, HybridError> {
         let (nx, nu) = (self.mld.nx, self.mld.nu);
         if x0.len() != nx {
-            return Err(HybridError::Input(format!(
-                "x0 has {} entries, expected nx = {nx}",
-                x0.len()
-            )));
+            return Err(InputError::StateLength { len: x0.len(), nx }.into());
         }
         if u_prev.len() != nu {
-            return Err(HybridError::Input(format!(
-                "previous input has {} entries, expected nu = {nu}",
-                u_prev.len()
-            )));
+            return Err(InputError::InputLength {
+                len: u_prev.len(),
+                nu,
+            }
+            .into());
         }
         if let Some(v) = x0.iter().find(|v| !v.is_finite()) {
-            return Err(HybridError::Input(format!("x0 has the entry {v}")));
+            return Err(InputError::StateEntry(*v).into());
         }
         if let Some(v) = u_prev.iter().find(|v| !v.is_finite()) {
-            return Err(HybridError::Input(format!(
-                "previous input has the entry {v}"
-            )));
+            return Err(InputError::InputEntry(*v).into());
         }
         let N = self.n;
         let m = &self.mld;
