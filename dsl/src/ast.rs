@@ -9,6 +9,7 @@
 use serde::{Deserialize, Serialize};
 
 pub mod display;
+mod summary;
 pub mod walk;
 
 pub use display::{ExprStyle, Styled};

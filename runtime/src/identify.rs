@@ -10,6 +10,7 @@ use crate::plant::quadcopter::idx;
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
 use serde::Serialize;
+use std::fmt::Write as _;
 
 /// The outcome of one identification run.
 #[derive(Debug, Clone, Serialize)]
@@ -33,6 +34,61 @@ pub struct IdentifyReport {
     pub max_tilt: f64,
     /// Lowest and highest motor voltage over the run (V).
     pub voltage_range: [f64; 2],
+}
+
+impl IdentifyReport {
+    /// `{"x": {"alpha", "beta", "rmse"}, "y": {...}, "z": {...}}` on one line.
+    pub fn to_json(&self) -> String {
+        let f = &self.fit;
+        serde_json::json!({
+            "x": {"alpha": f.x.alpha, "beta": f.x.beta, "rmse": f.x.rmse},
+            "y": {"alpha": f.y.alpha, "beta": f.y.beta, "rmse": f.y.rmse},
+            "z": {"alpha": f.z.alpha, "beta": f.z.beta, "rmse": f.z.rmse},
+        })
+        .to_string()
+    }
+
+    /// The run, the fit per axis beside the scenario's own alpha, beta, and the closed loop's
+    /// limits, as a table for people (`sc` is the identified scenario).
+    pub fn to_text(&self, sc: &Scenario) -> String {
+        let f = &self.fit;
+        let mut out = format!(
+            "identify: {} setpoint steps held {} s each ({} samples of {:.4} s), seed {}, \
+             amplitude {} m\n",
+            self.steps,
+            sc.hybrid.thyb,
+            self.samples,
+            sc.lower.ts,
+            sc.identify.seed,
+            sc.identify.amplitude
+        );
+        out.push_str("model a(k+1) = alpha a(k) + beta a_d(k), least squares per axis\n");
+        out.push_str(
+            "axis   alpha    beta   alpha+beta  rmse [m]   | scenario alpha/beta  rmse [m]   | \
+             step rms [m]\n",
+        );
+        for (i, (n, fit)) in [("x", f.x), ("y", f.y), ("z", f.z)].iter().enumerate() {
+            let [pa, pb] = self.settings_alpha_beta[i];
+            let _ = writeln!(
+                out,
+                "{n:<4} {:>7.4} {:>7.4} {:>11.4} {:>9.4}   | {pa:>8.3} / {pb:<8.3} {:>9.4}   | \
+                 {:>8.3}",
+                fit.alpha,
+                fit.beta,
+                fit.alpha + fit.beta,
+                fit.rmse,
+                self.settings_rmse[i],
+                self.step_rms[i]
+            );
+        }
+        let _ = writeln!(
+            out,
+            "closed loop: {} QP fallbacks, max |pitch|,|roll| {:.4} rad, voltages in [{:.3}, \
+             {:.3}] V",
+            self.fallbacks, self.max_tilt, self.voltage_range[0], self.voltage_range[1]
+        );
+        out
+    }
 }
 
 /// Least squares `next ~ alpha cur + beta sp` over paired samples. `None` when the two
@@ -161,4 +217,49 @@ pub fn identify(sc: &Scenario) -> Result<(IdentifyReport, Trace), IdentifyError>
         voltage_range: vr,
     };
     Ok((report, tr))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn report_as_json_and_as_a_table() {
+        let fit = |alpha: f64| AxisFit {
+            alpha,
+            beta: 1.0 - alpha,
+            rmse: 0.01,
+        };
+        let r = IdentifyReport {
+            fit: Identified {
+                x: fit(0.5),
+                y: fit(0.25),
+                z: fit(0.75),
+            },
+            settings_rmse: [0.02; 3],
+            settings_alpha_beta: [[0.6, 0.4]; 3],
+            step_rms: [1.0; 3],
+            steps: 40,
+            samples: 400,
+            fallbacks: 0,
+            max_tilt: 0.1,
+            voltage_range: [5.0, 6.0],
+        };
+        assert_eq!(
+            r.to_json(),
+            r#"{"x":{"alpha":0.5,"beta":0.5,"rmse":0.01},"y":{"alpha":0.25,"beta":0.75,"rmse":0.01},"z":{"alpha":0.75,"beta":0.25,"rmse":0.01}}"#
+        );
+        let text = r.to_text(&Scenario::default());
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines.len(), 7);
+        assert!(lines[0].starts_with("identify: 40 setpoint steps held "));
+        assert_eq!(
+            lines[3],
+            "x     0.5000  0.5000      1.0000    0.0100   |    0.600 / 0.400       0.0200   |    1.000"
+        );
+        assert_eq!(
+            lines[6],
+            "closed loop: 0 QP fallbacks, max |pitch|,|roll| 0.1000 rad, voltages in [5.000, 6.000] V"
+        );
+    }
 }

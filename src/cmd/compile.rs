@@ -136,18 +136,14 @@ pub fn run(args: Args) -> Result<(), Failure> {
     if let Some(rep) = &c.tighten {
         eprint!("{}", rep.to_text());
     }
-    let text = match args.format {
-        Format::Json => compiler::export::json::to_json(&c.mld),
-        Format::M => {
-            use compiler::export::matlab::{to_matlab_layout, Layout};
-            let layout = match args.m_layout {
-                MLayout::B5 => Layout::B5,
-                MLayout::Hysdel2 => Layout::Hysdel2,
-            };
-            to_matlab_layout(&c.mld, layout)
-        }
-        Format::Text => compiler::export::text::to_text(&c.mld),
+    use compiler::export::{export, matlab::Layout, Format as Export};
+    let format = match (args.format, args.m_layout) {
+        (Format::Json, _) => Export::Json,
+        (Format::M, MLayout::B5) => Export::Matlab(Layout::B5),
+        (Format::M, MLayout::Hysdel2) => Export::Matlab(Layout::Hysdel2),
+        (Format::Text, _) => Export::Text,
     };
+    let text = export(&c.mld, format);
     match &args.output {
         Some(path) => write_atomic(path, text.as_bytes()),
         None => {

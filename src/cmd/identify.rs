@@ -35,49 +35,14 @@ pub fn load_scenario(path: &Path) -> Result<(Scenario, String), Failure> {
 pub fn run(a: Args) -> Result<(), Failure> {
     let (sc, text) = load_scenario(&a.scenario)?;
     let (r, _trace) = identify(&sc).map_err(|e| Failure::in_file(a.scenario.display(), e))?;
-    let f = &r.fit;
     if a.json {
-        let v = serde_json::json!({
-            "x": {"alpha": f.x.alpha, "beta": f.x.beta, "rmse": f.x.rmse},
-            "y": {"alpha": f.y.alpha, "beta": f.y.beta, "rmse": f.y.rmse},
-            "z": {"alpha": f.z.alpha, "beta": f.z.beta, "rmse": f.z.rmse},
-        });
-        println!("{v}");
+        println!("{}", r.to_json());
     } else {
-        println!(
-            "identify: {} setpoint steps held {} s each ({} samples of {:.4} s), seed {}, \
-             amplitude {} m",
-            r.steps,
-            sc.hybrid.thyb,
-            r.samples,
-            sc.lower.ts,
-            sc.identify.seed,
-            sc.identify.amplitude
-        );
-        println!("model a(k+1) = alpha a(k) + beta a_d(k), least squares per axis");
-        println!(
-            "axis   alpha    beta   alpha+beta  rmse [m]   | scenario alpha/beta  rmse [m]   | step rms [m]"
-        );
-        for (i, (n, fit)) in [("x", f.x), ("y", f.y), ("z", f.z)].iter().enumerate() {
-            let [pa, pb] = r.settings_alpha_beta[i];
-            println!(
-                "{n:<4} {:>7.4} {:>7.4} {:>11.4} {:>9.4}   | {pa:>8.3} / {pb:<8.3} {:>9.4}   | {:>8.3}",
-                fit.alpha,
-                fit.beta,
-                fit.alpha + fit.beta,
-                fit.rmse,
-                r.settings_rmse[i],
-                r.step_rms[i]
-            );
-        }
-        println!(
-            "closed loop: {} QP fallbacks, max |pitch|,|roll| {:.4} rad, voltages in [{:.3}, {:.3}] V",
-            r.fallbacks, r.max_tilt, r.voltage_range[0], r.voltage_range[1]
-        );
+        print!("{}", r.to_text(&sc));
     }
     if a.write {
-        let out =
-            write_identified(&text, f).map_err(|e| Failure::in_file(a.scenario.display(), e))?;
+        let out = write_identified(&text, &r.fit)
+            .map_err(|e| Failure::in_file(a.scenario.display(), e))?;
         write_atomic(&a.scenario, out.as_bytes())?;
         eprintln!(
             "wrote the fit to [identified] in {} (use it with hybrid.abstraction = \"identified\")",

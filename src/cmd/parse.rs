@@ -1,7 +1,7 @@
 //! `hysc parse FILE.hys [--format json]`: parse only; the AST as JSON with spans, or a summary.
 
 use super::{read_file, Failure};
-use dsl::ast::{Ast, InterfaceKind, ScalarType, SectionBody, Stmt};
+use dsl::ast::Ast;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 
@@ -61,57 +61,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
                 .map_err(|e| Failure::user(format!("cannot write JSON: {e}")))?;
             println!("{json}");
         }
-        None => print!("{}", summary(&ast)),
+        None => print!("{}", ast.summary()),
     }
     Ok(())
-}
-
-fn summary(ast: &Ast) -> String {
-    let sys = &ast.system;
-    let mut out = format!("SYSTEM {}\n", sys.name.name);
-    for (kind, label) in [
-        (InterfaceKind::State, "states"),
-        (InterfaceKind::Input, "inputs"),
-        (InterfaceKind::Output, "outputs"),
-        (InterfaceKind::Parameter, "parameters"),
-    ] {
-        let (mut real, mut boolean) = (Vec::new(), Vec::new());
-        for sec in sys.interface.iter().filter(|s| s.kind == kind) {
-            for d in &sec.decls {
-                let names = d.vars.iter().map(|v| v.name.name.clone());
-                match d.ty {
-                    ScalarType::Real => real.extend(names),
-                    ScalarType::Bool => boolean.extend(names),
-                }
-            }
-        }
-        out.push_str(&format!(
-            "  {label:<11} {} REAL [{}], {} BOOL [{}]\n",
-            real.len(),
-            real.join(", "),
-            boolean.len(),
-            boolean.join(", ")
-        ));
-    }
-    let mut sections = Vec::new();
-    for sec in &sys.implementation {
-        let n = match &sec.body {
-            SectionBody::Decls(d) => d.iter().map(|d| d.vars.len()).sum(),
-            SectionBody::Stmts(s) => count_items(s),
-        };
-        sections.push(format!("{} {n}", sec.kind.keyword()));
-    }
-    out.push_str(&format!("  sections    {}\n", sections.join(", ")));
-    out.push_str(&format!("  comments    {}\n", ast.comments.len()));
-    out
-}
-
-fn count_items(stmts: &[Stmt]) -> usize {
-    stmts
-        .iter()
-        .map(|s| match s {
-            Stmt::Item(_) => 1,
-            Stmt::For(f) => count_items(&f.body),
-        })
-        .sum()
 }

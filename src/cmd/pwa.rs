@@ -5,7 +5,6 @@
 
 use super::compile::{compile_file, ParamArgs};
 use super::{write_atomic, Failure};
-use compiler::mld::Mld;
 use runtime::report::{pwa_slice_svg, SlicePlot};
 use std::path::PathBuf;
 
@@ -69,7 +68,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
     // everything is computed before anything is written
     let plot = match (&args.plot, &args.axes) {
         (Some(path), Some(axes)) => {
-            let spec = slice_spec(&c.mld, axes, &args.fix)?;
+            let spec = SlicePlot::from_args(&c.mld, axes, &args.fix).map_err(Failure::user)?;
             let svg = pwa_slice_svg(&pwa, &spec)
                 .map_err(|e| Failure::user(format!("cannot draw {}: {e}", path.display())))?;
             Some((path, svg, spec.note))
@@ -85,138 +84,4 @@ pub fn run(args: Args) -> Result<(), Failure> {
         eprintln!("wrote {} ({note})", path.display());
     }
     Ok(())
-}
-
-/// The entry of `[x; u]` called `name`.
-fn entry(m: &Mld, name: &str, what: &str) -> Result<usize, Failure> {
-    m.names
-        .x
-        .iter()
-        .chain(&m.names.u)
-        .position(|n| n == name)
-        .ok_or_else(|| {
-            let all: Vec<&str> = m
-                .names
-                .x
-                .iter()
-                .chain(&m.names.u)
-                .map(|s| s.as_str())
-                .collect();
-            Failure::user(format!(
-                "{what}: `{name}` is not a state or input of the model (they are: {})",
-                all.join(", ")
-            ))
-        })
-}
-
-fn bounds(m: &Mld, j: usize) -> (f64, f64, bool) {
-    if j < m.nx {
-        (m.xl[j], m.xu[j], j >= m.nxr)
-    } else {
-        let i = j - m.nx;
-        (m.ul[i], m.uu[i], i >= m.nur)
-    }
-}
-
-/// Axes, fixed values and ranges of the plot from `--axes` and `--fix`.
-fn slice_spec(m: &Mld, axes: &str, fix: &[String]) -> Result<SlicePlot, Failure> {
-    let names: Vec<&str> = axes.split(',').map(str::trim).collect();
-    let [n0, n1] = names[..] else {
-        return Err(Failure::user(format!(
-            "--axes: expected two names separated by a comma, got `{axes}`"
-        )));
-    };
-    let a = [entry(m, n0, "--axes")?, entry(m, n1, "--axes")?];
-    if a[0] == a[1] {
-        return Err(Failure::user("--axes: the two axes must differ"));
-    }
-    let mut range = [(0.0, 0.0); 2];
-    for (k, &j) in a.iter().enumerate() {
-        let (lo, hi, boolean) = bounds(m, j);
-        if boolean {
-            return Err(Failure::user(format!(
-                "--axes: `{}` is Boolean; the axes must be real entries",
-                names[k]
-            )));
-        }
-        if !lo.is_finite() || !hi.is_finite() || hi <= lo {
-            return Err(Failure::user(format!(
-                "--axes: `{}` has no finite range to draw (bounds [{lo}, {hi}])",
-                names[k]
-            )));
-        }
-        range[k] = (lo, hi);
-    }
-    let nw = m.nx + m.nu;
-    let mut at = vec![f64::NAN; nw];
-    let mut given = vec![false; nw];
-    for f in fix {
-        let (name, value) = f
-            .split_once('=')
-            .ok_or_else(|| Failure::user(format!("--fix: expected NAME=VALUE, got `{f}`")))?;
-        let j = entry(m, name.trim(), "--fix")?;
-        let v: f64 = value
-            .trim()
-            .parse()
-            .ok()
-            .filter(|v: &f64| v.is_finite())
-            .ok_or_else(|| {
-                Failure::user(format!("--fix {name}: `{value}` is not a finite number"))
-            })?;
-        let (lo, hi, boolean) = bounds(m, j);
-        if a.contains(&j) {
-            return Err(Failure::user(format!("--fix: `{name}` is on an axis")));
-        }
-        if boolean && v != 0.0 && v != 1.0 {
-            return Err(Failure::user(format!(
-                "--fix: `{name}` is Boolean: give 0 or 1"
-            )));
-        }
-        if v < lo || v > hi {
-            return Err(Failure::user(format!(
-                "--fix: {name} = {v} is outside its bounds [{lo}, {hi}]"
-            )));
-        }
-        at[j] = v;
-        given[j] = true;
-    }
-    let mut parts = Vec::new();
-    let all: Vec<&String> = m.names.x.iter().chain(&m.names.u).collect();
-    for j in 0..nw {
-        if a.contains(&j) {
-            continue;
-        }
-        if !given[j] {
-            let (lo, hi, _) = bounds(m, j);
-            at[j] = if lo <= 0.0 && 0.0 <= hi {
-                0.0
-            } else if lo.is_finite() && hi.is_finite() {
-                0.5 * (lo + hi)
-            } else if lo.is_finite() {
-                lo
-            } else {
-                hi
-            };
-        }
-        let how = if given[j] { "" } else { " (default)" };
-        parts.push(format!(
-            "{} = {}{how}",
-            all[j],
-            compiler::export::num(at[j])
-        ));
-    }
-    let note = if parts.is_empty() {
-        "no other entries of x and u".to_string()
-    } else {
-        format!("fixed: {}", parts.join(", "))
-    };
-    Ok(SlicePlot {
-        axes: a,
-        at: at
-            .into_iter()
-            .map(|v| if v.is_nan() { 0.0 } else { v })
-            .collect(),
-        range,
-        note,
-    })
 }

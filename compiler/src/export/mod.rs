@@ -19,8 +19,54 @@ pub fn num(v: f64) -> String {
 
 pub use crate::print::exact;
 
+/// The serialisations of an MLD.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// [`json::to_json`].
+    Json,
+    /// [`matlab::to_matlab_layout`] in the layout.
+    Matlab(matlab::Layout),
+    /// [`text::to_text`].
+    Text,
+}
+
+/// `m` serialised in `format`.
+pub fn export(m: &crate::mld::Mld, format: Format) -> String {
+    match format {
+        Format::Json => json::to_json(m),
+        Format::Matlab(layout) => matlab::to_matlab_layout(m, layout),
+        Format::Text => text::to_text(m),
+    }
+}
+
 /// An affine form as text: `2 x - u + 1` (`0` if empty), names from `name` ([`crate::print`],
 /// listing style).
 pub fn affine_text(f: &Affine, name: &dyn Fn(usize) -> String) -> String {
     print::affine(f, name, Style::Listing)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mld::Mld;
+
+    #[test]
+    fn export_writes_each_format() {
+        let m = Mld {
+            name: "m".into(),
+            ..Default::default()
+        };
+        assert_eq!(export(&m, Format::Json), json::to_json(&m));
+        assert_eq!(export(&m, Format::Text), text::to_text(&m));
+        for layout in [matlab::Layout::B5, matlab::Layout::Hysdel2] {
+            assert_eq!(
+                export(&m, Format::Matlab(layout)),
+                matlab::to_matlab_layout(&m, layout)
+            );
+        }
+        assert_ne!(
+            export(&m, Format::Matlab(matlab::Layout::B5)),
+            export(&m, Format::Matlab(matlab::Layout::Hysdel2))
+        );
+    }
 }

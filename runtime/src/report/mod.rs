@@ -1,13 +1,17 @@
 //! Figures: SVG plots of closed-loop runs (plotters, SVG backend, no system fonts needed).
 
+pub mod closed_loop;
 pub mod mission;
 pub mod pwa;
+pub mod slice_spec;
 pub mod step;
+pub mod step_run;
 
 pub use mission::{
     positions_svg, top_view_svg, trajectories_3d_svg, voltages_svg, MissionPlot, VehicleSeries,
 };
 pub use pwa::{pwa_slice_svg, SlicePlot};
+pub use slice_spec::SliceSpecError;
 pub use step::{step_response_svg, StepError, StepPlotLimits};
 
 /// Why a figure could not be drawn (the data give nothing to show, or the SVG backend failed).
