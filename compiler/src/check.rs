@@ -20,10 +20,13 @@
 //! (`runtime::miqp::activity`, presolve, the branch-and-bound) that solves the same rows.
 
 use crate::eval::{EvalError, Evaluation, Evaluator};
-use crate::ir::{Affine, BoolExpr, ItemKind, Model, Rel, VarId, VarKind, VarType};
+use crate::ir::{Affine, BoolExpr, ItemKind, Model, Rel, VarId, VarKind};
 use crate::mld::{Mld, RowSource, VecKind};
 use rand::rngs::SmallRng;
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
+use sample::Sampler;
+
+mod sample;
 
 /// Settings of [`check`].
 #[derive(Debug, Clone, PartialEq)]
@@ -632,123 +635,30 @@ pub fn check(model: &Model, mld: &Mld, opts: &CheckOptions) -> CheckReport {
     };
     report.cyclic = cyclic.clone();
     let mut rng = SmallRng::seed_from_u64(opts.seed);
-    let nvars = model.vars.len();
-    let free: Vec<VarId> = ev.free().to_vec();
-    let is_given = |v: VarId| {
-        matches!(model.vars[v].kind, VarKind::State | VarKind::Input) || free.contains(&v)
-    };
-    let range = |v: VarId| -> (f64, f64) {
-        let var = &model.vars[v];
-        if var.ty == VarType::Bool {
-            return (0.0, 1.0);
-        }
-        let (mut lo, mut hi) = (var.lo, var.hi);
-        if var.kind == VarKind::Aux {
-            let s = mld.var_slots[v];
-            if s.vec == VecKind::Z {
-                lo = lo.max(mld.zl[s.index]);
-                hi = hi.min(mld.zu[s.index]);
-            }
-        }
-        match (lo.is_finite(), hi.is_finite()) {
-            (true, true) => (lo, hi),
-            (true, false) => (lo, lo + 100.0),
-            (false, true) => (hi - 100.0, hi),
-            (false, false) => (-100.0, 100.0),
-        }
-    };
-    let sample_uniform = |rng: &mut SmallRng| -> Vec<f64> {
-        let mut g = vec![0.0; nvars];
-        for (v, gv) in g.iter_mut().enumerate() {
-            if !is_given(v) {
-                continue;
-            }
-            if model.vars[v].ty == VarType::Bool {
-                *gv = f64::from(u8::from(rng.random_bool(0.5)));
-            } else {
-                let (lo, hi) = range(v);
-                *gv = if hi > lo {
-                    rng.random_range(lo..=hi)
-                } else {
-                    lo
-                };
-            }
-        }
-        g
-    };
+    let sampler = Sampler::new(model, mld, ev.free().to_vec());
     // The sample list: uniform points, then threshold points.
     let mut points: Vec<(Vec<f64>, bool)> = (0..opts.samples)
-        .map(|_| (sample_uniform(&mut rng), false))
+        .map(|_| (sampler.uniform(&mut rng), false))
         .collect();
     let ths = thresholds(model);
-    // LINEAR definitions substituted into thresholds that read real auxiliaries.
-    let linear: Vec<Option<&Affine>> = (0..nvars)
-        .map(|v| {
-            model.items.iter().find_map(|it| match &it.kind {
-                ItemKind::Linear { z, f } if *z == v => Some(f),
-                _ => None,
-            })
-        })
-        .collect();
-    for th0 in &ths {
-        let mut h = th0.h.clone();
-        for _ in 0..16 {
-            let Some(&(v, c)) = h
-                .terms
-                .iter()
-                .find(|&&(v, _)| !is_given(v) && linear[v].is_some())
-            else {
-                break;
-            };
-            let f = linear[v].expect("checked");
-            h = h.add_scaled(&Affine::var(v), -c).add_scaled(f, c);
-        }
-        let th = Threshold { h, eps: th0.eps };
-        if th.h.terms.is_empty() || !th.h.terms.iter().all(|&(v, _)| is_given(v)) {
-            continue;
-        }
-        let base = sample_uniform(&mut rng);
-        for target in [0.0, -th.eps, th.eps, 2.0 * th.eps] {
-            // Move one real given variable so that h = target, staying within its range.
-            for &(v, c) in &th.h.terms {
-                if model.vars[v].ty != VarType::Real {
-                    continue;
-                }
-                let h0 = th.h.eval(&base);
-                let nv = base[v] + (target - h0) / c;
-                let (lo, hi) = range(v);
-                if nv >= lo && nv <= hi {
-                    let mut p = base.clone();
-                    p[v] = nv;
-                    // Land on the intended side despite rounding: h <= target at or below 0,
-                    // h >= target above it.
-                    for _ in 0..64 {
-                        let h = th.h.eval(&p);
-                        let wrong = if target <= 0.0 {
-                            h > target
-                        } else {
-                            h < target
-                        };
-                        if !wrong {
-                            break;
-                        }
-                        let step = (p[v].abs() * f64::EPSILON).max(f64::MIN_POSITIVE);
-                        let dir = if target <= 0.0 {
-                            -c.signum()
-                        } else {
-                            c.signum()
-                        };
-                        p[v] += dir * step;
-                    }
-                    points.push((p, true));
-                    break;
-                }
-            }
-        }
-    }
-    let mut prob = Problem::new(mld, opts.max_nodes);
-    let xs: Vec<VarId> = slots_of(mld, VecKind::X);
-    let us: Vec<VarId> = slots_of(mld, VecKind::U);
+    points.extend(
+        sampler
+            .threshold_points(&ths, &mut rng)
+            .into_iter()
+            .map(|p| (p, true)),
+    );
+    let mut run = SampleRun {
+        model,
+        mld,
+        opts,
+        ev: &ev,
+        sampler: &sampler,
+        cyclic: cyclic.as_deref(),
+        ths: &ths,
+        prob: Problem::new(mld, opts.max_nodes),
+        xs: slots_of(mld, VecKind::X),
+        us: slots_of(mld, VecKind::U),
+    };
     let mut draws = opts.samples;
     let mut next = 0usize;
     loop {
@@ -760,25 +670,91 @@ pub fn check(model: &Model, mld: &Mld, opts: &CheckOptions) -> CheckReport {
             }
             let batch = want.min(10 * opts.samples - draws);
             for _ in 0..batch {
-                points.push((sample_uniform(&mut rng), false));
+                points.push((sampler.uniform(&mut rng), false));
             }
             draws += batch;
         }
         let si = next;
         next += 1;
-        let (given, at_threshold) = points[si].clone();
-        let (given, at_threshold) = (&given, &at_threshold);
+        let (given, at_threshold) = &points[si];
         report.samples += 1;
         if *at_threshold {
             report.threshold += 1;
         } else {
             report.uniform += 1;
         }
-        let e = ev.eval(given);
-        // Skip points in a threshold gap.
-        let in_gap = ths
+        match run.sample(si, given) {
+            Verdict::Skipped => report.skipped += 1,
+            Verdict::Admissible => report.admissible += 1,
+            Verdict::MustViolating => report.must_violating += 1,
+            Verdict::Undecided => report.undecided += 1,
+            Verdict::Failed(f) => {
+                report.failure = Some(f);
+                break;
+            }
+        }
+    }
+    report.nodes = run.prob.nodes;
+    report.lps = run.prob.lps;
+    report
+}
+
+/// What one sample showed.
+enum Verdict {
+    /// In a threshold gap or on a MUST boundary.
+    Skipped,
+    /// MUST holds and the MLD agrees with the model.
+    Admissible,
+    /// MUST is violated and the MLD admits no (d, z).
+    MustViolating,
+    /// A search limit was hit, or the search could not decide.
+    Undecided,
+    /// The MLD disagrees with the model here.
+    Failed(Counterexample),
+}
+
+/// The (d, z) columns of one sample's search: bounds (free auxiliaries fixed), the evaluator's
+/// values as preferred ones, and which columns are declared auxiliaries.
+struct Columns {
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    prefer: Vec<f64>,
+    declared: Vec<bool>,
+}
+
+/// The state shared by the samples of one [`check`].
+struct SampleRun<'a> {
+    model: &'a Model,
+    mld: &'a Mld,
+    opts: &'a CheckOptions,
+    ev: &'a Evaluator<'a>,
+    sampler: &'a Sampler<'a>,
+    /// The definitions' cycle, when they have one.
+    cyclic: Option<&'a str>,
+    ths: &'a [Threshold],
+    prob: Problem<'a>,
+    xs: Vec<VarId>,
+    us: Vec<VarId>,
+}
+
+impl SampleRun<'_> {
+    /// The column of auxiliary `v` (d first, then z).
+    fn column(&self, v: VarId) -> usize {
+        let s = self.mld.var_slots[v];
+        if s.vec == VecKind::D {
+            s.index
+        } else {
+            self.mld.nd + s.index
+        }
+    }
+
+    /// Whether the evaluation `e` lies strictly inside the gap of a threshold.
+    fn in_gap(&self, e: &Evaluation) -> bool {
+        self.ths
             .iter()
-            .filter(|t| cyclic.is_none() || t.h.terms.iter().all(|&(v, _)| is_given(v)))
+            .filter(|t| {
+                self.cyclic.is_none() || t.h.terms.iter().all(|&(v, _)| self.sampler.is_given(v))
+            })
             .any(|t| {
                 let h = t.h.eval(&e.values);
                 let tol = 1e-9
@@ -789,22 +765,11 @@ pub fn check(model: &Model, mld: &Mld, opts: &CheckOptions) -> CheckReport {
                             .map(|&(v, c)| (c * e.values[v]).abs())
                             .sum::<f64>());
                 h > 0.0 && h < t.eps - tol
-            });
-        // MUST status with a tolerance band.
-        let (mut must_ok, boundary, violated_item) = must_status(model, &e);
-        if cyclic.is_some() {
-            // The evaluation's auxiliaries mean nothing here; MUST is judged per MLD solution.
-            must_ok = true;
-        }
-        if in_gap || (boundary && must_ok && cyclic.is_none()) {
-            report.skipped += 1;
-            continue;
-        }
-        let x: Vec<f64> = xs.iter().map(|&v| given[v]).collect();
-        let u: Vec<f64> = us.iter().map(|&v| given[v]).collect();
-        prob.set_rhs(&x, &u);
-        let nd = mld.nd;
-        let ncol = nd + mld.nz;
+            })
+    }
+
+    fn columns(&self, e: &Evaluation) -> Columns {
+        let (nd, ncol) = (self.mld.nd, self.mld.nd + self.mld.nz);
         let mut lo = vec![0.0; ncol];
         let mut hi: Vec<f64> = (0..ncol)
             .map(|j| if j < nd { 1.0 } else { f64::INFINITY })
@@ -813,37 +778,52 @@ pub fn check(model: &Model, mld: &Mld, opts: &CheckOptions) -> CheckReport {
             *l = f64::NEG_INFINITY;
         }
         // Free auxiliaries are fixed to their sampled values.
-        for &v in &free {
-            let s = mld.var_slots[v];
-            let j = if s.vec == VecKind::D {
-                s.index
-            } else {
-                nd + s.index
-            };
+        for &v in &self.sampler.free {
+            let j = self.column(v);
             lo[j] = e.values[v];
             hi[j] = e.values[v];
         }
         // The evaluator's declared (d, z) as preferred / fixed values.
         let mut prefer = vec![0.0; ncol];
         let mut declared = vec![false; ncol];
-        for (v, var) in model.vars.iter().enumerate() {
+        for (v, var) in self.model.vars.iter().enumerate() {
             if var.kind != VarKind::Aux {
                 continue;
             }
-            let s = mld.var_slots[v];
-            let j = if s.vec == VecKind::D {
-                s.index
-            } else {
-                nd + s.index
-            };
+            let j = self.column(v);
             prefer[j] = e.values[v];
             declared[j] = true;
         }
-        let point: Vec<(String, f64)> = model
+        Columns {
+            lo,
+            hi,
+            prefer,
+            declared,
+        }
+    }
+
+    /// Check sample `si`, the point `given`.
+    fn sample(&mut self, si: usize, given: &[f64]) -> Verdict {
+        let e = self.ev.eval(given);
+        // MUST status with a tolerance band.
+        let (mut must_ok, boundary, violated_item) = must_status(self.model, &e);
+        if self.cyclic.is_some() {
+            // The evaluation's auxiliaries mean nothing here; MUST is judged per MLD solution.
+            must_ok = true;
+        }
+        if self.in_gap(&e) || (boundary && must_ok && self.cyclic.is_none()) {
+            return Verdict::Skipped;
+        }
+        let x: Vec<f64> = self.xs.iter().map(|&v| given[v]).collect();
+        let u: Vec<f64> = self.us.iter().map(|&v| given[v]).collect();
+        self.prob.set_rhs(&x, &u);
+        let cols = self.columns(&e);
+        let point: Vec<(String, f64)> = self
+            .model
             .vars
             .iter()
             .enumerate()
-            .filter(|(v, _)| is_given(*v))
+            .filter(|(v, _)| self.sampler.is_given(*v))
             .map(|(v, var)| (var.name.clone(), given[v]))
             .collect();
         let fail = |what: String, item: Option<String>| Counterexample {
@@ -852,99 +832,144 @@ pub fn check(model: &Model, mld: &Mld, opts: &CheckOptions) -> CheckReport {
             what,
             item,
         };
-        let nodes_before = prob.nodes;
-        if cyclic.is_some() {
-            let mut first: Option<Vec<f64>> = None;
-            let mut failure: Option<Counterexample> = None;
-            let mut leaves = 0usize;
-            let mut conflict = None;
-            let res = search(
-                &mut prob,
-                lo.clone(),
-                hi.clone(),
-                &prefer,
-                &mut |leaf| {
-                    leaves += 1;
-                    let mut vals = given.clone();
-                    let mut mine = prefer.clone();
-                    for (v, var) in model.vars.iter().enumerate() {
-                        if var.kind != VarKind::Aux || free.contains(&v) {
-                            continue;
-                        }
-                        let s = mld.var_slots[v];
-                        let (j, x) = if s.vec == VecKind::D {
-                            (s.index, leaf.d[s.index])
-                        } else {
-                            (nd + s.index, leaf.z[s.index])
-                        };
-                        vals[v] = x;
-                        mine[j] = x;
-                    }
-                    if let Some(i) = ev.definition_violated(&vals, opts.z_tol) {
-                        failure = Some(fail(
-                            "the MLD admits a (d, z) that violates this definition".into(),
-                            Some(item_text(model, i)),
-                        ));
-                        return false;
-                    }
-                    let ee = ev.eval_at(&vals);
-                    let (ok, _, bad) = must_status(model, &ee);
-                    if !ok {
-                        let i = bad.unwrap_or(0);
-                        failure = Some(fail(
-                            "the MLD admits a (d, z) that violates MUST".into(),
-                            Some(item_text(model, i)),
-                        ));
-                        return false;
-                    }
-                    if let Some(f) =
-                        compare_leaf(model, mld, &ee, &x, &u, leaf, &declared, &mine, opts)
-                    {
-                        failure = Some(fail(f.0, f.1));
-                        return false;
-                    }
-                    match &first {
-                        None => first = Some(mine),
-                        Some(prev) => {
-                            if let Some(j) = (0..ncol).find(|&j| {
-                                declared[j]
-                                    && (prev[j] - mine[j]).abs()
-                                        > opts.z_tol * (1.0 + prev[j].abs())
-                            }) {
-                                let name = if j < nd {
-                                    &mld.names.d[j]
-                                } else {
-                                    &mld.names.z[j - nd]
-                                };
-                                failure = Some(fail(
-                                format!("not well posed: the MLD admits two (d, z), with {name} = {} and {}", prev[j], mine[j]),
-                                cyclic.clone().map(|c| format!("the cycle {c}")),
-                            ));
-                                return false;
-                            }
-                        }
-                    }
-                    true
-                },
-                &mut conflict,
-            );
-            if let Some(f) = failure {
-                report.failure = Some(f);
-                break;
-            }
-            if !matches!(res, Search::Done) {
-                report.undecided += 1;
-            } else if leaves == 0 {
-                report.must_violating += 1;
-            } else {
-                report.admissible += 1;
-            }
-            continue;
+        if let Some(cycle) = self.cyclic {
+            return self.cyclic_sample(given, &x, &u, &cols, cycle, &fail);
         }
+        self.acyclic_sample(&e, must_ok, violated_item, &x, &u, &cols, &fail)
+    }
+
+    /// Definitions in a cycle: every (d, z) the MLD admits satisfies the definitions and MUST,
+    /// agrees with the model, and is the only one.
+    fn cyclic_sample(
+        &mut self,
+        given: &[f64],
+        x: &[f64],
+        u: &[f64],
+        cols: &Columns,
+        cycle: &str,
+        fail: &dyn Fn(String, Option<String>) -> Counterexample,
+    ) -> Verdict {
+        let (model, mld, opts, ev) = (self.model, self.mld, self.opts, self.ev);
+        let free = &self.sampler.free;
+        let (nd, ncol) = (mld.nd, mld.nd + mld.nz);
+        let Columns {
+            lo,
+            hi,
+            prefer,
+            declared,
+        } = cols;
+        let mut first: Option<Vec<f64>> = None;
+        let mut failure: Option<Counterexample> = None;
+        let mut leaves = 0usize;
+        let mut conflict = None;
+        let res = search(
+            &mut self.prob,
+            lo.clone(),
+            hi.clone(),
+            prefer,
+            &mut |leaf| {
+                leaves += 1;
+                let mut vals = given.to_vec();
+                let mut mine = prefer.clone();
+                for (v, var) in model.vars.iter().enumerate() {
+                    if var.kind != VarKind::Aux || free.contains(&v) {
+                        continue;
+                    }
+                    let s = mld.var_slots[v];
+                    let (j, x) = if s.vec == VecKind::D {
+                        (s.index, leaf.d[s.index])
+                    } else {
+                        (nd + s.index, leaf.z[s.index])
+                    };
+                    vals[v] = x;
+                    mine[j] = x;
+                }
+                if let Some(i) = ev.definition_violated(&vals, opts.z_tol) {
+                    failure = Some(fail(
+                        "the MLD admits a (d, z) that violates this definition".into(),
+                        Some(item_text(model, i)),
+                    ));
+                    return false;
+                }
+                let ee = ev.eval_at(&vals);
+                let (ok, _, bad) = must_status(model, &ee);
+                if !ok {
+                    let i = bad.unwrap_or(0);
+                    failure = Some(fail(
+                        "the MLD admits a (d, z) that violates MUST".into(),
+                        Some(item_text(model, i)),
+                    ));
+                    return false;
+                }
+                if let Some(f) = compare_leaf(model, mld, &ee, x, u, leaf, declared, &mine, opts) {
+                    failure = Some(fail(f.0, f.1));
+                    return false;
+                }
+                match &first {
+                    None => first = Some(mine),
+                    Some(prev) => {
+                        if let Some(j) = (0..ncol).find(|&j| {
+                            declared[j]
+                                && (prev[j] - mine[j]).abs() > opts.z_tol * (1.0 + prev[j].abs())
+                        }) {
+                            let name = if j < nd {
+                                &mld.names.d[j]
+                            } else {
+                                &mld.names.z[j - nd]
+                            };
+                            failure = Some(fail(
+                                format!(
+                                    "not well posed: the MLD admits two (d, z), with {name} = \
+                                     {} and {}",
+                                    prev[j], mine[j]
+                                ),
+                                Some(format!("the cycle {cycle}")),
+                            ));
+                            return false;
+                        }
+                    }
+                }
+                true
+            },
+            &mut conflict,
+        );
+        if let Some(f) = failure {
+            Verdict::Failed(f)
+        } else if !matches!(res, Search::Done) {
+            Verdict::Undecided
+        } else if leaves == 0 {
+            Verdict::MustViolating
+        } else {
+            Verdict::Admissible
+        }
+    }
+
+    /// Definitions in order: 1. the evaluator's point, completed by added binaries, is
+    /// feasible (where MUST holds); 2./3. every (d, z) the MLD admits agrees with the model,
+    /// and there is none where MUST is violated.
+    #[allow(clippy::too_many_arguments)]
+    fn acyclic_sample(
+        &mut self,
+        e: &Evaluation,
+        must_ok: bool,
+        violated_item: Option<usize>,
+        x: &[f64],
+        u: &[f64],
+        cols: &Columns,
+        fail: &dyn Fn(String, Option<String>) -> Counterexample,
+    ) -> Verdict {
+        let (model, mld, opts) = (self.model, self.mld, self.opts);
+        let Columns {
+            lo,
+            hi,
+            prefer,
+            declared,
+        } = cols;
+        let nodes_before = self.prob.nodes;
         if must_ok {
             // 1. The evaluator's point, completed by added binaries, is feasible.
             let (mut l1, mut h1) = (lo.clone(), hi.clone());
-            for j in 0..ncol {
+            for j in 0..lo.len() {
                 if declared[j] {
                     l1[j] = prefer[j];
                     h1[j] = prefer[j];
@@ -953,10 +978,10 @@ pub fn check(model: &Model, mld: &Mld, opts: &CheckOptions) -> CheckReport {
             let mut found = false;
             let mut conflict = None;
             let res = search(
-                &mut prob,
+                &mut self.prob,
                 l1,
                 h1,
-                &prefer,
+                prefer,
                 &mut |_| {
                     found = true;
                     false
@@ -964,17 +989,17 @@ pub fn check(model: &Model, mld: &Mld, opts: &CheckOptions) -> CheckReport {
                 &mut conflict,
             );
             if matches!(res, Search::Limit) {
-                report.undecided += 1;
-                prob.nodes = prob.nodes.max(nodes_before);
-                continue;
+                self.prob.nodes = self.prob.nodes.max(nodes_before);
+                return Verdict::Undecided;
             }
             if !found {
                 let item = conflict.map(|r| row_text(&mld.rows[r]));
-                report.failure = Some(fail(
-                    "the model's own (d, z) violate the MLD inequalities (no values of the added binaries complete them)".into(),
+                return Verdict::Failed(fail(
+                    "the model's own (d, z) violate the MLD inequalities (no values of the \
+                     added binaries complete them)"
+                        .into(),
                     item,
                 ));
-                break;
             }
         }
         // 2./3. Every (d, z) the MLD admits.
@@ -982,10 +1007,10 @@ pub fn check(model: &Model, mld: &Mld, opts: &CheckOptions) -> CheckReport {
         let mut leaves = 0usize;
         let mut conflict = None;
         let res = search(
-            &mut prob,
+            &mut self.prob,
             lo.clone(),
             hi.clone(),
-            &prefer,
+            prefer,
             &mut |leaf| {
                 leaves += 1;
                 if !must_ok {
@@ -999,9 +1024,7 @@ pub fn check(model: &Model, mld: &Mld, opts: &CheckOptions) -> CheckReport {
                     ));
                     return false;
                 }
-                if let Some(f) =
-                    compare_leaf(model, mld, &e, &x, &u, leaf, &declared, &prefer, opts)
-                {
+                if let Some(f) = compare_leaf(model, mld, e, x, u, leaf, declared, prefer, opts) {
                     failure = Some(fail(f.0, f.1));
                     return false;
                 }
@@ -1010,36 +1033,18 @@ pub fn check(model: &Model, mld: &Mld, opts: &CheckOptions) -> CheckReport {
             &mut conflict,
         );
         if let Some(f) = failure {
-            report.failure = Some(f);
-            break;
+            return Verdict::Failed(f);
         }
         match res {
-            Search::Limit => {
-                report.undecided += 1;
-                continue;
-            }
-            Search::Inconclusive => {
-                report.undecided += 1;
-                continue;
-            }
-            Search::Done => {}
-        }
-        if must_ok {
-            if leaves == 0 {
-                report.failure = Some(fail(
-                    "MUST holds here but the MLD admits no (d, z)".into(),
-                    conflict.map(|r| row_text(&mld.rows[r])),
-                ));
-                break;
-            }
-            report.admissible += 1;
-        } else {
-            report.must_violating += 1;
+            Search::Limit | Search::Inconclusive => Verdict::Undecided,
+            Search::Done if !must_ok => Verdict::MustViolating,
+            Search::Done if leaves == 0 => Verdict::Failed(fail(
+                "MUST holds here but the MLD admits no (d, z)".into(),
+                conflict.map(|r| row_text(&mld.rows[r])),
+            )),
+            Search::Done => Verdict::Admissible,
         }
     }
-    report.nodes = prob.nodes;
-    report.lps = prob.lps;
-    report
 }
 
 /// `(holds, on a boundary, first violated item)` with a tolerance band of 1e-7 (relative).
