@@ -886,6 +886,25 @@ fn is_inf(s: &str) -> bool {
     matches!(s.to_ascii_lowercase().as_str(), "inf" | "infinity")
 }
 
+/// A row as read: name, linear terms and its range.
+struct RowIn {
+    name: String,
+    lin: Vec<(usize, f64)>,
+    lo: f64,
+    hi: f64,
+}
+
+/// What the sections after the objective read: rows, bounds by variable, and the binaries and
+/// general integers with where they were declared.
+#[derive(Default)]
+struct Body {
+    rows: Vec<RowIn>,
+    lbs: HashMap<usize, f64>,
+    ubs: HashMap<usize, f64>,
+    binaries: Vec<(usize, (usize, Span))>,
+    generals: Vec<(usize, (usize, Span))>,
+}
+
 /// Read an LP file (see the module documentation for the accepted syntax).
 pub fn read_lp(text: &str) -> Result<LpProblem, LpError> {
     let toks = tokenize(text)?;
@@ -910,21 +929,11 @@ pub fn read_lp(text: &str) -> Result<LpProblem, LpError> {
         }
     };
     let objective_name = ps.label().unwrap_or_else(|| "obj".to_string());
-    let obj = ps.expr(true)?;
+    let mut obj = ps.expr(true)?;
     if !ps.at_section() {
         return Err(ps.expected("a section after the objective ('Subject To')"));
     }
-    struct RowIn {
-        name: String,
-        lin: Vec<(usize, f64)>,
-        lo: f64,
-        hi: f64,
-    }
-    let mut rows: Vec<RowIn> = Vec::new();
-    let mut lbs: HashMap<usize, f64> = HashMap::new();
-    let mut ubs: HashMap<usize, f64> = HashMap::new();
-    let mut binaries: Vec<(usize, (usize, Span))> = Vec::new();
-    let mut generals: Vec<(usize, (usize, Span))> = Vec::new();
+    let mut body = Body::default();
     let mut seen_end = false;
     while let Some(t) = ps.next() {
         let sec = match t {
@@ -945,144 +954,13 @@ pub fn read_lp(text: &str) -> Result<LpProblem, LpError> {
             }
             Sec::SubjectTo => {
                 while !ps.at_section() {
-                    let start = ps.pos;
-                    let name = ps.label().unwrap_or_else(|| format!("R{}", rows.len() + 1));
-                    let e = ps.expr(false)?;
-                    let rel = match ps.next() {
-                        Some(Tok::Op(o)) if matches!(o, "<=" | ">=" | "=") => o,
-                        _ => {
-                            ps.pos -= 1;
-                            return Err(ps.expected("a relation ('<=', '>=' or '=') in a row"));
-                        }
-                    };
-                    let (value, at) = ps.value_at()?;
-                    let rhs = value - e.constant;
-                    if e.lin.is_empty() && e.constant == 0.0 {
-                        return Err(Parser::err_at(
-                            ps.loc_since(start),
-                            format!("row '{name}' has no variables"),
-                        ));
-                    }
-                    let impossible = match rel {
-                        "<=" => rhs == f64::NEG_INFINITY,
-                        ">=" => rhs == f64::INFINITY,
-                        _ => rhs.is_infinite(),
-                    };
-                    if impossible {
-                        return Err(Parser::err_at(
-                            at,
-                            format!(
-                                "row '{name}' has the right-hand side {rhs} with '{rel}', which no value satisfies"
-                            ),
-                        ));
-                    }
-                    let (lo, hi) = match rel {
-                        "<=" => (f64::NEG_INFINITY, rhs),
-                        ">=" => (rhs, f64::INFINITY),
-                        _ => (rhs, rhs),
-                    };
-                    rows.push(RowIn {
-                        name,
-                        lin: e.lin,
-                        lo,
-                        hi,
-                    });
+                    let row = ps.row(body.rows.len())?;
+                    body.rows.push(row);
                 }
             }
             Sec::Bounds => {
                 while !ps.at_section() {
-                    // forms: x free | x rel v | v rel x [rel w]
-                    match ps.peek().cloned() {
-                        Some(Tok::Name(s)) if !is_inf(&s) => {
-                            ps.pos += 1;
-                            let j = ps.var(&s);
-                            if let Some(Tok::Name(f)) = ps.peek() {
-                                if f.eq_ignore_ascii_case("free") {
-                                    ps.pos += 1;
-                                    lbs.insert(j, f64::NEG_INFINITY);
-                                    ubs.insert(j, f64::INFINITY);
-                                    continue;
-                                }
-                            }
-                            let rel = match ps.next() {
-                                Some(Tok::Op(o)) if matches!(o, "<=" | ">=" | "=") => o,
-                                _ => {
-                                    ps.pos -= 1;
-                                    return Err(ps.expected(&format!(
-                                        "'free', '<=', '>=' or '=' after bound variable '{s}'"
-                                    )));
-                                }
-                            };
-                            let (v, at) = ps.value_at()?;
-                            check_bound(&s, rel, v, at)?;
-                            match rel {
-                                "<=" => {
-                                    ubs.insert(j, v);
-                                }
-                                ">=" => {
-                                    lbs.insert(j, v);
-                                }
-                                _ => {
-                                    lbs.insert(j, v);
-                                    ubs.insert(j, v);
-                                }
-                            }
-                        }
-                        Some(Tok::Num(_)) | Some(Tok::Op("-")) | Some(Tok::Op("+"))
-                        | Some(Tok::Name(_)) => {
-                            let (v, at) = ps.value_at()?;
-                            let rel = match ps.next() {
-                                Some(Tok::Op(o)) if matches!(o, "<=" | ">=" | "=") => o,
-                                _ => {
-                                    ps.pos -= 1;
-                                    return Err(ps.expected("'<=', '>=' or '=' in a bound"));
-                                }
-                            };
-                            let j = match ps.next() {
-                                Some(Tok::Name(s)) if !is_inf(&s) => {
-                                    // `v <= x` is `x >= v`
-                                    let flipped = match rel {
-                                        "<=" => ">=",
-                                        ">=" => "<=",
-                                        _ => "=",
-                                    };
-                                    check_bound(&s, flipped, v, at)?;
-                                    ps.var(&s)
-                                }
-                                _ => {
-                                    ps.pos -= 1;
-                                    return Err(ps.expected("a variable in a bound"));
-                                }
-                            };
-                            match rel {
-                                "<=" => {
-                                    lbs.insert(j, v);
-                                }
-                                ">=" => {
-                                    ubs.insert(j, v);
-                                }
-                                _ => {
-                                    lbs.insert(j, v);
-                                    ubs.insert(j, v);
-                                }
-                            }
-                            if let Some(Tok::Op(o)) = ps.peek().cloned() {
-                                if matches!(o, "<=" | ">=") {
-                                    ps.pos += 1;
-                                    let (w, at) = ps.value_at()?;
-                                    check_bound(&ps.vars[j], o, w, at)?;
-                                    if o == "<=" {
-                                        ubs.insert(j, w);
-                                    } else {
-                                        lbs.insert(j, w);
-                                    }
-                                }
-                            }
-                        }
-                        _ => {
-                            return Err(ps.expected("a bound ('x >= 0', '-1 <= x <= 1', 'x free')"))
-                        }
-                    }
+                    ps.bound(&mut body)?;
                 }
             }
             Sec::Binaries | Sec::Generals => {
@@ -1092,9 +970,9 @@ pub fn read_lp(text: &str) -> Result<LpProblem, LpError> {
                         Some(Tok::Name(s)) => {
                             let j = ps.var(&s);
                             if sec == Sec::Binaries {
-                                binaries.push((j, line));
+                                body.binaries.push((j, line));
                             } else {
-                                generals.push((j, line));
+                                body.generals.push((j, line));
                             }
                         }
                         _ => {
@@ -1112,61 +990,228 @@ pub fn read_lp(text: &str) -> Result<LpProblem, LpError> {
             return Err(ps.expected("'End'"));
         }
     }
+    fold_constant(&mut ps, &mut obj, &mut body);
+    let miqp = assemble(&ps.vars, &obj, body, maximize)?;
+    Ok(LpProblem {
+        miqp,
+        maximize,
+        objective_name,
+    })
+}
 
-    // Gurobi writes the objective constant as `c Constant` with a bound `Constant = 1`: fold
-    // such a variable (fixed at 1, linear in the objective only) into the constant.
-    let mut const_var: Option<usize> = None;
-    if let Some(&jc) = ps.index.get("Constant") {
-        let fixed1 = lbs.get(&jc) == Some(&1.0) && ubs.get(&jc) == Some(&1.0);
-        let in_rows = rows.iter().any(|r| r.lin.iter().any(|e| e.0 == jc));
-        let in_quad = obj.quad.iter().any(|e| e.0 == jc || e.1 == jc);
-        let integer = binaries.iter().chain(&generals).any(|e| e.0 == jc);
-        if fixed1 && !in_rows && !in_quad && !integer {
-            const_var = Some(jc);
+impl Parser {
+    /// One row of `Subject To` (`rows_before` rows read so far, for the default name `R<n>`).
+    fn row(&mut self, rows_before: usize) -> Result<RowIn, LpError> {
+        let start = self.pos;
+        let name = self
+            .label()
+            .unwrap_or_else(|| format!("R{}", rows_before + 1));
+        let e = self.expr(false)?;
+        let rel = match self.next() {
+            Some(Tok::Op(o)) if matches!(o, "<=" | ">=" | "=") => o,
+            _ => {
+                self.pos -= 1;
+                return Err(self.expected("a relation ('<=', '>=' or '=') in a row"));
+            }
+        };
+        let (value, at) = self.value_at()?;
+        let rhs = value - e.constant;
+        if e.lin.is_empty() && e.constant == 0.0 {
+            return Err(Parser::err_at(
+                self.loc_since(start),
+                format!("row '{name}' has no variables"),
+            ));
+        }
+        let impossible = match rel {
+            "<=" => rhs == f64::NEG_INFINITY,
+            ">=" => rhs == f64::INFINITY,
+            _ => rhs.is_infinite(),
+        };
+        if impossible {
+            return Err(Parser::err_at(
+                at,
+                format!(
+                    "row '{name}' has the right-hand side {rhs} with '{rel}', which no value satisfies"
+                ),
+            ));
+        }
+        let (lo, hi) = match rel {
+            "<=" => (f64::NEG_INFINITY, rhs),
+            ">=" => (rhs, f64::INFINITY),
+            _ => (rhs, rhs),
+        };
+        Ok(RowIn {
+            name,
+            lin: e.lin,
+            lo,
+            hi,
+        })
+    }
+
+    /// One bound of `Bounds`: `x free`, `x rel v` or `v rel x [rel w]`.
+    fn bound(&mut self, body: &mut Body) -> Result<(), LpError> {
+        match self.peek().cloned() {
+            Some(Tok::Name(s)) if !is_inf(&s) => {
+                self.pos += 1;
+                self.bound_of_name(&s, body)
+            }
+            Some(Tok::Num(_)) | Some(Tok::Op("-")) | Some(Tok::Op("+")) | Some(Tok::Name(_)) => {
+                self.bound_from_value(body)
+            }
+            _ => Err(self.expected("a bound ('x >= 0', '-1 <= x <= 1', 'x free')")),
         }
     }
-    let remap = |j: usize| match const_var {
-        Some(c) if j > c => j - 1,
-        _ => j,
-    };
-    let mut obj = obj;
-    if let Some(c) = const_var {
-        let folded: f64 = obj.lin.iter().filter(|e| e.0 == c).map(|e| e.1).sum();
-        obj.constant += folded;
-        obj.lin.retain(|e| e.0 != c);
-        ps.vars.remove(c);
-        let shift = |m: HashMap<usize, f64>| -> HashMap<usize, f64> {
-            m.into_iter()
-                .filter(|e| e.0 != c)
-                .map(|(j, v)| (remap(j), v))
-                .collect()
-        };
-        lbs = shift(lbs);
-        ubs = shift(ubs);
-        for e in obj.lin.iter_mut() {
-            e.0 = remap(e.0);
-        }
-        for e in obj.quad.iter_mut() {
-            e.0 = remap(e.0);
-            e.1 = remap(e.1);
-        }
-        for r in rows.iter_mut() {
-            for e in r.lin.iter_mut() {
-                e.0 = remap(e.0);
+
+    /// `x free` or `x rel v`, the name `s` read.
+    fn bound_of_name(&mut self, s: &str, body: &mut Body) -> Result<(), LpError> {
+        let j = self.var(s);
+        if let Some(Tok::Name(f)) = self.peek() {
+            if f.eq_ignore_ascii_case("free") {
+                self.pos += 1;
+                body.lbs.insert(j, f64::NEG_INFINITY);
+                body.ubs.insert(j, f64::INFINITY);
+                return Ok(());
             }
         }
-        for e in binaries.iter_mut().chain(generals.iter_mut()) {
+        let rel = match self.next() {
+            Some(Tok::Op(o)) if matches!(o, "<=" | ">=" | "=") => o,
+            _ => {
+                self.pos -= 1;
+                return Err(self.expected(&format!(
+                    "'free', '<=', '>=' or '=' after bound variable '{s}'"
+                )));
+            }
+        };
+        let (v, at) = self.value_at()?;
+        check_bound(s, rel, v, at)?;
+        match rel {
+            "<=" => {
+                body.ubs.insert(j, v);
+            }
+            ">=" => {
+                body.lbs.insert(j, v);
+            }
+            _ => {
+                body.lbs.insert(j, v);
+                body.ubs.insert(j, v);
+            }
+        }
+        Ok(())
+    }
+
+    /// `v rel x [rel w]`.
+    fn bound_from_value(&mut self, body: &mut Body) -> Result<(), LpError> {
+        let (v, at) = self.value_at()?;
+        let rel = match self.next() {
+            Some(Tok::Op(o)) if matches!(o, "<=" | ">=" | "=") => o,
+            _ => {
+                self.pos -= 1;
+                return Err(self.expected("'<=', '>=' or '=' in a bound"));
+            }
+        };
+        let j = match self.next() {
+            Some(Tok::Name(s)) if !is_inf(&s) => {
+                // `v <= x` is `x >= v`
+                let flipped = match rel {
+                    "<=" => ">=",
+                    ">=" => "<=",
+                    _ => "=",
+                };
+                check_bound(&s, flipped, v, at)?;
+                self.var(&s)
+            }
+            _ => {
+                self.pos -= 1;
+                return Err(self.expected("a variable in a bound"));
+            }
+        };
+        match rel {
+            "<=" => {
+                body.lbs.insert(j, v);
+            }
+            ">=" => {
+                body.ubs.insert(j, v);
+            }
+            _ => {
+                body.lbs.insert(j, v);
+                body.ubs.insert(j, v);
+            }
+        }
+        if let Some(Tok::Op(o)) = self.peek().cloned() {
+            if matches!(o, "<=" | ">=") {
+                self.pos += 1;
+                let (w, at) = self.value_at()?;
+                check_bound(&self.vars[j], o, w, at)?;
+                if o == "<=" {
+                    body.ubs.insert(j, w);
+                } else {
+                    body.lbs.insert(j, w);
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Gurobi writes the objective constant as `c Constant` with a bound `Constant = 1`: fold such
+/// a variable (fixed at 1, linear in the objective only) into the constant.
+fn fold_constant(ps: &mut Parser, obj: &mut Expr, body: &mut Body) {
+    let Some(&c) = ps.index.get("Constant") else {
+        return;
+    };
+    let fixed1 = body.lbs.get(&c) == Some(&1.0) && body.ubs.get(&c) == Some(&1.0);
+    let in_rows = body.rows.iter().any(|r| r.lin.iter().any(|e| e.0 == c));
+    let in_quad = obj.quad.iter().any(|e| e.0 == c || e.1 == c);
+    let integer = body.binaries.iter().chain(&body.generals).any(|e| e.0 == c);
+    if !fixed1 || in_rows || in_quad || integer {
+        return;
+    }
+    let remap = |j: usize| if j > c { j - 1 } else { j };
+    let folded: f64 = obj.lin.iter().filter(|e| e.0 == c).map(|e| e.1).sum();
+    obj.constant += folded;
+    obj.lin.retain(|e| e.0 != c);
+    ps.vars.remove(c);
+    let shift = |m: &mut HashMap<usize, f64>| {
+        *m = std::mem::take(m)
+            .into_iter()
+            .filter(|e| e.0 != c)
+            .map(|(j, v)| (remap(j), v))
+            .collect();
+    };
+    shift(&mut body.lbs);
+    shift(&mut body.ubs);
+    for e in obj.lin.iter_mut() {
+        e.0 = remap(e.0);
+    }
+    for e in obj.quad.iter_mut() {
+        e.0 = remap(e.0);
+        e.1 = remap(e.1);
+    }
+    for r in body.rows.iter_mut() {
+        for e in r.lin.iter_mut() {
             e.0 = remap(e.0);
         }
     }
+    for e in body.binaries.iter_mut().chain(body.generals.iter_mut()) {
+        e.0 = remap(e.0);
+    }
+}
 
-    // Assemble.
-    let n = ps.vars.len();
+/// The MIQP of the variables `vars`, objective `obj` and `body` (minimised: a maximised
+/// objective is negated); general integers must have binary bounds.
+fn assemble(vars: &[String], obj: &Expr, body: Body, maximize: bool) -> Result<Miqp, LpError> {
+    let Body {
+        rows,
+        lbs,
+        ubs,
+        binaries,
+        generals,
+    } = body;
     let mut p = Miqp::new("lp");
-    for j in 0..n {
+    for (j, name) in vars.iter().enumerate() {
         let lb = lbs.get(&j).copied().unwrap_or(0.0);
         let ub = ubs.get(&j).copied().unwrap_or(f64::INFINITY);
-        p.add_var(ps.vars[j].clone(), lb, ub);
+        p.add_var(name.clone(), lb, ub);
     }
     for &(j, _) in &binaries {
         let v = &mut p.vars[j];
@@ -1191,7 +1236,7 @@ pub fn read_lp(text: &str) -> Result<LpProblem, LpError> {
                 line,
                 format!(
                     "general integer variable '{}' with bounds [{}, {}] is not supported (only binaries: give it bounds within [0, 1])",
-                    ps.vars[j],
+                    vars[j],
                     num(lb),
                     num(ub)
                 ),
@@ -1215,11 +1260,7 @@ pub fn read_lp(text: &str) -> Result<LpProblem, LpError> {
     for r in rows {
         p.add_row(r.name, r.lin, r.lo, r.hi);
     }
-    Ok(LpProblem {
-        miqp: p,
-        maximize,
-        objective_name,
-    })
+    Ok(p)
 }
 
 /// A bound `name rel v` (`rel` as seen from the variable) that no value satisfies: a lower bound
