@@ -939,61 +939,82 @@ fn item_error(
         )
         .with_label("expected a number, a name or `(`");
     } else {
-        let mut words: Vec<String> = Vec::new();
-        let mut ops = ex.rules.iter().any(|x| is_operator_rule(*x));
-        for t in ["=", ",", ";", ")", "]", "}", ":"]
-            .iter()
-            .chain(KEYWORDS.iter())
-        {
-            if has(t) {
-                words.push(format!("`{t}`"));
-            }
-        }
-        for t in &ex.tokens {
-            if t == "_" || ((t == "(" || t == "[") && ex.tokens.len() > 1) {
-                continue;
-            }
-            if op_like(t) && t != "=" {
-                ops = true;
-            } else if !words.contains(&format!("`{t}`")) {
-                words.push(format!("`{t}`"));
-            }
-        }
-        for rr in &ex.rules {
-            if is_operator_rule(*rr) || matches!(rr, Rule::EOI | Rule::WHITESPACE | Rule::COMMENT) {
-                continue;
-            }
-            let w = describe_rule(*rr).to_string();
-            // Skip a rule whose keywords are all listed already (`REAL` or `BOOL`).
-            let listed = w.starts_with('`')
-                && w.split('`')
-                    .skip(1)
-                    .step_by(2)
-                    .all(|kw| words.contains(&format!("`{kw}`")));
-            if !words.contains(&w) && !listed {
-                words.push(w);
-            }
-        }
-        if ops {
-            words.push("an operator".into());
-        }
-        if words.is_empty() {
-            words.push("the end of the item".into());
-        }
-        let ctx = match (&subj, kind) {
-            (Some(s), ItemKind::Decl(_)) => format!(" in the declaration of `{s}`"),
-            (Some(s), ItemKind::Assign(_)) => format!(" in the definition of `{s}`"),
-            (None, ItemKind::Decl(_)) => " in a declaration".into(),
-            (None, ItemKind::Assign(_)) => " in an item".into(),
-            (None, ItemKind::Must) | (Some(_), ItemKind::Must) => " in a MUST item".into(),
-        };
-        d = Diagnostic::error(
-            format!("expected {}{ctx}, found {found}", or_list_owned(&words)),
-            here,
-        )
-        .with_label("unexpected here");
+        d = expected_in_item(&ex, subj.as_deref(), kind, &found, here);
     }
-    // A misspelled keyword where one was expected.
+    d = keyword_hint(r, k, &ex, d);
+    let _ = item_noun(kind);
+    d
+}
+
+/// The general case of [`item_error`]: every token and rule the grammar expected, in words,
+/// with the item it happened in.
+fn expected_in_item(
+    ex: &Expected,
+    subj: Option<&str>,
+    kind: ItemKind,
+    found: &str,
+    here: Span,
+) -> Diagnostic {
+    let has = |t: &str| ex.tokens.iter().any(|x| x == t);
+    let mut words: Vec<String> = Vec::new();
+    let mut ops = ex.rules.iter().any(|x| is_operator_rule(*x));
+    for t in ["=", ",", ";", ")", "]", "}", ":"]
+        .iter()
+        .chain(KEYWORDS.iter())
+    {
+        if has(t) {
+            words.push(format!("`{t}`"));
+        }
+    }
+    for t in &ex.tokens {
+        if t == "_" || ((t == "(" || t == "[") && ex.tokens.len() > 1) {
+            continue;
+        }
+        if op_like(t) && t != "=" {
+            ops = true;
+        } else if !words.contains(&format!("`{t}`")) {
+            words.push(format!("`{t}`"));
+        }
+    }
+    for rr in &ex.rules {
+        if is_operator_rule(*rr) || matches!(rr, Rule::EOI | Rule::WHITESPACE | Rule::COMMENT) {
+            continue;
+        }
+        let w = describe_rule(*rr).to_string();
+        // Skip a rule whose keywords are all listed already (`REAL` or `BOOL`).
+        let listed = w.starts_with('`')
+            && w.split('`')
+                .skip(1)
+                .step_by(2)
+                .all(|kw| words.contains(&format!("`{kw}`")));
+        if !words.contains(&w) && !listed {
+            words.push(w);
+        }
+    }
+    if ops {
+        words.push("an operator".into());
+    }
+    if words.is_empty() {
+        words.push("the end of the item".into());
+    }
+    let ctx = match (&subj, kind) {
+        (Some(s), ItemKind::Decl(_)) => format!(" in the declaration of `{s}`"),
+        (Some(s), ItemKind::Assign(_)) => format!(" in the definition of `{s}`"),
+        (None, ItemKind::Decl(_)) => " in a declaration".into(),
+        (None, ItemKind::Assign(_)) => " in an item".into(),
+        (None, ItemKind::Must) | (Some(_), ItemKind::Must) => " in a MUST item".into(),
+    };
+    Diagnostic::error(
+        format!("expected {}{ctx}, found {found}", or_list_owned(&words)),
+        here,
+    )
+    .with_label("unexpected here")
+}
+
+/// `d` with a "did you mean" note when the token at `k` is a misspelled keyword the grammar
+/// expected there.
+fn keyword_hint(r: &Rec, k: usize, ex: &Expected, mut d: Diagnostic) -> Diagnostic {
+    let has = |t: &str| ex.tokens.iter().any(|x| x == t);
     if r.is_word(k) {
         let t = r.text(k);
         let kws: Vec<&str> = KEYWORDS
@@ -1011,7 +1032,6 @@ fn item_error(
             d = d.with_note(format!("help: did you mean `{s}`?"));
         }
     }
-    let _ = item_noun(kind);
     d
 }
 
