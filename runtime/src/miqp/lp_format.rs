@@ -905,6 +905,18 @@ struct Body {
     generals: Vec<(usize, (usize, Span))>,
 }
 
+impl Body {
+    /// The bound `x_j rel v` (`rel` as seen from the variable: `<=`, `>=` or `=`).
+    fn set_bound(&mut self, j: usize, rel: &str, v: f64) {
+        if rel != ">=" {
+            self.ubs.insert(j, v);
+        }
+        if rel != "<=" {
+            self.lbs.insert(j, v);
+        }
+    }
+}
+
 /// Read an LP file (see the module documentation for the accepted syntax).
 pub fn read_lp(text: &str) -> Result<LpProblem, LpError> {
     let toks = tokenize(text)?;
@@ -1084,18 +1096,7 @@ impl Parser {
         };
         let (v, at) = self.value_at()?;
         check_bound(s, rel, v, at)?;
-        match rel {
-            "<=" => {
-                body.ubs.insert(j, v);
-            }
-            ">=" => {
-                body.lbs.insert(j, v);
-            }
-            _ => {
-                body.lbs.insert(j, v);
-                body.ubs.insert(j, v);
-            }
-        }
+        body.set_bound(j, rel, v);
         Ok(())
     }
 
@@ -1109,14 +1110,14 @@ impl Parser {
                 return Err(self.expected("'<=', '>=' or '=' in a bound"));
             }
         };
+        // `v <= x` is `x >= v`
+        let flipped = match rel {
+            "<=" => ">=",
+            ">=" => "<=",
+            _ => "=",
+        };
         let j = match self.next() {
             Some(Tok::Name(s)) if !is_inf(&s) => {
-                // `v <= x` is `x >= v`
-                let flipped = match rel {
-                    "<=" => ">=",
-                    ">=" => "<=",
-                    _ => "=",
-                };
                 check_bound(&s, flipped, v, at)?;
                 self.var(&s)
             }
@@ -1125,18 +1126,7 @@ impl Parser {
                 return Err(self.expected("a variable in a bound"));
             }
         };
-        match rel {
-            "<=" => {
-                body.lbs.insert(j, v);
-            }
-            ">=" => {
-                body.ubs.insert(j, v);
-            }
-            _ => {
-                body.lbs.insert(j, v);
-                body.ubs.insert(j, v);
-            }
-        }
+        body.set_bound(j, flipped, v);
         if let Some(Tok::Op(o)) = self.peek().cloned() {
             if matches!(o, "<=" | ">=") {
                 self.pos += 1;
