@@ -17,7 +17,7 @@
 //!
 //! The search's bound propagation is this module's own, on purpose: `check` is an independent
 //! witness of the compiler's output, so it shares no code with the runtime's propagation
-//! (`runtime::miqp::activity`, presolve, the branch-and-bound) that solves the same rows.
+//! (`runtime::miqp::propagation`, presolve, the branch-and-bound) that solves the same rows.
 
 use crate::eval::{EvalError, Evaluation, Evaluator};
 use crate::ir::{Affine, BoolExpr, ItemKind, Model, Rel, VarId, VarKind};
