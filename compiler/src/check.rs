@@ -20,11 +20,11 @@
 //! (`runtime::miqp::propagation`, presolve, the branch-and-bound) that solves the same rows.
 
 use crate::eval::{EvalError, Evaluation, Evaluator};
-use crate::ir::{Affine, BoolExpr, ItemKind, Model, Rel, VarId, VarKind};
+use crate::ir::{ItemKind, Model, VarId, VarKind};
 use crate::mld::{Mld, RowSource, VecKind};
 use rand::rngs::SmallRng;
 use rand::SeedableRng;
-use sample::Sampler;
+use sample::{thresholds, Sampler, Threshold};
 
 mod sample;
 
@@ -564,56 +564,6 @@ fn search(
     } else {
         Search::Done
     }
-}
-
-/// A threshold form `h` (the condition is `h <= 0`) with its gap width `eps`.
-struct Threshold {
-    h: Affine,
-    eps: f64,
-}
-
-fn thresholds(model: &Model) -> Vec<Threshold> {
-    fn from_bool(b: &BoolExpr, eps: f64, out: &mut Vec<Threshold>) {
-        match b {
-            BoolExpr::Cmp(f, rel) => {
-                let h = match rel {
-                    Rel::Le => f.clone(),
-                    Rel::Ge => f.clone().scale(-1.0),
-                    Rel::Lt => f.clone().add_scaled(&Affine::constant(eps), 1.0),
-                    Rel::Gt => f
-                        .clone()
-                        .scale(-1.0)
-                        .add_scaled(&Affine::constant(eps), 1.0),
-                    Rel::Eq => return,
-                };
-                out.push(Threshold { h, eps });
-            }
-            BoolExpr::Not(a) => from_bool(a, eps, out),
-            BoolExpr::And(v) | BoolExpr::Or(v) => v.iter().for_each(|a| from_bool(a, eps, out)),
-            BoolExpr::Implies(a, c) | BoolExpr::Iff(a, c) => {
-                from_bool(a, eps, out);
-                from_bool(c, eps, out);
-            }
-            BoolExpr::Const(_) | BoolExpr::Var(_) => {}
-        }
-    }
-    let eps = model.mld_epsilon;
-    let mut out = Vec::new();
-    for it in &model.items {
-        match &it.kind {
-            ItemKind::Ad { h, given, .. } => out.push(Threshold {
-                h: h.clone(),
-                eps: given.and_then(|g| g.eps).unwrap_or(eps),
-            }),
-            ItemKind::Da { cond, .. } => from_bool(cond, eps, &mut out),
-            ItemKind::Logic { expr, .. }
-            | ItemKind::Automata { expr, .. }
-            | ItemKind::OutputBool { expr, .. }
-            | ItemKind::MustLogic { expr } => from_bool(expr, eps, &mut out),
-            _ => {}
-        }
-    }
-    out
 }
 
 fn item_text(model: &Model, i: usize) -> String {

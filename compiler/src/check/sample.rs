@@ -2,8 +2,7 @@
 //! free auxiliaries), their sampling ranges, uniform points, and points at and just beside each
 //! threshold.
 
-use super::Threshold;
-use crate::ir::{Affine, ItemKind, Model, VarId, VarKind, VarType};
+use crate::ir::{Affine, BoolExpr, ItemKind, Model, Rel, VarId, VarKind, VarType};
 use crate::mld::{Mld, VecKind};
 use rand::rngs::SmallRng;
 use rand::Rng;
@@ -149,4 +148,55 @@ impl<'a> Sampler<'a> {
         }
         None
     }
+}
+
+/// A threshold form `h` (the condition is `h <= 0`) with its gap width `eps`.
+pub(super) struct Threshold {
+    pub(super) h: Affine,
+    pub(super) eps: f64,
+}
+
+/// The thresholds of the model's AD items and affine conditions.
+pub(super) fn thresholds(model: &Model) -> Vec<Threshold> {
+    fn from_bool(b: &BoolExpr, eps: f64, out: &mut Vec<Threshold>) {
+        match b {
+            BoolExpr::Cmp(f, rel) => {
+                let h = match rel {
+                    Rel::Le => f.clone(),
+                    Rel::Ge => f.clone().scale(-1.0),
+                    Rel::Lt => f.clone().add_scaled(&Affine::constant(eps), 1.0),
+                    Rel::Gt => f
+                        .clone()
+                        .scale(-1.0)
+                        .add_scaled(&Affine::constant(eps), 1.0),
+                    Rel::Eq => return,
+                };
+                out.push(Threshold { h, eps });
+            }
+            BoolExpr::Not(a) => from_bool(a, eps, out),
+            BoolExpr::And(v) | BoolExpr::Or(v) => v.iter().for_each(|a| from_bool(a, eps, out)),
+            BoolExpr::Implies(a, c) | BoolExpr::Iff(a, c) => {
+                from_bool(a, eps, out);
+                from_bool(c, eps, out);
+            }
+            BoolExpr::Const(_) | BoolExpr::Var(_) => {}
+        }
+    }
+    let eps = model.mld_epsilon;
+    let mut out = Vec::new();
+    for it in &model.items {
+        match &it.kind {
+            ItemKind::Ad { h, given, .. } => out.push(Threshold {
+                h: h.clone(),
+                eps: given.and_then(|g| g.eps).unwrap_or(eps),
+            }),
+            ItemKind::Da { cond, .. } => from_bool(cond, eps, &mut out),
+            ItemKind::Logic { expr, .. }
+            | ItemKind::Automata { expr, .. }
+            | ItemKind::OutputBool { expr, .. }
+            | ItemKind::MustLogic { expr } => from_bool(expr, eps, &mut out),
+            _ => {}
+        }
+    }
+    out
 }

@@ -1,14 +1,13 @@
 //! Why a scenario could not be loaded: a parse error with its span, or one variant per rule of
 //! the validation holding the fields and values it names.
 
-use super::Vec3;
 use crate::mpc::linear::LmpcError;
 use crate::plant::quadcopter::VehicleError;
 use std::fmt;
 use std::ops::Range;
 
 /// A point as `[x, y, z]`.
-struct P<'a>(&'a Vec3);
+struct P<'a>(&'a [f64; 3]);
 
 impl fmt::Display for P<'_> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -17,7 +16,7 @@ impl fmt::Display for P<'_> {
 }
 
 /// The mission box as the placement messages name it.
-struct Area<'a>(&'a [Vec3; 2]);
+struct Area<'a>(&'a [[f64; 3]; 2]);
 
 impl fmt::Display for Area<'_> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -121,9 +120,9 @@ pub enum ScenarioError {
     )]
     AreaOrder {
         /// `mission.area_min`.
-        min: Vec3,
+        min: [f64; 3],
         /// `mission.area_max`.
-        max: Vec3,
+        max: [f64; 3],
     },
     /// More than 1e8 lower-layer samples.
     #[error("mission.duration is too long (over 1e8 samples)")]
@@ -155,9 +154,9 @@ pub enum ScenarioError {
         /// The key of the point.
         name: String,
         /// The point.
-        point: Vec3,
+        point: [f64; 3],
         /// `mission.area_min`, `mission.area_max`.
-        area: [Vec3; 2],
+        area: [[f64; 3]; 2],
     },
     /// An obstacle whose velocity takes it out of the mission box.
     #[error(
@@ -171,13 +170,13 @@ pub enum ScenarioError {
         /// The obstacle's index.
         obstacle: usize,
         /// Its velocity.
-        velocity: Vec3,
+        velocity: [f64; 3],
         /// `mission.duration`.
         duration: f64,
         /// Its position at the end of the mission.
-        end: Vec3,
+        end: [f64; 3],
         /// `mission.area_min`, `mission.area_max`.
-        area: [Vec3; 2],
+        area: [[f64; 3]; 2],
     },
     /// A start or the target inside an obstacle.
     #[error(
@@ -189,11 +188,11 @@ pub enum ScenarioError {
         /// The key of the point.
         name: String,
         /// The point.
-        point: Vec3,
+        point: [f64; 3],
         /// The obstacle's index.
         obstacle: usize,
         /// Its position.
-        position: Vec3,
+        position: [f64; 3],
         /// Its scale.
         scale: f64,
     },
@@ -208,11 +207,11 @@ pub enum ScenarioError {
         /// The key of the first start.
         first: String,
         /// The first start.
-        first_point: Vec3,
+        first_point: [f64; 3],
         /// The key of the second start.
         second: String,
         /// The second start.
-        second_point: Vec3,
+        second_point: [f64; 3],
         /// Their distance (m).
         distance: f64,
         /// `metrics.vehicle_collision_distance` (m).
@@ -230,11 +229,11 @@ pub enum ScenarioError {
         /// The key of the start inside.
         name: String,
         /// That start.
-        point: Vec3,
+        point: [f64; 3],
         /// The key of the other vehicle's start.
         other: String,
         /// That start.
-        other_point: Vec3,
+        other_point: [f64; 3],
     },
 }
 

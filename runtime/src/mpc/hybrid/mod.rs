@@ -90,7 +90,7 @@ mod condense;
 mod config;
 mod error;
 mod pose;
-mod run;
+pub mod run;
 pub mod spec;
 pub use closed_loop::{run_closed_loop, Applied, ClosedLoopResult, StepRecord};
 pub use config::{
@@ -99,7 +99,6 @@ pub use config::{
 pub use error::{
     ConfigError, HybridError, InputError, MldError, PlantError, ReferenceError, WeightError,
 };
-pub use run::{PreparedRun, RunError};
 pub use spec::{
     HybridSpec, ReferenceSchedule, RunSpec, SolverSpec, SpecError, StateSpec, VecOrRows,
 };

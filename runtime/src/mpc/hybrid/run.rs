@@ -1,7 +1,10 @@
 //! A closed-loop run of a [`RunSpec`] (the configuration file of `hysc mpc`) on its MLD: the
 //! controller and the initial values built from the file, then the receding-horizon loop.
 
-use super::{run_closed_loop, ClosedLoopResult, HybridError, HybridMpc, RunSpec, SpecError};
+use super::closed_loop::{run_closed_loop, ClosedLoopResult};
+use super::error::HybridError;
+use super::spec::{RunSpec, SpecError};
+use super::HybridMpc;
 use compiler::mld::Mld;
 
 /// Why a run could not be prepared: the file does not fit the model, or the controller refused
