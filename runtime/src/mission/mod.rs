@@ -1,7 +1,9 @@
 //! The reference mission: the scenario file, the closed-loop simulation, its figures of merit
 //! and its outputs (summary, trajectories, figures, the comparison table).
 
+pub mod faults;
 pub mod geometry;
+pub mod measure;
 pub mod metrics;
 pub mod report;
 pub mod scenario;

@@ -17,9 +17,11 @@ fn finite_or_null(v: f64) -> Value {
     }
 }
 
-/// Detected events of a run, by kind (only the kinds that occurred).
+/// Injected and detected events of a run, by kind (only the kinds that occurred): the
+/// scenario's faults and the estimator's substitutions ([`MissionResult::faults`]), fallbacks
+/// of the hybrid layer by status and of the linear MPC, and contacts.
 pub fn faults(r: &MissionResult) -> BTreeMap<String, usize> {
-    let mut f = BTreeMap::new();
+    let mut f = r.faults.clone();
     for s in r.hybrid.iter().flat_map(|h| &h.solves) {
         if s.fallback {
             *f.entry(format!("hybrid_fallback_{}", s.status))
@@ -66,6 +68,7 @@ pub fn summary_json(r: &MissionResult) -> Value {
         "J_fpt": m.j_fpt,
         "J_u": m.j_u,
         "collisions": c.collisions,
+        "collided": c.collisions > 0,
         "min_obstacle_distance_m": finite_or_null(min_obs),
         "min_vehicle_distance_m": finite_or_null(c.min_vehicle_distance),
         "leader_final_error_m": m.leader_final_error,

@@ -3,6 +3,7 @@
 //! the value of `../shared/spec/scenario.md` (the reference mission), so an empty file is the
 //! reference mission. Unknown fields are errors (a typo must not silently fall back to a default).
 
+use super::faults::Faults;
 use crate::mpc::hybrid::Formulation;
 use crate::mpc::linear::LmpcSettings;
 use crate::plant::QuadParams;
@@ -42,6 +43,9 @@ pub struct Scenario {
     /// Values fitted by `hysc identify --write`, if any.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub identified: Option<Identified>,
+    /// Faults injected into the closed loop (`[faults]`; none by default).
+    #[serde(skip_serializing_if = "Faults::is_empty")]
+    pub faults: Faults,
 }
 
 impl Default for Scenario {
@@ -57,6 +61,7 @@ impl Default for Scenario {
             metrics: MetricsSettings::default(),
             identify: IdentifySettings::default(),
             identified: None,
+            faults: Faults::default(),
         }
     }
 }

@@ -6,7 +6,9 @@
 //! segments between them); the controllers only see measurements ([`PlanInput`], the plant
 //! state) and return voltages. [`simulate`] wires them together in one process.
 
+use super::faults::{FaultCounts, FaultInjector, Measured, WorldChanges};
 use super::geometry::PolytopeGeometry;
+use super::measure::Estimator;
 use super::metrics::{self, Metrics};
 use super::scenario::{Polytope, Scenario, Vec3};
 use crate::miqp::Miqp;
@@ -123,6 +125,9 @@ pub struct MissionResult {
     pub obstacles: Vec<Polytope>,
     /// Contacts and distances measured along the continuous path.
     pub contacts: Contacts,
+    /// Injected faults and detected substitutions, by kind (see [`super::faults`]); the
+    /// solver's fallbacks and the contacts are counted from the fields above.
+    pub faults: FaultCounts,
     /// Figures of merit.
     pub metrics: Metrics,
     /// Wall time of the run (s), compilation included.
@@ -190,8 +195,23 @@ pub struct World {
     /// Plant states, leader first.
     pub states: Vec<QuadState>,
     time: f64,
+    /// Reference point of every obstacle at the start (its shape below is built there).
+    obstacle_starts: Vec<Vec3>,
     /// Velocity of every obstacle.
     obstacle_velocities: Vec<Vec3>,
+    /// Displacement of every obstacle from its start at `obstacle_since` (an obstacle moves at
+    /// its velocity from there; a fault's jump or change of velocity starts a new leg).
+    obstacle_offsets: Vec<Vec3>,
+    obstacle_since: Vec<f64>,
+    /// Per obstacle: scale `k`, and `k / ks`, the safety area's size relative to it.
+    obstacle_scales: Vec<(f64, f64)>,
+    /// The reference shape `T0` and its centroid.
+    tetrahedron: Polytope,
+    centroid: Vec3,
+    /// The mission area; an obstacle's reference point is kept inside it.
+    area: (Vec3, Vec3),
+    /// Per vehicle, per motor: the fraction of its normal thrust (1 without a fault).
+    motor_fraction: Vec<[f64; 4]>,
     /// Positions at the last and the current sub-step (reused buffers).
     prev: Vec<Vec3>,
     now: Vec<Vec3>,
@@ -245,7 +265,19 @@ impl World {
             ts: sc.lower.ts,
             states,
             time: 0.0,
+            obstacle_starts: sc.obstacles.iter().map(|o| o.position).collect(),
             obstacle_velocities: sc.obstacles.iter().map(|o| o.velocity).collect(),
+            obstacle_offsets: vec![[0.0; 3]; sc.obstacles.len()],
+            obstacle_since: vec![0.0; sc.obstacles.len()],
+            obstacle_scales: sc
+                .obstacles
+                .iter()
+                .map(|o| (o.scale, 1.0 + sc.hybrid.safety_factor * o.scale))
+                .collect(),
+            tetrahedron: sc.tetrahedron.polytope(),
+            centroid: sc.reference_centroid(),
+            area: (sc.mission.area_min, sc.mission.area_max),
+            motor_fraction: vec![[1.0; 4]; nv],
             prev: Vec::with_capacity(nv),
             now: Vec::with_capacity(nv),
             inside: vec![vec![false; shapes.len()]; nv],
@@ -278,9 +310,122 @@ impl World {
         self.time
     }
 
+    /// Obstacle `i`'s displacement from its start at time `t` (on its current leg).
+    fn obstacle_offset(&self, i: usize, t: f64) -> Vec3 {
+        let (o, v, t0) = (
+            self.obstacle_offsets[i],
+            self.obstacle_velocities[i],
+            self.obstacle_since[i],
+        );
+        [0, 1, 2].map(|c| o[c] + v[c] * (t - t0))
+    }
+
+    /// The true reference point `p_i` of every obstacle now.
+    pub fn obstacle_positions(&self) -> Vec<Vec3> {
+        (0..self.shapes.len())
+            .map(|i| {
+                let off = self.obstacle_offset(i, self.time);
+                [0, 1, 2].map(|c| self.obstacle_starts[i][c] + off[c])
+            })
+            .collect()
+    }
+
+    /// The centroid of every obstacle now.
+    pub fn obstacle_centroids(&self) -> Vec<Vec3> {
+        self.obstacle_positions()
+            .iter()
+            .zip(&self.obstacle_scales)
+            .map(|(q, (k, _))| [0, 1, 2].map(|c| q[c] + self.centroid[c] / k))
+            .collect()
+    }
+
+    /// Move obstacle `i` to reference point `q` now (kept in the mission area); it goes on at
+    /// its velocity from there.
+    pub fn move_obstacle(&mut self, i: usize, q: &Vec3) {
+        let (lo, hi) = self.area;
+        let q = [0, 1, 2].map(|c| q[c].clamp(lo[c], hi[c]));
+        self.obstacle_offsets[i] = [0, 1, 2].map(|c| q[c] - self.obstacle_starts[i][c]);
+        self.obstacle_since[i] = self.time;
+    }
+
+    /// Give obstacle `i` the velocity `v` from now on.
+    pub fn set_obstacle_velocity(&mut self, i: usize, v: Vec3) {
+        self.obstacle_offsets[i] = self.obstacle_offset(i, self.time);
+        self.obstacle_since[i] = self.time;
+        self.obstacle_velocities[i] = v;
+    }
+
+    /// Motor `m` (0..4) of vehicle `v` gives `fraction` of its normal thrust from now on.
+    pub fn set_motor_fraction(&mut self, v: usize, m: usize, fraction: f64) {
+        if let Some(f) = self.motor_fraction.get_mut(v).and_then(|f| f.get_mut(m)) {
+            *f = fraction;
+        }
+    }
+
+    /// Apply a fault's changes to the world.
+    pub fn apply(&mut self, ch: &WorldChanges) {
+        for (i, q) in &ch.jumps {
+            self.move_obstacle(*i, q);
+        }
+        for (i, v) in &ch.velocities {
+            self.set_obstacle_velocity(*i, *v);
+        }
+        for (v, m, f) in &ch.motors {
+            self.set_motor_fraction(*v, *m, *f);
+        }
+    }
+
+    /// The reference point that puts obstacle `i`'s centroid at the altitude of a vehicle at
+    /// `p` with velocity `vel`, ahead of it (along its horizontal velocity; from the centroid
+    /// `from`'s side when it hardly moves), with `p` halfway between the obstacle's surface and
+    /// its safety area's.
+    pub fn jump_position(&self, i: usize, p: &Vec3, vel: &Vec3, from: &Vec3) -> Vec3 {
+        let (k, ratio) = self.obstacle_scales[i];
+        let unit = |d: [f64; 2]| {
+            let n = d[0].hypot(d[1]);
+            (n > 1e-9).then(|| [d[0] / n, d[1] / n, 0.0])
+        };
+        // u points from the new centroid to the vehicle
+        let u = unit([-vel[0], -vel[1]])
+            .filter(|_| vel[0].hypot(vel[1]) > 0.1)
+            .or_else(|| unit([p[0] - from[0], p[1] - from[1]]))
+            .unwrap_or([1.0, 0.0, 0.0]);
+        let t = &self.tetrahedron;
+        // exit of the ray c + s u from T0 / k around its centroid
+        let exit = t
+            .a
+            .iter()
+            .zip(&t.b)
+            .filter_map(|(a, b)| {
+                let au = a[0] * u[0] + a[1] * u[1] + a[2] * u[2];
+                let slack = b
+                    - (a[0] * self.centroid[0] + a[1] * self.centroid[1] + a[2] * self.centroid[2]);
+                (au > 1e-12).then(|| slack / (k * au))
+            })
+            .fold(f64::INFINITY, f64::min);
+        let exit = if exit.is_finite() { exit } else { 1.0 };
+        let d = 0.5 * (exit + exit * ratio.max(1.0 + 1e-3));
+        [0, 1, 2].map(|c| p[c] - d * u[c] - self.centroid[c] / k)
+    }
+
     /// Fly one sample `Ts` under the voltages, measuring contacts at every RK4 sub-step and on
     /// the segments between.
     pub fn advance(&mut self, voltages: &[QuadInput]) {
+        // a weakened motor flies on the same dynamics at the voltage of its reduced thrust
+        let weakened: Option<Vec<QuadInput>> = self
+            .motor_fraction
+            .iter()
+            .any(|f| f.iter().any(|x| *x != 1.0))
+            .then(|| {
+                voltages
+                    .iter()
+                    .zip(&self.motor_fraction)
+                    .map(|(v, f)| {
+                        QuadInput::from_fn(|m, _| self.params.weakened_voltage(v[m], f[m]))
+                    })
+                    .collect()
+            });
+        let voltages = weakened.as_deref().unwrap_or(voltages);
         let h = self.ts / self.substeps as f64;
         let (mut prev, mut now) = (
             std::mem::take(&mut self.prev),
@@ -300,6 +445,21 @@ impl World {
             std::mem::swap(&mut prev, &mut now);
         }
         (self.prev, self.now) = (prev, now);
+        // an obstacle moved by a fault stops at the mission area's edge
+        let (lo, hi) = self.area;
+        for i in 0..self.shapes.len() {
+            let off = self.obstacle_offset(i, self.time);
+            let q = [0, 1, 2].map(|c| self.obstacle_starts[i][c] + off[c]);
+            if (0..3).any(|c| q[c] < lo[c] - 1e-9 || q[c] > hi[c] + 1e-9) {
+                self.move_obstacle(i, &q);
+                for c in 0..3 {
+                    let v = self.obstacle_velocities[i][c];
+                    if (q[c] < lo[c] && v < 0.0) || (q[c] > hi[c] && v > 0.0) {
+                        self.obstacle_velocities[i][c] = 0.0;
+                    }
+                }
+            }
+        }
     }
 
     /// Contacts on the segment `from -> to` of every vehicle (obstacles at the current time;
@@ -308,7 +468,7 @@ impl World {
         let t = self.time;
         for (v, (a, b)) in from.iter().zip(to).enumerate() {
             for (i, g) in self.shapes.iter().enumerate() {
-                let off = [0, 1, 2].map(|c| self.obstacle_velocities[i][c] * t);
+                let off = self.obstacle_offset(i, t);
                 let a0 = [0, 1, 2].map(|c| a[c] - off[c]);
                 let b0 = [0, 1, 2].map(|c| b[c] - off[c]);
                 let pen = g.segment_penetration(&a0, &b0);
@@ -411,10 +571,50 @@ pub fn simulate(
 ) -> Result<MissionResult, MissionError> {
     let wall = Instant::now();
     let sc = effective_scenario(scenario, opts)?;
-    let kind = opts.planner;
-    let mut planner = build_planner(&sc, kind, opts.base_dir.as_deref())?;
-    let lset = lower_settings(&sc, kind);
-    let mut world = World::new(&sc)?;
+    let mut planner = build_planner(&sc, opts.planner, opts.base_dir.as_deref())?;
+    run(&sc, planner.as_mut(), observer, wall)
+}
+
+/// Fly the mission `sc` (validated, the overrides of [`SimOptions`] applied: see
+/// [`effective_scenario`]) with a planner built before, for this scenario or for one with the
+/// same model ([`Planner::reset`] prepares it; an error when the model differs). Many
+/// missions then share one compiled planner; the wall time excludes its compilation.
+pub fn fly(
+    sc: &Scenario,
+    planner: &mut dyn Planner,
+    observer: &mut dyn Observer,
+) -> Result<MissionResult, MissionError> {
+    let wall = Instant::now();
+    planner.reset(sc)?;
+    run(sc, planner, observer, wall)
+}
+
+/// What a hybrid step's solves add to the counts: solves under an injected time limit, and
+/// solves without a safe plan.
+fn count_solves(faults: &mut FaultInjector, solves: &[SolveReport], limits: &[(f64, bool)]) {
+    let injected = solves
+        .iter()
+        .filter(|s| match s.vehicle {
+            Some(v) => limits.get(v).is_some_and(|l| l.1),
+            None => limits.iter().any(|l| l.1),
+        })
+        .count();
+    faults.count("time_limit_solves", injected);
+    let none = solves.iter().filter(|s| s.no_safe_plan()).count();
+    faults.count("no_safe_plan", none);
+}
+
+/// The loop itself. The measurement path runs world -> faults -> estimator -> controllers:
+/// the controllers see only the estimator's finite values, never the world's states.
+fn run(
+    sc: &Scenario,
+    planner: &mut dyn Planner,
+    observer: &mut dyn Observer,
+    wall: Instant,
+) -> Result<MissionResult, MissionError> {
+    let kind = planner.kind();
+    let lset = lower_settings(sc, kind);
+    let mut world = World::new(sc)?;
     let starts = sc.starts();
     let nv = starts.len();
     let mut lmpcs = Vec::with_capacity(nv);
@@ -443,9 +643,9 @@ pub fn simulate(
     let mut flying = vec![false; nv];
     let mut fallbacks = 0;
     let mut volts = vec![hover; nv];
-    let mut obstacles: Vec<Vec3> = (0..sc.obstacles.len())
-        .map(|i| sc.obstacle_position(i, 0.0))
-        .collect();
+    let mut faults = FaultInjector::new(sc);
+    let mut estimator = Estimator::new(&world.states, &world.obstacle_positions(), ts);
+    let mut measured = Measured::default();
     for (v, st) in world.states.iter().enumerate() {
         states[v].push(*st);
     }
@@ -455,12 +655,27 @@ pub fn simulate(
             // a vehicle takes off at the first sample at or after its delay
             active[v] = t + 1e-9 >= takeoff[v];
         }
+        if !faults.is_empty() {
+            let (p, v, c) = (
+                world.positions(),
+                world.velocities(),
+                world.obstacle_centroids(),
+            );
+            let changes =
+                faults.before_sample(t, &p, &v, &c, |i, p, v, c| world.jump_position(i, p, v, c));
+            world.apply(&changes);
+        }
+        faults.corrupt(t, &world.states, &mut measured);
+        estimator.update(&measured, t);
         if k % spr == 0 {
-            for (i, o) in obstacles.iter_mut().enumerate() {
-                *o = sc.obstacle_position(i, t);
+            let obstacles = estimator.obstacles(&world.obstacle_positions()).to_vec();
+            let positions = estimator.positions();
+            let velocities = estimator.velocities();
+            let views = estimator.views(t);
+            let limits = faults.time_limits(t);
+            for (v, (limit, _)) in limits.iter().enumerate() {
+                planner.set_time_limit(v, *limit);
             }
-            let positions = world.positions();
-            let velocities = world.velocities();
             let input = PlanInput {
                 step: k / spr,
                 time_s: t,
@@ -468,6 +683,7 @@ pub fn simulate(
                 velocities: &velocities,
                 active: &active,
                 obstacles: &obstacles,
+                seen_by: Some(&views),
             };
             let plan = if observer.wants_miqp() {
                 let mut sink = |name: &str, p: &Miqp| observer.miqp(name, p);
@@ -476,6 +692,7 @@ pub fn simulate(
                 planner.plan(&input, None)
             };
             fallbacks += plan.solves.iter().filter(|s| s.fallback).count();
+            count_solves(&mut faults, &plan.solves, &limits);
             setpoints.clone_from(&plan.setpoints);
             hybrid.push(HybridStepLog {
                 sample: k,
@@ -494,7 +711,7 @@ pub fn simulate(
                     flying[v] = true;
                 }
                 let t0 = Instant::now();
-                let (u, info) = lmpcs[v].step(&world.states[v], setpoints[v]);
+                let (u, info) = lmpcs[v].step(&estimator.states()[v], setpoints[v]);
                 lmpc_times.push(t0.elapsed().as_secs_f64());
                 if info.fallback {
                     lmpc_fallbacks += 1;
@@ -516,9 +733,16 @@ pub fn simulate(
         samples: n,
         fallbacks,
     });
-    let final_obstacles = (0..sc.obstacles.len())
-        .filter_map(|i| sc.obstacle_polytope(i, &sc.obstacle_position(i, n as f64 * ts)))
+    let final_obstacles = world
+        .obstacle_positions()
+        .iter()
+        .enumerate()
+        .filter_map(|(i, q)| sc.obstacle_polytope(i, q))
         .collect();
+    let mut events = faults.counts().clone();
+    for (kind, c) in estimator.counts() {
+        super::faults::count(&mut events, kind, *c);
+    }
     let mut res = MissionResult {
         planner: kind,
         between_samples: sc.hybrid.between_samples,
@@ -532,6 +756,7 @@ pub fn simulate(
         lmpc_fallbacks,
         obstacles: final_obstacles,
         contacts: world.contacts.clone(),
+        faults: events,
         metrics: Metrics::default(),
         wall_time_s: 0.0,
     };
@@ -543,7 +768,7 @@ pub fn simulate(
         solves: &solves,
         lmpc_times_s: &res.lmpc_times_s,
     };
-    res.metrics = metrics::compute(&sc, &run);
+    res.metrics = metrics::compute(sc, &run);
     res.wall_time_s = wall.elapsed().as_secs_f64();
     Ok(res)
 }

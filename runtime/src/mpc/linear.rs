@@ -594,16 +594,22 @@ impl LinearMpc {
 
     /// One controller sample: update the altitude integral from the measured `s`, solve the QP
     /// for the reference `(xd, yd, zd)`, return the motor voltages to hold until the next sample.
-    /// A failed QP applies the previous plan shifted by one move (counted in the stats).
+    /// A failed QP applies the previous plan shifted by one move (counted in the stats); so does
+    /// a non-finite state or reference, which never reaches the QP (nor the altitude integral).
     pub fn step(&mut self, s: &QuadState, reference: [f64; 3]) -> (QuadInput, SampleInfo) {
-        let z = s[idx::Z];
-        if let Some((z_prev, zd_prev)) = self.last_z {
-            // trapezoidal integral of z - zd over the last sample
-            self.z_int += self.settings.ts * (0.5 * (z_prev + z) - zd_prev);
-        }
-        self.last_z = Some((z, reference[2]));
-        self.update_qp(s, &reference);
-        let (status, iterations) = self.solve_qp();
+        let finite = s.iter().all(|v| v.is_finite()) && reference.iter().all(|v| v.is_finite());
+        let (status, iterations) = if finite {
+            let z = s[idx::Z];
+            if let Some((z_prev, zd_prev)) = self.last_z {
+                // trapezoidal integral of z - zd over the last sample
+                self.z_int += self.settings.ts * (0.5 * (z_prev + z) - zd_prev);
+            }
+            self.last_z = Some((z, reference[2]));
+            self.update_qp(s, &reference);
+            self.solve_qp()
+        } else {
+            (QpStatus::NumericalError, 0)
+        };
         let nd = self.nv - 1;
         let ok = status == QpStatus::Optimal && self.xsol.iter().all(|v| v.is_finite());
         self.stats.samples += 1;

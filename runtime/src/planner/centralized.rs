@@ -79,6 +79,10 @@ pub struct Centralized {
     setpoints: Vec<Vec3>,
     plan: Vec<Vec<Vec3>>,
     next: usize,
+    /// What the compiled model depends on ([`model::model_key`]).
+    key: Scenario,
+    /// The time limit asked for each vehicle (s); the one solve takes the smallest.
+    limits: Vec<f64>,
 }
 
 impl Centralized {
@@ -92,6 +96,8 @@ impl Centralized {
         let mpc = HybridMpc::new(&mld, cfg).map_err(|e| PlannerError::Hybrid(e.to_string()))?;
         let r = vec![0.0; mld.ny];
         Ok(Centralized {
+            key: model::model_key(sc),
+            limits: vec![mpc.time_limit(); nv],
             sc: sc.clone(),
             x0: vec![0.0; mld.nx],
             u_prev: vec![0.0; mld.nu],
@@ -229,5 +235,32 @@ impl Planner for Centralized {
             setpoints: self.setpoints.clone(),
             solves: vec![rep],
         }
+    }
+
+    fn set_time_limit(&mut self, vehicle: usize, seconds: f64) {
+        if let Some(l) = self.limits.get_mut(vehicle) {
+            *l = seconds;
+            let min = self.limits.iter().copied().fold(f64::INFINITY, f64::min);
+            self.mpc.set_time_limit(min);
+        }
+    }
+
+    fn reset(&mut self, sc: &Scenario) -> Result<(), PlannerError> {
+        model::check_key(&self.key, sc)?;
+        self.sc = sc.clone();
+        self.starts = sc.starts();
+        self.setpoints.clone_from(&self.starts);
+        self.plan.clear();
+        self.next = 0;
+        self.x0.iter_mut().for_each(|v| *v = 0.0);
+        self.u_prev.iter_mut().for_each(|v| *v = 0.0);
+        if let Some(Reference::Constant(r)) = &mut self.refs.y {
+            r.iter_mut().for_each(|v| *v = 0.0);
+        }
+        let base = sc.hybrid.time_limit.unwrap_or(sc.hybrid.thyb);
+        self.limits.iter_mut().for_each(|l| *l = base);
+        self.mpc.set_time_limit(base);
+        self.mpc.reset_hint();
+        Ok(())
     }
 }

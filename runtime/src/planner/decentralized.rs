@@ -159,7 +159,8 @@ impl VehiclePlanner {
             .zip(input.obstacles)
             .map(|(o, q)| (o.scale, *q))
             .collect();
-        for (v, pos) in input.positions.iter().enumerate() {
+        let seen = input.seen_by.map_or(input.positions, |s| &s[self.me][..]);
+        for (v, pos) in seen.iter().enumerate() {
             if v != self.me {
                 bodies.push((kv, [0, 1, 2].map(|a| pos[a] - g0[a] / kv)));
             }
@@ -217,6 +218,19 @@ impl VehiclePlanner {
         (self.setpoint, rep)
     }
 
+    /// Forget everything of the last mission: hold `start`, no plan, no hint, the scenario's
+    /// time limit (the planner of a new mission of `sc`, which flies with this model).
+    fn restart(&mut self, sc: &Scenario, start: Vec3) {
+        self.sc = sc.clone();
+        self.x0.iter_mut().for_each(|v| *v = 0.0);
+        if let Some(Reference::Constant(r)) = &mut self.refs.y {
+            r.iter_mut().for_each(|v| *v = 0.0);
+        }
+        self.mpc
+            .set_time_limit(sc.hybrid.time_limit.unwrap_or(sc.hybrid.thyb));
+        self.hold(start);
+    }
+
     /// Follow the previous plan one more step; hold the setpoint when it is used up.
     fn fall_back(&mut self) {
         let old = self.setpoint;
@@ -233,6 +247,8 @@ impl VehiclePlanner {
 /// The decentralized scheme: one [`VehiclePlanner`] per vehicle.
 #[derive(Debug, Clone)]
 pub struct Decentralized {
+    /// What the compiled model depends on ([`model::model_key`]).
+    key: Scenario,
     vehicles: Vec<VehiclePlanner>,
     starts: Vec<Vec3>,
     target: Vec3,
@@ -253,6 +269,7 @@ impl Decentralized {
             vehicles.push(v);
         }
         Ok(Decentralized {
+            key: model::model_key(sc),
             vehicles,
             starts,
             target: sc.mission.target,
@@ -297,5 +314,22 @@ impl Planner for Decentralized {
             out.solves.push(rep);
         }
         out
+    }
+
+    fn set_time_limit(&mut self, vehicle: usize, seconds: f64) {
+        if let Some(v) = self.vehicles.get_mut(vehicle) {
+            v.mpc.set_time_limit(seconds);
+        }
+    }
+
+    fn reset(&mut self, sc: &Scenario) -> Result<(), PlannerError> {
+        model::check_key(&self.key, sc)?;
+        self.starts = sc.starts();
+        self.target = sc.mission.target;
+        self.offsets = sc.mission.follower_offsets.clone();
+        for (v, s) in self.vehicles.iter_mut().zip(&self.starts) {
+            v.restart(sc, *s);
+        }
+        Ok(())
     }
 }

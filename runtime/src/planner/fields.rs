@@ -61,10 +61,11 @@ impl Planner for PotentialFields {
                 continue;
             }
             let t = vehicle_target(i, self.target, &self.offsets, leader);
+            let seen = input.seen_by.map_or(input.positions, |s| &s[i][..]);
             out.setpoints.push(potential_setpoint(
                 &self.settings,
                 i,
-                input.positions,
+                seen,
                 input.velocities,
                 input.active,
                 &t,
@@ -80,5 +81,10 @@ impl Planner for PotentialFields {
             note: None,
         });
         out
+    }
+
+    fn reset(&mut self, sc: &Scenario) -> Result<(), super::PlannerError> {
+        *self = PotentialFields::new(sc);
+        Ok(())
     }
 }

@@ -24,7 +24,7 @@ pub mod model;
 pub mod potential;
 
 use crate::miqp::Miqp;
-use crate::mission::scenario::Vec3;
+use crate::mission::scenario::{Scenario, Vec3};
 use crate::mpc::hybrid::{HybridError, HybridSolution};
 use std::fmt;
 
@@ -102,6 +102,10 @@ pub struct PlanInput<'a> {
     pub active: &'a [bool],
     /// Measured reference point `p_i` of every real obstacle.
     pub obstacles: &'a [Vec3],
+    /// Per vehicle, every vehicle's position as that vehicle knows it (its own measurement,
+    /// its neighbours' as received or predicted); `None`: `positions` for every vehicle. The
+    /// decentralized scheme plans each vehicle from its own row.
+    pub seen_by: Option<&'a [Vec<Vec3>]>,
 }
 
 /// The outcome of one MIQP solve (or of one planner evaluation) at a hybrid step.
@@ -119,6 +123,19 @@ pub struct SolveReport {
     pub fallback: bool,
     /// Why the step fell back, when it did.
     pub note: Option<String>,
+}
+
+impl SolveReport {
+    /// True when the step fell back because the MIQP offered no feasible plan: infeasible
+    /// (also when found so at the measured state), or a time or node limit reached without an
+    /// incumbent. Numerical failures and errors fall back too, but are not counted here.
+    pub fn no_safe_plan(&self) -> bool {
+        self.fallback
+            && matches!(
+                self.status.as_str(),
+                "infeasible" | "time_limit" | "node_limit"
+            )
+    }
 }
 
 /// One hybrid step's result: a setpoint per vehicle and what the solves did.
@@ -139,6 +156,17 @@ pub trait Planner {
     fn kind(&self) -> PlannerKind;
     /// Plan one hybrid step from measurements; `sink` receives every MIQP posed.
     fn plan(&mut self, input: &PlanInput, sink: Option<MiqpSink>) -> Plan;
+    /// The time limit of vehicle `vehicle`'s next hybrid solves (s); a scheme without solves
+    /// ignores it, the centralized one takes the smallest of its vehicles'.
+    fn set_time_limit(&mut self, _vehicle: usize, _seconds: f64) {}
+    /// Forget every plan and start a new mission of `sc` with the model already compiled, as a
+    /// planner newly built for `sc` would; a [`PlannerError::Mismatch`] when `sc` needs another
+    /// model (see [`model::model_key`]).
+    fn reset(&mut self, _sc: &Scenario) -> Result<(), PlannerError> {
+        Err(PlannerError::Mismatch(
+            "this planner cannot be reused for another mission".into(),
+        ))
+    }
 }
 
 /// Why a planner could not be built (a bad model or scenario; never a solver outcome).

@@ -225,6 +225,43 @@ pub fn formation_params(
     Ok(out)
 }
 
+/// The part of a scenario that a compiled hybrid planner depends on: the scenario without the
+/// places of its mission (starts, target, offsets, take-off delays, duration: the number of
+/// vehicles stays), the obstacles' positions and velocities (their number, scales and radii
+/// stay) and the tables no planner reads (`[faults]`, `[metrics]`, `[identify]`). Two
+/// scenarios with equal keys fly with one compiled planner ([`super::Planner::reset`]).
+pub fn model_key(sc: &Scenario) -> Scenario {
+    let mut k = sc.clone();
+    let m = &mut k.mission;
+    m.leader_start = [0.0; 3];
+    m.target = [0.0; 3];
+    m.duration = 0.0;
+    m.follower_starts.iter_mut().for_each(|p| *p = [0.0; 3]);
+    m.follower_offsets.iter_mut().for_each(|p| *p = [0.0; 3]);
+    m.takeoff_delays.iter_mut().for_each(|t| *t = 0.0);
+    for o in &mut k.obstacles {
+        o.position = [0.0; 3];
+        o.velocity = [0.0; 3];
+    }
+    k.faults = Default::default();
+    k.metrics = Default::default();
+    k.identify = Default::default();
+    k
+}
+
+/// `Ok` when `sc` flies with the planner compiled for `key` (see [`model_key`]).
+pub(crate) fn check_key(key: &Scenario, sc: &Scenario) -> Result<(), PlannerError> {
+    if *key == model_key(sc) {
+        Ok(())
+    } else {
+        Err(PlannerError::Mismatch(
+            "the scenario needs another model than the one compiled (only the mission's places \
+             and the obstacles' positions and velocities may change)"
+                .into(),
+        ))
+    }
+}
+
 /// Index of a named entry in a list of names, or a mismatch error naming the model.
 pub(crate) fn find(names: &[String], name: &str, what: &str) -> Result<usize, PlannerError> {
     names.iter().position(|n| n == name).ok_or_else(|| {

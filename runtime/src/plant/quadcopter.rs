@@ -163,6 +163,13 @@ impl QuadParams {
         self.thrust_offset / self.thrust_slope
     }
 
+    /// The voltage at which a motor gives `fraction` times its thrust at `v` (the thrust is
+    /// affine in the voltage, and the clip at zero commutes with a positive factor): a weakened
+    /// motor is flown on the same dynamics by applying this voltage instead of `v`.
+    pub fn weakened_voltage(&self, v: f64, fraction: f64) -> f64 {
+        fraction * v + (1.0 - fraction) * self.dead_band_voltage()
+    }
+
     /// Derivative of the (unclipped) thrust with respect to the voltage (N/V).
     #[inline]
     pub fn thrust_gain(&self) -> f64 {

@@ -101,6 +101,14 @@ impl MiqpSolver {
         &self.settings
     }
 
+    /// Change the time limit of the next solves (s; NaN or negative is ignored, as
+    /// [`MiqpSettings::validate`] would refuse it).
+    pub fn set_time_limit(&mut self, seconds: f64) {
+        if seconds >= 0.0 {
+            self.settings.time_limit_s = seconds;
+        }
+    }
+
     /// Solve `p`, optionally starting from the binary assignment `hint` (one value per binary in
     /// variable order; `NaN` leaves a binary free; ignored if it has the wrong length or another
     /// value is not 0/1).

@@ -210,7 +210,8 @@ impl Scenario {
         self.validate_mission()?;
         self.validate_settings()?;
         self.abstraction()?;
-        self.validate_placement()
+        self.validate_placement()?;
+        self.validate_faults()
     }
 
     /// The `[hybrid]` table.

@@ -295,6 +295,16 @@ impl HybridMpc {
         self.out_from
     }
 
+    /// The time limit of the next solves (s).
+    pub fn time_limit(&self) -> f64 {
+        self.solver.settings().time_limit_s
+    }
+
+    /// Change the time limit of the next solves (s; NaN or negative is ignored).
+    pub fn set_time_limit(&mut self, seconds: f64) {
+        self.solver.set_time_limit(seconds);
+    }
+
     /// Forget the warm-start hint.
     pub fn reset_hint(&mut self) {
         self.last_hint = None;

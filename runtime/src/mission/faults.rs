@@ -1,0 +1,501 @@
+//! Faults injected into the closed loop (the scenario's `[faults]` table): what goes wrong, when,
+//! and the counts of what was injected.
+//!
+//! Faults act at two places of the loop. On the world ([`FaultInjector::before_sample`]): an
+//! obstacle that jumps next to a vehicle, an obstacle that moves towards one, a motor that gives
+//! less thrust. On the measurement path between the world and the controllers
+//! ([`FaultInjector::corrupt`]): a vehicle's measurement that is NaN or does not arrive, a
+//! neighbour's position that a vehicle no longer receives. The controllers' side detects and
+//! substitutes ([`super::measure`]); the solver's time limit is a fault of the planner itself.
+//! Vehicles are numbered from 1 (the leader), as in `summary.json`; obstacles by their index in
+//! `[[obstacles]]` (0 is the first), as in the messages `obstacles[0]`.
+
+use super::scenario::{Scenario, ScenarioError, Vec3};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// Counted events by kind (the `faults` object of `summary.json`).
+pub type FaultCounts = BTreeMap<String, usize>;
+
+/// Add one event of `kind` to `counts`.
+pub fn count(counts: &mut FaultCounts, kind: &str, n: usize) {
+    if n > 0 {
+        *counts.entry(kind.to_string()).or_insert(0) += n;
+    }
+}
+
+/// The `[faults]` table: every list is empty by default (no fault).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Faults {
+    /// Hybrid solves under a short time limit.
+    pub solver_time_limit: Vec<SolverTimeLimitFault>,
+    /// NaN or missing measurements of a vehicle.
+    pub measurement: Vec<MeasurementFault>,
+    /// Obstacles that jump into a vehicle's safety area.
+    pub obstacle_jump: Vec<ObstacleJumpFault>,
+    /// Obstacles that move towards a vehicle.
+    pub obstacle_approach: Vec<ObstacleApproachFault>,
+    /// A neighbour's position that a vehicle no longer receives.
+    pub neighbour_lost: Vec<NeighbourLostFault>,
+    /// Motors that give less thrust.
+    pub motor: Vec<MotorFault>,
+}
+
+impl Faults {
+    /// True when no fault is configured.
+    pub fn is_empty(&self) -> bool {
+        self.solver_time_limit.is_empty()
+            && self.measurement.is_empty()
+            && self.obstacle_jump.is_empty()
+            && self.obstacle_approach.is_empty()
+            && self.neighbour_lost.is_empty()
+            && self.motor.is_empty()
+    }
+}
+
+fn default_limit() -> f64 {
+    1e-3
+}
+
+fn default_fraction() -> f64 {
+    0.5
+}
+
+/// The hybrid solves of a vehicle (or of all) run with `limit` over `[start, start + duration)`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolverTimeLimitFault {
+    /// The vehicle (1 = leader); absent: every vehicle (and the centralized solve).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vehicle: Option<usize>,
+    /// Start (s).
+    pub start: f64,
+    /// Length of the window (s).
+    pub duration: f64,
+    /// The time limit of each solve in the window (s; default 0.001).
+    #[serde(default = "default_limit")]
+    pub limit: f64,
+}
+
+/// How a measurement is corrupted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MeasurementFaultKind {
+    /// The position entries read NaN.
+    Nan,
+    /// No measurement arrives at all.
+    Dropped,
+}
+
+/// `samples` consecutive measurements of a vehicle, from the first sample at or after `start`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeasurementFault {
+    /// The vehicle (1 = leader).
+    pub vehicle: usize,
+    /// Start (s).
+    pub start: f64,
+    /// Number of samples `Ts` affected.
+    pub samples: usize,
+    /// `"nan"` or `"dropped"`.
+    pub kind: MeasurementFaultKind,
+}
+
+/// At the first sample at or after `time`, obstacle `obstacle` moves so that vehicle
+/// `vehicle` sits halfway between the obstacle's surface and its safety area's, the obstacle's
+/// centroid at the vehicle's altitude and ahead of it (along its horizontal velocity; from the
+/// obstacle's old side when it hardly moves).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObstacleJumpFault {
+    /// The obstacle (index in `[[obstacles]]`).
+    pub obstacle: usize,
+    /// The vehicle (1 = leader).
+    pub vehicle: usize,
+    /// When (s).
+    pub time: f64,
+}
+
+/// Over `[start, start + duration)` obstacle `obstacle` moves at `speed` towards vehicle
+/// `vehicle`'s true position (re-aimed every sample); then it keeps its scenario velocity.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObstacleApproachFault {
+    /// The obstacle (index in `[[obstacles]]`).
+    pub obstacle: usize,
+    /// The vehicle (1 = leader).
+    pub vehicle: usize,
+    /// Start (s).
+    pub start: f64,
+    /// Length (s).
+    pub duration: f64,
+    /// Speed (m/s).
+    pub speed: f64,
+}
+
+/// Over `[start, start + duration)` vehicle `vehicle` receives no position of `neighbour`
+/// (its planner predicts it from the last one received).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NeighbourLostFault {
+    /// The vehicle that loses its neighbour (1 = leader).
+    pub vehicle: usize,
+    /// The neighbour whose position is lost.
+    pub neighbour: usize,
+    /// Start (s).
+    pub start: f64,
+    /// Length (s).
+    pub duration: f64,
+}
+
+/// From `start` (for `duration`, or to the end) motor `motor` of `vehicle` gives `thrust` times
+/// its normal thrust.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MotorFault {
+    /// The vehicle (1 = leader).
+    pub vehicle: usize,
+    /// The motor (1..=4, the plant's `V1..V4`).
+    pub motor: usize,
+    /// Start (s).
+    pub start: f64,
+    /// Length (s); absent: to the end of the mission.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub duration: Option<f64>,
+    /// Fraction of the normal thrust, in [0, 1] (default 0.5).
+    #[serde(default = "default_fraction")]
+    pub thrust: f64,
+}
+
+fn check_time(key: &str, v: f64) -> Result<(), ScenarioError> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(ScenarioError::Invalid(format!(
+            "{key} = {v} must be finite and >= 0 (s)"
+        )))
+    }
+}
+
+fn check_positive(key: &str, v: f64) -> Result<(), ScenarioError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(ScenarioError::Invalid(format!(
+            "{key} = {v} must be finite and positive"
+        )))
+    }
+}
+
+fn check_vehicle(key: &str, v: usize, nv: usize) -> Result<(), ScenarioError> {
+    if (1..=nv).contains(&v) {
+        Ok(())
+    } else {
+        Err(ScenarioError::Invalid(format!(
+            "{key} = {v}: vehicles are numbered 1 (the leader) to {nv}"
+        )))
+    }
+}
+
+fn check_obstacle(key: &str, i: usize, n: usize) -> Result<(), ScenarioError> {
+    if i < n {
+        Ok(())
+    } else if n == 0 {
+        Err(ScenarioError::Invalid(format!(
+            "{key} = {i}: the scenario has no obstacles"
+        )))
+    } else {
+        Err(ScenarioError::Invalid(format!(
+            "{key} = {i}: obstacles are numbered 0 to {} (their order in [[obstacles]])",
+            n - 1
+        )))
+    }
+}
+
+impl Scenario {
+    /// The `[faults]` table: vehicles, obstacles and motors that exist, times and lengths that
+    /// make sense. Messages name the key (`faults.motor[0].vehicle = 4: ...`).
+    pub(super) fn validate_faults(&self) -> Result<(), ScenarioError> {
+        let f = &self.faults;
+        let nv = 1 + self.mission.follower_starts.len();
+        let no = self.obstacles.len();
+        for (i, e) in f.solver_time_limit.iter().enumerate() {
+            let k = format!("faults.solver_time_limit[{i}]");
+            if let Some(v) = e.vehicle {
+                check_vehicle(&format!("{k}.vehicle"), v, nv)?;
+            }
+            check_time(&format!("{k}.start"), e.start)?;
+            check_positive(&format!("{k}.duration"), e.duration)?;
+            check_positive(&format!("{k}.limit"), e.limit)?;
+        }
+        for (i, e) in f.measurement.iter().enumerate() {
+            let k = format!("faults.measurement[{i}]");
+            check_vehicle(&format!("{k}.vehicle"), e.vehicle, nv)?;
+            check_time(&format!("{k}.start"), e.start)?;
+            if e.samples == 0 {
+                return Err(ScenarioError::Invalid(format!(
+                    "{k}.samples must be at least 1"
+                )));
+            }
+        }
+        for (i, e) in f.obstacle_jump.iter().enumerate() {
+            let k = format!("faults.obstacle_jump[{i}]");
+            check_obstacle(&format!("{k}.obstacle"), e.obstacle, no)?;
+            check_vehicle(&format!("{k}.vehicle"), e.vehicle, nv)?;
+            check_time(&format!("{k}.time"), e.time)?;
+        }
+        for (i, e) in f.obstacle_approach.iter().enumerate() {
+            let k = format!("faults.obstacle_approach[{i}]");
+            check_obstacle(&format!("{k}.obstacle"), e.obstacle, no)?;
+            check_vehicle(&format!("{k}.vehicle"), e.vehicle, nv)?;
+            check_time(&format!("{k}.start"), e.start)?;
+            check_positive(&format!("{k}.duration"), e.duration)?;
+            check_positive(&format!("{k}.speed"), e.speed)?;
+        }
+        for (i, e) in f.neighbour_lost.iter().enumerate() {
+            let k = format!("faults.neighbour_lost[{i}]");
+            check_vehicle(&format!("{k}.vehicle"), e.vehicle, nv)?;
+            check_vehicle(&format!("{k}.neighbour"), e.neighbour, nv)?;
+            if e.neighbour == e.vehicle {
+                return Err(ScenarioError::Invalid(format!(
+                    "{k}.neighbour = {} is the vehicle itself",
+                    e.neighbour
+                )));
+            }
+            check_time(&format!("{k}.start"), e.start)?;
+            check_positive(&format!("{k}.duration"), e.duration)?;
+        }
+        for (i, e) in f.motor.iter().enumerate() {
+            let k = format!("faults.motor[{i}]");
+            check_vehicle(&format!("{k}.vehicle"), e.vehicle, nv)?;
+            if !(1..=4).contains(&e.motor) {
+                return Err(ScenarioError::Invalid(format!(
+                    "{k}.motor = {}: motors are numbered 1 to 4",
+                    e.motor
+                )));
+            }
+            check_time(&format!("{k}.start"), e.start)?;
+            if let Some(d) = e.duration {
+                check_positive(&format!("{k}.duration"), d)?;
+            }
+            if !(e.thrust.is_finite() && (0.0..=1.0).contains(&e.thrust)) {
+                return Err(ScenarioError::Invalid(format!(
+                    "{k}.thrust = {} must be in [0, 1] (a fraction of the normal thrust)",
+                    e.thrust
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Whether time `t` lies in `[start, start + duration)` (sample times carry rounding: a sample
+/// at `start` within 1e-9 s counts).
+fn within(t: f64, start: f64, duration: f64) -> bool {
+    t + 1e-9 >= start && t + 1e-9 < start + duration
+}
+
+/// The measurements of one sample as they reach the controllers: per vehicle its state, or
+/// `None` when it did not arrive; per vehicle the neighbours whose positions it does not receive.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Measured {
+    /// Per vehicle: the measured state (possibly with NaN entries), `None` when dropped.
+    pub states: Vec<Option<crate::plant::quadcopter::QuadState>>,
+    /// `lost[v][w]`: vehicle `v` receives no position of vehicle `w`.
+    pub lost: Vec<Vec<bool>>,
+}
+
+/// What the world must change before a sample (see [`FaultInjector::before_sample`]).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct WorldChanges {
+    /// Obstacles to move now: (index, new reference point).
+    pub jumps: Vec<(usize, Vec3)>,
+    /// Obstacles whose velocity changes now: (index, new velocity).
+    pub velocities: Vec<(usize, Vec3)>,
+    /// Motors whose thrust fraction changes now: (vehicle, motor 0..4, fraction).
+    pub motors: Vec<(usize, usize, f64)>,
+}
+
+/// The faults of a scenario, stepped through the mission; counts what it injected.
+#[derive(Debug, Clone)]
+pub struct FaultInjector {
+    f: Faults,
+    nv: usize,
+    ts: f64,
+    /// The scenario's own obstacle velocities (restored after an approach).
+    base_velocity: Vec<Vec3>,
+    jumped: Vec<bool>,
+    approaching: Vec<bool>,
+    motor_on: Vec<bool>,
+    /// Per measurement fault: samples still to corrupt, once started.
+    left: Vec<Option<usize>>,
+    counts: FaultCounts,
+    /// The default time limit of a hybrid solve (s).
+    base_limit: f64,
+}
+
+impl FaultInjector {
+    /// The injector of a validated scenario's `[faults]`.
+    pub fn new(sc: &Scenario) -> FaultInjector {
+        let f = sc.faults.clone();
+        FaultInjector {
+            nv: 1 + sc.mission.follower_starts.len(),
+            ts: sc.lower.ts,
+            base_velocity: sc.obstacles.iter().map(|o| o.velocity).collect(),
+            jumped: vec![false; f.obstacle_jump.len()],
+            approaching: vec![false; f.obstacle_approach.len()],
+            motor_on: vec![false; f.motor.len()],
+            left: vec![None; f.measurement.len()],
+            counts: FaultCounts::new(),
+            base_limit: sc.hybrid.time_limit.unwrap_or(sc.hybrid.thyb),
+            f,
+        }
+    }
+
+    /// True when the scenario has no fault.
+    pub fn is_empty(&self) -> bool {
+        self.f.is_empty()
+    }
+
+    /// What was injected so far, by kind.
+    pub fn counts(&self) -> &FaultCounts {
+        &self.counts
+    }
+
+    /// The changes to the world at time `t` (before the sample's measurement), given the true
+    /// positions and velocities of the vehicles and the obstacles' centroids; `jump_to` places
+    /// an obstacle next to a vehicle (the world knows the shapes).
+    pub fn before_sample(
+        &mut self,
+        t: f64,
+        positions: &[Vec3],
+        velocities: &[Vec3],
+        centroids: &[Vec3],
+        mut jump_to: impl FnMut(usize, &Vec3, &Vec3, &Vec3) -> Vec3,
+    ) -> WorldChanges {
+        let mut out = WorldChanges::default();
+        for (i, e) in self.f.obstacle_jump.iter().enumerate() {
+            if !self.jumped[i] && t + 1e-9 >= e.time {
+                self.jumped[i] = true;
+                let v = e.vehicle - 1;
+                let q = jump_to(
+                    e.obstacle,
+                    &positions[v],
+                    &velocities[v],
+                    &centroids[e.obstacle],
+                );
+                out.jumps.push((e.obstacle, q));
+                count(&mut self.counts, "obstacle_jumps", 1);
+            }
+        }
+        for (i, e) in self.f.obstacle_approach.iter().enumerate() {
+            let on = within(t, e.start, e.duration);
+            if on {
+                if !self.approaching[i] {
+                    count(&mut self.counts, "obstacle_approaches", 1);
+                }
+                let (p, c) = (positions[e.vehicle - 1], centroids[e.obstacle]);
+                let d = [0, 1, 2].map(|a| p[a] - c[a]);
+                let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+                let vel = if n > 1e-9 {
+                    d.map(|x| e.speed * x / n)
+                } else {
+                    [0.0; 3]
+                };
+                out.velocities.push((e.obstacle, vel));
+            } else if self.approaching[i] {
+                out.velocities
+                    .push((e.obstacle, self.base_velocity[e.obstacle]));
+            }
+            self.approaching[i] = on;
+        }
+        for (i, e) in self.f.motor.iter().enumerate() {
+            let on = t + 1e-9 >= e.start && e.duration.is_none_or(|d| t + 1e-9 < e.start + d);
+            if on != self.motor_on[i] {
+                if on {
+                    count(&mut self.counts, "motor_faults", 1);
+                }
+                out.motors
+                    .push((e.vehicle - 1, e.motor - 1, if on { e.thrust } else { 1.0 }));
+                self.motor_on[i] = on;
+            }
+        }
+        out
+    }
+
+    /// The measurements of the sample at time `t` as the controllers receive them, from the
+    /// true states.
+    /// `m` is reused from sample to sample.
+    pub fn corrupt(
+        &mut self,
+        t: f64,
+        truth: &[crate::plant::quadcopter::QuadState],
+        m: &mut Measured,
+    ) {
+        use crate::plant::quadcopter::idx;
+        m.states.clear();
+        m.states.extend(truth.iter().map(|s| Some(*s)));
+        m.lost.resize(self.nv, Vec::new());
+        for row in &mut m.lost {
+            row.clear();
+            row.resize(self.nv, false);
+        }
+        for (i, e) in self.f.measurement.iter().enumerate() {
+            if self.left[i].is_none() && t + 1e-9 >= e.start {
+                self.left[i] = Some(e.samples);
+            }
+            let Some(n) = self.left[i].filter(|n| *n > 0) else {
+                continue;
+            };
+            self.left[i] = Some(n - 1);
+            let v = e.vehicle - 1;
+            match e.kind {
+                MeasurementFaultKind::Nan => {
+                    if let Some(s) = &mut m.states[v] {
+                        for k in [idx::X, idx::Y, idx::Z] {
+                            s[k] = f64::NAN;
+                        }
+                    }
+                    count(&mut self.counts, "nan_measurements", 1);
+                }
+                MeasurementFaultKind::Dropped => {
+                    m.states[v] = None;
+                    count(&mut self.counts, "dropped_measurements", 1);
+                }
+            }
+        }
+        for e in &self.f.neighbour_lost {
+            if within(t, e.start, e.duration) {
+                m.lost[e.vehicle - 1][e.neighbour - 1] = true;
+            }
+        }
+    }
+
+    /// Per vehicle, the time limit of its hybrid solve at time `t` (s), and whether it is a
+    /// fault's.
+    pub fn time_limits(&self, t: f64) -> Vec<(f64, bool)> {
+        let mut out = vec![(self.base_limit, false); self.nv];
+        for e in &self.f.solver_time_limit {
+            if within(t, e.start, e.duration) {
+                for (v, slot) in out.iter_mut().enumerate() {
+                    if e.vehicle.is_none_or(|w| w == v + 1) {
+                        *slot = (slot.0.min(e.limit), true);
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// Count `n` events of `kind` (the loop counts what only it sees, e.g. solves under an
+    /// injected time limit).
+    pub fn count(&mut self, kind: &str, n: usize) {
+        count(&mut self.counts, kind, n);
+    }
+
+    /// Sample time (s).
+    pub fn ts(&self) -> f64 {
+        self.ts
+    }
+}
