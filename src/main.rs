@@ -45,6 +45,8 @@ enum Command {
     Simulate(cmd::simulate::Args),
     /// Fly the mission under every planner; print the paper's Table 3 beside ours.
     Compare(cmd::compare::Args),
+    /// Fly many random missions derived from a scenario in parallel; a table of outcomes.
+    Sweep(cmd::sweep::Args),
 }
 
 /// Stack for the command thread: the AST and IR walkers recurse once per expression level, and
@@ -78,6 +80,7 @@ fn run(cli: Cli) -> ExitCode {
         Command::Pwa(a) => cmd::pwa::run(a),
         Command::Simulate(a) => cmd::simulate::run(a),
         Command::Compare(a) => cmd::compare::run(a),
+        Command::Sweep(a) => cmd::sweep::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -11,6 +11,7 @@ pub mod pwa;
 pub mod simulate;
 pub mod solve;
 pub mod step;
+pub mod sweep;
 
 use std::path::Path;
 use std::process::ExitCode;

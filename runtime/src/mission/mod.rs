@@ -8,6 +8,7 @@ pub mod metrics;
 pub mod report;
 pub mod scenario;
 pub mod simulate;
+pub mod sweep;
 
 pub use scenario::{Scenario, ScenarioError};
 pub use simulate::{simulate, MissionError, MissionResult, Observer, SimOptions};

@@ -134,6 +134,30 @@ pub struct MissionResult {
     pub wall_time_s: f64,
 }
 
+impl MissionResult {
+    /// Contact episodes explained by an explicit "no safe plan" event: a hybrid solve of one of
+    /// the vehicles in contact (or the centralized solve) that fell back without a feasible
+    /// plan, at one of the hybrid steps at most `window_s` before the contact (the vehicle was
+    /// then flying an old plan, or had just left one).
+    pub fn explained_collisions(&self, window_s: f64) -> usize {
+        let c = &self.contacts;
+        c.events
+            .iter()
+            .zip(&c.participants)
+            .filter(|((t, _, _), (v, w))| {
+                self.hybrid.iter().any(|h| {
+                    let th = h.sample as f64 * self.ts;
+                    th <= *t + 1e-9
+                        && th + window_s >= *t
+                        && h.solves.iter().any(|s| {
+                            s.no_safe_plan() && s.vehicle.is_none_or(|x| x == *v || Some(x) == *w)
+                        })
+                })
+            })
+            .count()
+    }
+}
+
 /// Why a mission could not run (a bad scenario or model; never a solver outcome).
 #[derive(Debug, Clone)]
 pub enum MissionError {
@@ -174,6 +198,9 @@ pub struct Contacts {
     pub collisions: usize,
     /// The episodes, for the log: (time s, vehicle, what).
     pub events: Vec<(f64, usize, String)>,
+    /// Per episode, in the order of `events`: the vehicle and, for two vehicles too close,
+    /// the other one.
+    pub participants: Vec<(usize, Option<usize>)>,
 }
 
 impl Contacts {
@@ -480,6 +507,7 @@ impl World {
                         c.collisions += 1;
                         c.events
                             .push((t, v, format!("entered obstacles[{i}] (depth {pen:.3} m)")));
+                        c.participants.push((v, None));
                     }
                     self.inside[v][i] = true;
                 } else {
@@ -502,6 +530,7 @@ impl World {
                     c.collisions += 1;
                     c.events
                         .push((t, v, format!("within {d:.3} m of vehicle {}", w + 1)));
+                    c.participants.push((v, Some(w)));
                 }
                 self.close[v][w] = near;
             }
