@@ -499,3 +499,63 @@ impl FaultInjector {
         self.ts
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn err(table: &str) -> String {
+        Scenario::from_toml(&format!("[faults]\n{table}\n"))
+            .unwrap_err()
+            .to_string()
+    }
+
+    #[test]
+    fn every_fault_kind_reads_and_bad_entries_name_their_key() {
+        let sc = Scenario::from_toml(
+            "[faults]\nsolver_time_limit = [{ start = 1.0, duration = 2.0 }]\n\
+             measurement = [{ vehicle = 2, start = 1.0, samples = 3, kind = \"dropped\" }]\n\
+             obstacle_jump = [{ obstacle = 3, vehicle = 1, time = 4.0 }]\n\
+             obstacle_approach = [{ obstacle = 0, vehicle = 3, start = 0.0, duration = 1.0, \
+             speed = 0.2 }]\n\
+             neighbour_lost = [{ vehicle = 1, neighbour = 3, start = 2.0, duration = 1.0 }]\n\
+             [[faults.motor]]\nvehicle = 1\nmotor = 4\nstart = 3.0\n",
+        )
+        .unwrap();
+        let f = &sc.faults;
+        assert_eq!(f.solver_time_limit[0].limit, 1e-3);
+        assert_eq!(f.measurement[0].kind, MeasurementFaultKind::Dropped);
+        assert_eq!(f.motor[0].thrust, 0.5);
+        assert_eq!(f.motor[0].duration, None);
+        assert!(!f.is_empty());
+        // it round-trips through TOML, and an empty table writes nothing
+        assert_eq!(Scenario::from_toml(&sc.to_toml()).unwrap(), sc);
+        assert!(!Scenario::default().to_toml().contains("faults"));
+
+        let e = err("motor = [{ vehicle = 4, motor = 1, start = 0.0 }]");
+        assert!(e.starts_with("faults.motor[0].vehicle = 4"), "{e}");
+        let e = err("motor = [{ vehicle = 1, motor = 5, start = 0.0 }]");
+        assert!(e.starts_with("faults.motor[0].motor = 5"), "{e}");
+        let e = err("motor = [{ vehicle = 1, motor = 1, start = 0.0, thrust = 1.5 }]");
+        assert!(e.starts_with("faults.motor[0].thrust"), "{e}");
+        let e = err("obstacle_jump = [{ obstacle = 4, vehicle = 1, time = 1.0 }]");
+        assert!(e.contains("obstacles are numbered 0 to 3"), "{e}");
+        let e =
+            err("neighbour_lost = [{ vehicle = 2, neighbour = 2, start = 0.0, duration = 1.0 }]");
+        assert!(e.contains("the vehicle itself"), "{e}");
+        let e = err("measurement = [{ vehicle = 1, start = 0.0, samples = 0, kind = \"nan\" }]");
+        assert!(e.starts_with("faults.measurement[0].samples"), "{e}");
+        let e = err("solver_time_limit = [{ start = -1.0, duration = 1.0 }]");
+        assert!(e.starts_with("faults.solver_time_limit[0].start"), "{e}");
+        // unknown keys and kinds are parse errors with their location
+        let e = Scenario::from_toml("[faults]\nmotor = [{ vehicle = 1, motr = 1, start = 0.0 }]\n")
+            .unwrap_err();
+        assert!(
+            matches!(e, ScenarioError::Parse { span: Some(_), .. }),
+            "{e:?}"
+        );
+        assert!(e.to_string().contains("motr"), "{e}");
+        let e = err("measurement = [{ vehicle = 1, start = 0.0, samples = 1, kind = \"zero\" }]");
+        assert!(e.contains("faults.measurement[0].kind"), "{e}");
+    }
+}
