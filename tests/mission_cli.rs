@@ -203,3 +203,77 @@ fn mission_cli_bad_scenarios_and_arguments() {
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
 }
+
+/// A short sweep: two random missions on two threads, `sweep.json` with one entry per seed, and
+/// the second replayed alone gives the same outcome.
+#[test]
+fn mission_cli_sweep_writes_one_entry_per_seed_and_replays() {
+    let dir = tmpdir("sweep");
+    // a time limit a debug build never reaches, so that the outcome does not depend on timing
+    let text = std::fs::read_to_string(scenario())
+        .unwrap()
+        .replace("# time_limit = 1.5", "time_limit = 600.0")
+        .replace("vehicle_model = \"uav_vehicle.hys\"", "")
+        .replace("formation_model = \"uav_formation.hys\"", "");
+    let sc = dir.join("sweep.toml");
+    std::fs::write(&sc, text).unwrap();
+    let run = |args: &[&str], out: &Path| {
+        let o = hysc()
+            .arg("sweep")
+            .arg(&sc)
+            .args(args)
+            .args(["--duration", "3", "--out"])
+            .arg(out)
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8_lossy(&o.stdout).into_owned();
+        assert!(
+            o.status.success(),
+            "{stdout}{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        (stdout, json(&out.join("sweep.json")))
+    };
+    let (stdout, all) = run(
+        &["--count", "2", "--seed", "7", "--jobs", "2"],
+        &dir.join("a"),
+    );
+    assert!(stdout.contains("| between samples |"), "{stdout}");
+    let all = all.as_array().unwrap().clone();
+    assert_eq!(all.len(), 2);
+    for (e, seed) in all.iter().zip([7, 8]) {
+        assert_eq!(e["seed"], seed);
+        for k in [
+            "collisions",
+            "no_safe_plan",
+            "hybrid_fallbacks",
+            "time_to_target_s",
+        ] {
+            assert!(e.get(k).is_some(), "{k}: {e}");
+        }
+        for k in ["median", "p95", "max"] {
+            assert!(e["hybrid_solve_ms"][k].as_f64().unwrap() > 0.0, "{e}");
+        }
+    }
+    let (_, one) = run(&["--count", "1", "--seed", "8"], &dir.join("b"));
+    let one = &one.as_array().unwrap()[0];
+    for k in [
+        "seed",
+        "collisions",
+        "no_safe_plan",
+        "hybrid_fallbacks",
+        "time_to_target_s",
+        "max_penetration_m",
+        "min_obstacle_distance_m",
+    ] {
+        assert_eq!(one[k], all[1][k], "{k}");
+    }
+    // bad arguments are exit 2
+    let o = hysc()
+        .arg("sweep")
+        .arg(&sc)
+        .args(["--count", "0"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+}
