@@ -24,7 +24,7 @@ pub mod model;
 pub mod potential;
 
 use crate::miqp::Miqp;
-use crate::mission::scenario::{ScenarioError, Vec3};
+use crate::mission::scenario::{Scenario, ScenarioError, Vec3};
 use crate::mpc::hybrid::{HybridError, HybridSolution};
 use compiler::params::ParamError;
 use std::fmt;
@@ -104,6 +104,10 @@ pub struct PlanInput<'a> {
     pub active: &'a [bool],
     /// Measured reference point `p_i` of every real obstacle.
     pub obstacles: &'a [Vec3],
+    /// Per vehicle, every vehicle's position as that vehicle knows it (its own measurement,
+    /// its neighbours' as received or predicted); `None`: `positions` for every vehicle. The
+    /// decentralized scheme plans each vehicle from its own row.
+    pub seen_by: Option<&'a [Vec<Vec3>]>,
 }
 
 /// The outcome of one MIQP solve (or of one planner evaluation) at a hybrid step.
@@ -121,6 +125,19 @@ pub struct SolveReport {
     pub fallback: bool,
     /// Why the step fell back, when it did.
     pub note: Option<String>,
+}
+
+impl SolveReport {
+    /// True when the step fell back because the MIQP offered no feasible plan: infeasible
+    /// (also when found so at the measured state), or a time or node limit reached without an
+    /// incumbent. Numerical failures and errors fall back too, but are not counted here.
+    pub fn no_safe_plan(&self) -> bool {
+        self.fallback
+            && matches!(
+                self.status.as_str(),
+                "infeasible" | "time_limit" | "node_limit"
+            )
+    }
 }
 
 /// One hybrid step's result: a setpoint per vehicle and what the solves did.
@@ -141,6 +158,15 @@ pub trait Planner {
     fn kind(&self) -> PlannerKind;
     /// Plan one hybrid step from measurements; `sink` receives every MIQP posed.
     fn plan(&mut self, input: &PlanInput, sink: Option<MiqpSink>) -> Plan;
+    /// The time limit of vehicle `vehicle`'s next hybrid solves (s); a scheme without solves
+    /// ignores it, the centralized one takes the smallest of its vehicles'.
+    fn set_time_limit(&mut self, _vehicle: usize, _seconds: f64) {}
+    /// Forget every plan and start a new mission of `sc` with the model already compiled, as a
+    /// planner newly built for `sc` would; a [`PlannerError::ModelChanged`] when `sc` needs another
+    /// model (see [`model::model_key`]).
+    fn reset(&mut self, _sc: &Scenario) -> Result<(), PlannerError> {
+        Err(PlannerError::NotReusable)
+    }
 }
 
 /// Why a planner could not be built (a bad model or scenario; never a solver outcome).
@@ -181,6 +207,10 @@ pub enum PlannerError {
     },
     /// The hybrid MPC refused the model or configuration.
     Hybrid(HybridError),
+    /// The planner cannot fly another mission without a new compilation.
+    NotReusable,
+    /// The new mission needs another model than the one compiled.
+    ModelChanged,
 }
 
 impl fmt::Display for PlannerError {
@@ -211,6 +241,13 @@ impl fmt::Display for PlannerError {
                 "the compiled model has no {kind} `{name}` (the planner needs it)"
             ),
             PlannerError::Hybrid(e) => write!(f, "{e}"),
+            PlannerError::NotReusable => {
+                f.write_str("this planner cannot be reused for another mission")
+            }
+            PlannerError::ModelChanged => f.write_str(
+                "the scenario needs another model than the one compiled (only the mission's \
+                 places and the obstacles' positions and velocities may change)",
+            ),
         }
     }
 }

@@ -46,6 +46,9 @@ pub enum ScenarioError {
     /// A lower-layer setting out of range.
     #[error(transparent)]
     Lower(#[from] LmpcError),
+    /// A `[faults]` entry out of range.
+    #[error(transparent)]
+    Fault(#[from] crate::mission::faults::FaultError),
     /// A point or vector with a NaN or infinite entry.
     #[error("{field} must be finite")]
     NotFinite {
