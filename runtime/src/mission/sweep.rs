@@ -81,7 +81,13 @@ pub enum SweepError {
     NoScenario(u64),
     /// The base scenario or a planner could not be built.
     #[error(transparent)]
-    Mission(#[from] MissionError),
+    Mission(Box<MissionError>),
+}
+
+impl From<MissionError> for SweepError {
+    fn from(e: MissionError) -> Self {
+        SweepError::Mission(Box::new(e))
+    }
 }
 
 impl SweepSettings {
