@@ -24,9 +24,11 @@ pub mod model;
 pub mod potential;
 
 use crate::miqp::Miqp;
-use crate::mission::scenario::Vec3;
+use crate::mission::scenario::{Scenario, ScenarioError, Vec3};
 use crate::mpc::hybrid::{HybridError, HybridSolution};
+use compiler::params::ParamError;
 use std::fmt;
+use std::sync::Arc;
 
 pub use centralized::Centralized;
 pub use decentralized::{Decentralized, VehiclePlanner};
@@ -102,6 +104,10 @@ pub struct PlanInput<'a> {
     pub active: &'a [bool],
     /// Measured reference point `p_i` of every real obstacle.
     pub obstacles: &'a [Vec3],
+    /// Per vehicle, every vehicle's position as that vehicle knows it (its own measurement,
+    /// its neighbours' as received or predicted); `None`: `positions` for every vehicle. The
+    /// decentralized scheme plans each vehicle from its own row.
+    pub seen_by: Option<&'a [Vec<Vec3>]>,
 }
 
 /// The outcome of one MIQP solve (or of one planner evaluation) at a hybrid step.
@@ -119,6 +125,19 @@ pub struct SolveReport {
     pub fallback: bool,
     /// Why the step fell back, when it did.
     pub note: Option<String>,
+}
+
+impl SolveReport {
+    /// True when the step fell back because the MIQP offered no feasible plan: infeasible
+    /// (also when found so at the measured state), or a time or node limit reached without an
+    /// incumbent. Numerical failures and errors fall back too, but are not counted here.
+    pub fn no_safe_plan(&self) -> bool {
+        self.fallback
+            && matches!(
+                self.status.as_str(),
+                "infeasible" | "time_limit" | "node_limit"
+            )
+    }
 }
 
 /// One hybrid step's result: a setpoint per vehicle and what the solves did.
@@ -139,6 +158,15 @@ pub trait Planner {
     fn kind(&self) -> PlannerKind;
     /// Plan one hybrid step from measurements; `sink` receives every MIQP posed.
     fn plan(&mut self, input: &PlanInput, sink: Option<MiqpSink>) -> Plan;
+    /// The time limit of vehicle `vehicle`'s next hybrid solves (s); a scheme without solves
+    /// ignores it, the centralized one takes the smallest of its vehicles'.
+    fn set_time_limit(&mut self, _vehicle: usize, _seconds: f64) {}
+    /// Forget every plan and start a new mission of `sc` with the model already compiled, as a
+    /// planner newly built for `sc` would; a [`PlannerError::ModelChanged`] when `sc` needs another
+    /// model (see [`model::model_key`]).
+    fn reset(&mut self, _sc: &Scenario) -> Result<(), PlannerError> {
+        Err(PlannerError::NotReusable)
+    }
 }
 
 /// Why a planner could not be built (a bad model or scenario; never a solver outcome).
@@ -154,11 +182,35 @@ pub enum PlannerError {
         diagnostics: Vec<dsl::diagnostic::Diagnostic>,
     },
     /// The model could not be read.
-    Read(String),
-    /// The compiled model lacks a variable the planner needs, or the scenario does not fit it.
-    Mismatch(String),
+    Read {
+        /// The model's path.
+        path: String,
+        /// Why.
+        error: Arc<std::io::Error>,
+    },
+    /// The scenario names no usable abstraction.
+    Scenario(ScenarioError),
+    /// A parameter of the model could not be built from the scenario.
+    Param(ParamError),
+    /// The reference shape has another number of faces than the models' 4 (the number).
+    FaceCount(usize),
+    /// The per-vehicle model without obstacles and neighbours.
+    NoObstacleOrNeighbour,
+    /// The centralized model without real obstacles.
+    NoObstacle,
+    /// The compiled model lacks a variable the planner needs.
+    Missing {
+        /// `state`, `input` or `output`.
+        kind: &'static str,
+        /// The variable's name.
+        name: String,
+    },
     /// The hybrid MPC refused the model or configuration.
-    Hybrid(String),
+    Hybrid(HybridError),
+    /// The planner cannot fly another mission without a new compilation.
+    NotReusable,
+    /// The new mission needs another model than the one compiled.
+    ModelChanged,
 }
 
 impl fmt::Display for PlannerError {
@@ -170,14 +222,54 @@ impl fmt::Display for PlannerError {
                 let n = diagnostics.iter().filter(|d| d.is_error()).count();
                 write!(f, "{file}: the model does not compile ({n} errors)")
             }
-            PlannerError::Read(s) | PlannerError::Mismatch(s) | PlannerError::Hybrid(s) => {
-                f.write_str(s)
+            PlannerError::Read { path, error } => write!(f, "cannot read model {path}: {error}"),
+            PlannerError::Scenario(e) => write!(f, "{e}"),
+            PlannerError::Param(e) => write!(f, "{e}"),
+            PlannerError::FaceCount(n) => write!(
+                f,
+                "tetrahedron: the hybrid models are written for 4-face shapes, this one has {n} \
+                 faces"
+            ),
+            PlannerError::NoObstacleOrNeighbour => {
+                f.write_str("the per-vehicle model needs at least one obstacle or neighbour")
             }
+            PlannerError::NoObstacle => f.write_str(
+                "the centralized model needs at least one real obstacle ([[obstacles]])",
+            ),
+            PlannerError::Missing { kind, name } => write!(
+                f,
+                "the compiled model has no {kind} `{name}` (the planner needs it)"
+            ),
+            PlannerError::Hybrid(e) => write!(f, "{e}"),
+            PlannerError::NotReusable => {
+                f.write_str("this planner cannot be reused for another mission")
+            }
+            PlannerError::ModelChanged => f.write_str(
+                "the scenario needs another model than the one compiled (only the mission's \
+                 places and the obstacles' positions and velocities may change)",
+            ),
         }
     }
 }
 
-impl std::error::Error for PlannerError {}
+// `Model` keeps its source text in a field called `source`, so the trait is written by hand.
+impl std::error::Error for PlannerError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            PlannerError::Read { error, .. } => Some(error.as_ref()),
+            PlannerError::Scenario(e) => Some(e),
+            PlannerError::Param(e) => Some(e),
+            PlannerError::Hybrid(e) => Some(e),
+            _ => None,
+        }
+    }
+}
+
+impl From<HybridError> for PlannerError {
+    fn from(e: HybridError) -> Self {
+        PlannerError::Hybrid(e)
+    }
+}
 
 impl PlannerError {
     /// The message with the model's diagnostics rendered against its source.

@@ -73,6 +73,13 @@ pub struct MiqpSettings {
     pub time_limit_s: f64,
     /// The weight `c` of `c/2 d^2 - c/2 d` added for binaries without quadratic cost.
     pub binary_regularization: f64,
+    /// How much the regularization may weaken the root relaxation, as a fraction of
+    /// `1 + |its value|`: a larger `c` is scaled down at the root until it does not (0, the
+    /// default: `c` as given). Opt-in: with 1e-3 the plain sparse UAV dumps that the default
+    /// `c = 1` leaves at the time limit are all proven, but on `miqp_bench`'s obstacle
+    /// problems without propagation one instance then ends "optimal" 12 % above the optimum
+    /// (a bound that is not valid at a small `c`, not yet found); see docs/solvers.md.
+    pub regularization_budget: f64,
     /// Branching rule.
     pub branching: Branching,
     /// Bound propagation on rows with binaries at every node.
@@ -83,6 +90,11 @@ pub struct MiqpSettings {
     pub feasibility_tol: f64,
     /// How the node propagation applies what it infers on continuous bounds.
     pub propagation: PropagationSettings,
+    /// An incumbent (binaries set to exactly 0 or 1) must meet every row and bound within
+    /// `incumbent_tol (1 + |bound|)`, plus `1e-9` times the sum of the row's `|a_j x_j|` for
+    /// the rounding of that sum: a relaxation whose binaries are integral only within
+    /// `int_tol` can lean on huge big-M coefficients, and rounding it must not hide that.
+    pub incumbent_tol: f64,
     /// Presolve (`miqp::presolve`) before branch-and-bound; solutions are mapped back.
     pub presolve: bool,
     /// Settings of that presolve.
@@ -163,10 +175,12 @@ impl Default for MiqpSettings {
             node_limit: 1_000_000,
             time_limit_s: f64::INFINITY,
             binary_regularization: 1.0,
+            regularization_budget: 0.0,
             branching: Branching::EarliestIndex,
             propagate: true,
             feasibility_tol: 1e-9,
             propagation: PropagationSettings::default(),
+            incumbent_tol: 1e-6,
             presolve: true,
             presolve_settings: PresolveSettings::default(),
             linearized_bound: true,
@@ -186,6 +200,8 @@ impl MiqpSettings {
             ("int_tol", self.int_tol),
             ("feasibility_tol", self.feasibility_tol),
             ("binary_regularization", self.binary_regularization),
+            ("regularization_budget", self.regularization_budget),
+            ("incumbent_tol", self.incumbent_tol),
             ("propagation.bound_tol", self.propagation.bound_tol),
             (
                 "propagation.requeue_fraction",
@@ -220,7 +236,8 @@ pub enum MiqpSettingsError {
     #[error("{name} must be finite and >= 0, got {value}")]
     Negative {
         /// The field (`abs_gap`, `rel_gap`, `int_tol`, `feasibility_tol`,
-        /// `binary_regularization`, `propagation.bound_tol`, `propagation.requeue_fraction`).
+        /// `binary_regularization`, `incumbent_tol`, `propagation.bound_tol`,
+        /// `propagation.requeue_fraction`).
         name: &'static str,
         /// Its value.
         value: f64,
