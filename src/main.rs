@@ -4,6 +4,7 @@
 //! point and prints. Exit codes: 0 success, 1 user error (bad model, bad scenario, ...), 2 bad
 //! arguments (clap's own exit code).
 
+mod bus;
 mod cmd;
 
 use clap::{Parser, Subcommand};
@@ -45,6 +46,12 @@ enum Command {
     Simulate(cmd::simulate::Args),
     /// Fly the mission under every planner; print the paper's Table 3 beside ours.
     Compare(cmd::compare::Args),
+    /// The mission's plants and obstacles as a process; vehicles are `hysc fly` on a bus.
+    World(cmd::world::Args),
+    /// One vehicle's controller as a process on the bus.
+    Fly(cmd::fly::Args),
+    /// Start the world and one process per vehicle on loopback; print the summary.
+    Formation(cmd::formation::Args),
 }
 
 /// Stack for the command thread: the AST and IR walkers recurse once per expression level, and
@@ -78,6 +85,9 @@ fn run(cli: Cli) -> ExitCode {
         Command::Pwa(a) => cmd::pwa::run(a),
         Command::Simulate(a) => cmd::simulate::run(a),
         Command::Compare(a) => cmd::compare::run(a),
+        Command::World(a) => cmd::world::run(a),
+        Command::Fly(a) => cmd::fly::run(a),
+        Command::Formation(a) => cmd::formation::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -203,3 +203,162 @@ fn mission_cli_bad_scenarios_and_arguments() {
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
 }
+
+/// The reference scenario with its model paths absolute and a solve time limit no solve meets,
+/// so that a run does not depend on the machine's load (a time limit is wall clock).
+fn deterministic_scenario(dir: &Path) -> PathBuf {
+    let models = scenario().parent().unwrap().to_path_buf();
+    let text = std::fs::read_to_string(scenario()).unwrap();
+    let mut out = String::new();
+    for line in text.lines() {
+        if let Some(rest) = line.strip_prefix("vehicle_model = \"") {
+            let name = rest.split('"').next().unwrap();
+            out += &format!("vehicle_model = {:?}\n", models.join(name));
+        } else if let Some(rest) = line.strip_prefix("formation_model = \"") {
+            let name = rest.split('"').next().unwrap();
+            out += &format!("formation_model = {:?}\n", models.join(name));
+        } else if line.starts_with("# time_limit") {
+            out += "time_limit = 1000.0\n";
+        } else {
+            out += line;
+            out.push('\n');
+        }
+    }
+    let p = dir.join("formation.toml");
+    std::fs::write(&p, out).unwrap();
+    p
+}
+
+/// Every cell of two `trajectories.csv` equal: numbers to 1e-9, the rest as text; the hybrid
+/// solve times (wall clock) are skipped.
+fn assert_same_trajectories(a: &Path, b: &Path) {
+    let (a, b) = (
+        std::fs::read_to_string(a).unwrap(),
+        std::fs::read_to_string(b).unwrap(),
+    );
+    let (mut la, mut lb) = (a.lines(), b.lines());
+    let head = la.next().unwrap();
+    assert_eq!(Some(head), lb.next());
+    let names: Vec<&str> = head.split(',').collect();
+    let (mut rows, mut worst) = (0, 0.0f64);
+    for (ra, rb) in la.zip(&mut lb) {
+        for ((x, y), name) in ra.split(',').zip(rb.split(',')).zip(&names) {
+            if name.ends_with("_hyb_ms") {
+                continue;
+            }
+            match (x.parse::<f64>(), y.parse::<f64>()) {
+                (Ok(x), Ok(y)) => {
+                    worst = worst.max((x - y).abs());
+                    assert!((x - y).abs() <= 1e-9, "row {rows} {name}: {x} vs {y}");
+                }
+                _ => assert_eq!(x, y, "row {rows} {name}"),
+            }
+        }
+        rows += 1;
+    }
+    assert!(lb.next().is_none(), "the runs have different lengths");
+    assert!(rows > 50, "only {rows} rows");
+    eprintln!("{rows} rows, largest difference {worst:e}");
+}
+
+#[test]
+fn mission_cli_formation_in_lockstep_equals_simulate() {
+    let dir = tmpdir("lockstep");
+    let sc = deterministic_scenario(&dir);
+    // 7 s: every vehicle has taken off and planned at least once (followers at 2.5 s and 5 s)
+    let (one, many) = (dir.join("simulate"), dir.join("formation"));
+    let o = hysc()
+        .arg("simulate")
+        .arg(&sc)
+        .args(["--duration", "7", "--out"])
+        .arg(&one)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = hysc()
+        .arg("formation")
+        .arg(&sc)
+        .args([
+            "--bus",
+            "zenoh",
+            "--clock",
+            "lockstep",
+            "--duration",
+            "7",
+            "--out",
+        ])
+        .arg(&many)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(stdout.contains("bus (lockstep)"), "{stdout}");
+    assert_same_trajectories(
+        &one.join("trajectories.csv"),
+        &many.join("trajectories.csv"),
+    );
+    let (s1, s2) = (
+        json(&one.join("summary.json")),
+        json(&many.join("summary.json")),
+    );
+    for k in [
+        "J_tt",
+        "J_fpt",
+        "J_u",
+        "leader_final_error_m",
+        "min_vehicle_distance_m",
+    ] {
+        let (a, b) = (s1[k].as_f64().unwrap(), s2[k].as_f64().unwrap());
+        assert!((a - b).abs() <= 1e-9, "{k}: {a} vs {b}");
+    }
+    assert_eq!(s1["hybrid_solves"], s2["hybrid_solves"]);
+    assert_eq!(s2["bus"]["deadline_misses"], 0);
+    assert!(s2["bus"]["command_latency_ms"]["median"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn mission_cli_formation_in_real_time_survives_a_killed_vehicle() {
+    let dir = tmpdir("realtime");
+    let out = dir.join("run");
+    // vehicle 3 dies 3 s into the run and comes back 1 s later; vehicle 2 drops a tenth of its
+    // commands and is silent to its neighbours for 1 s
+    let o = hysc()
+        .arg("formation")
+        .arg(scenario())
+        .args(["--bus", "zenoh", "--clock", "realtime", "--duration", "10"])
+        .args(["--test-kill", "3:3:1"])
+        .args(["--test-fly-arg", "2:--test-drop=0.1"])
+        .args(["--test-fly-arg", "2:--test-silent=4:1"])
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stdout}\n{stderr}");
+    assert!(stderr.contains("killed vehicle 3"), "{stderr}");
+    let s = json(&out.join("summary.json"));
+    assert_eq!(s["duration_s"].as_f64().unwrap().round(), 10.0);
+    assert_eq!(s["bus"]["clock"], "realtime");
+    let f = &s["faults"];
+    assert!(f["vehicle_restart"].as_u64().unwrap_or(0) >= 1, "{f}");
+    assert!(f["deadline_miss"].as_u64().unwrap_or(0) >= 1, "{f}");
+    assert!(f["neighbour_silent"].as_u64().unwrap_or(0) >= 1, "{f}");
+    let events = s["bus_events"].as_array().unwrap();
+    let of = |v: u64, what: &str| {
+        events
+            .iter()
+            .any(|e| e["vehicle"] == v && e["event"].as_str().unwrap().contains(what))
+    };
+    assert!(of(3, "missed the deadline"), "{events:?}");
+    assert!(of(3, "restarted"), "{events:?}");
+    assert!(of(3, "answered again"), "{events:?}");
+    assert!(of(1, "vehicle 2 silent"), "{events:?}");
+    // every sample of every vehicle is in the trajectories, whatever the bus did
+    let csv = std::fs::read_to_string(out.join("trajectories.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 141);
+}

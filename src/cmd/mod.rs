@@ -3,7 +3,9 @@
 pub mod check;
 pub mod compare;
 pub mod compile;
+pub mod fly;
 pub mod fmt;
+pub mod formation;
 pub mod identify;
 pub mod mpc;
 pub mod parse;
@@ -11,6 +13,7 @@ pub mod pwa;
 pub mod simulate;
 pub mod solve;
 pub mod step;
+pub mod world;
 
 use std::path::Path;
 use std::process::ExitCode;

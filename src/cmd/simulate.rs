@@ -146,7 +146,13 @@ pub fn run_mission(
     opts: &SimOptions,
     obs: &mut dyn Observer,
 ) -> Result<MissionResult, Failure> {
-    simulate(sc, opts, obs).map_err(|e| match e {
+    simulate(sc, opts, obs).map_err(|e| mission_failure(path, e))
+}
+
+/// A mission error about the scenario at `path`, printed now (a model's diagnostics rendered
+/// with their source).
+pub fn mission_failure(path: &Path, e: MissionError) -> Failure {
+    match e {
         MissionError::Planner(p) => {
             // a model's diagnostics with their source; any other planner error is the line below
             if matches!(p, runtime::planner::PlannerError::Model { .. }) {
@@ -155,7 +161,7 @@ pub fn run_mission(
             Failure::user(format!("{}: {p}", path.display()))
         }
         other => Failure::user(format!("{}: {other}", path.display())),
-    })
+    }
 }
 
 /// Write a run's summary, trajectories and figures into `dir` (each file whole or not at all).

@@ -3,9 +3,14 @@
 
 pub mod geometry;
 pub mod metrics;
+pub mod onboard;
 pub mod report;
 pub mod scenario;
 pub mod simulate;
 
+pub use onboard::{LowerLayer, VehicleCommand, VehicleController, VehicleView};
 pub use scenario::{Scenario, ScenarioError};
-pub use simulate::{simulate, MissionError, MissionResult, Observer, SimOptions};
+pub use simulate::{
+    run_mission, simulate, Commands, Formation, InProcess, LinkLog, Measurement, MissionError,
+    MissionResult, Observer, SimOptions,
+};

@@ -32,6 +32,9 @@ pub fn faults(r: &MissionResult) -> BTreeMap<String, usize> {
     if r.contacts.collisions > 0 {
         f.insert("collision".into(), r.contacts.collisions);
     }
+    for (k, n) in &r.links.counts {
+        *f.entry(k.clone()).or_insert(0) += n;
+    }
     f
 }
 
@@ -59,7 +62,7 @@ pub fn summary_json(r: &MissionResult) -> Value {
             })
         })
         .collect();
-    json!({
+    let mut out = json!({
         "planner": r.planner.as_str(),
         "duration_s": r.duration_s,
         "J_tt": m.j_tt,
@@ -89,7 +92,17 @@ pub fn summary_json(r: &MissionResult) -> Value {
         "vehicles": r.states.len(),
         "contact_events": events,
         "hybrid_fallback_events": fallbacks,
-    })
+    });
+    if let (Some(stats), Value::Object(o)) = (&r.links.stats, &mut out) {
+        // only runs over a bus have these
+        o.insert("bus".into(), stats.clone());
+        let events =
+            r.links.events.iter().map(
+                |(t, v, what)| json!({"time_s": t, "vehicle": v.map(|v| v + 1), "event": what}),
+            );
+        o.insert("bus_events".into(), Value::Array(events.collect()));
+    }
+    out
 }
 
 const STATE_NAMES: [&str; NX] = [

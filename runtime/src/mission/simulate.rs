@@ -8,9 +8,10 @@
 
 use super::geometry::PolytopeGeometry;
 use super::metrics::{self, Metrics};
+use super::onboard::LowerLayer;
 use super::scenario::{Polytope, Scenario, Vec3};
 use crate::miqp::Miqp;
-use crate::mpc::linear::{LinearMpc, LmpcSettings};
+use crate::mpc::linear::LmpcSettings;
 use crate::planner::model::{ModelSource, BUILTIN_FORMATION_MODEL, BUILTIN_VEHICLE_MODEL};
 use crate::planner::{
     Centralized, Decentralized, PlanInput, Planner, PlannerError, PlannerKind, PotentialFields,
@@ -125,6 +126,8 @@ pub struct MissionResult {
     pub contacts: Contacts,
     /// Figures of merit.
     pub metrics: Metrics,
+    /// Events of the links to controllers in other processes (empty in one process).
+    pub links: LinkLog,
     /// Wall time of the run (s), compilation included.
     pub wall_time_s: f64,
 }
@@ -136,12 +139,14 @@ pub enum MissionError {
     Scenario(String),
     /// A planner could not be built.
     Planner(PlannerError),
+    /// The link to a controller in another process failed (a bus error, a lockstep time-out).
+    Link(String),
 }
 
 impl std::fmt::Display for MissionError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            MissionError::Scenario(s) => f.write_str(s),
+            MissionError::Scenario(s) | MissionError::Link(s) => f.write_str(s),
             MissionError::Planner(e) => write!(f, "{e}"),
         }
     }
@@ -393,12 +398,138 @@ pub fn effective_scenario(sc: &Scenario, opts: &SimOptions) -> Result<Scenario, 
     Ok(sc)
 }
 
-fn lower_settings(sc: &Scenario, kind: PlannerKind) -> LmpcSettings {
+pub(crate) fn lower_settings(sc: &Scenario, kind: PlannerKind) -> LmpcSettings {
     let mut l = sc.lower.clone();
     if kind == PlannerKind::Potential {
         l.z_max = Some(sc.potential.z_max);
     }
     l
+}
+
+/// What the world publishes at one sample: every vehicle's measured state, whether it has
+/// taken off, and the obstacles' measured reference points.
+#[derive(Debug, Clone, Copy)]
+pub struct Measurement<'a> {
+    /// Sample index `k`.
+    pub sample: usize,
+    /// Time `k Ts` (s).
+    pub time_s: f64,
+    /// The hybrid step index when `k` is one (every `Thyb`).
+    pub hybrid_step: Option<usize>,
+    /// Every vehicle's measured state (leader first).
+    pub states: &'a [QuadState],
+    /// Whether each vehicle has taken off.
+    pub active: &'a [bool],
+    /// Measured reference point of every real obstacle.
+    pub obstacles: &'a [Vec3],
+}
+
+/// The formation's answer to one sample, one entry per vehicle.
+#[derive(Debug, Clone, Default)]
+pub struct Commands {
+    /// Voltages over the next sample.
+    pub voltages: Vec<QuadInput>,
+    /// The setpoints tracked.
+    pub setpoints: Vec<Vec3>,
+    /// Linear MPC solve times (s) and fallback flags of the vehicles in flight.
+    pub lmpc: Vec<Option<(f64, bool)>>,
+    /// The hybrid solves of a hybrid step, in vehicle order (empty between them).
+    pub solves: Vec<SolveReport>,
+}
+
+/// Events of the links between the world and controllers in other processes (empty in one
+/// process): deadline misses, dropped or late messages, restarts, silences.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct LinkLog {
+    /// How often each kind of event happened (only the kinds that occurred).
+    pub counts: std::collections::BTreeMap<String, usize>,
+    /// The events, for the log: (time s, vehicle, what).
+    pub events: Vec<(f64, Option<usize>, String)>,
+    /// Transport figures for `summary.json` (latencies, clock mode), when a bus was used.
+    pub stats: Option<serde_json::Value>,
+}
+
+/// The controllers of every vehicle, wherever they run: one process ([`simulate`]) or one
+/// process per vehicle over a bus (`hysc world`).
+pub trait Formation {
+    /// Answer one sample's measurement: `out` gets one entry per vehicle.
+    fn command(
+        &mut self,
+        m: &Measurement,
+        observer: &mut dyn Observer,
+        out: &mut Commands,
+    ) -> Result<(), MissionError>;
+    /// The links' events at the end of the run.
+    fn links(&mut self) -> LinkLog {
+        LinkLog::default()
+    }
+}
+
+/// Every controller in this process: the planner of any scheme and one linear MPC per vehicle.
+pub struct InProcess {
+    planner: Box<dyn Planner>,
+    lower: Vec<LowerLayer>,
+    setpoints: Vec<Vec3>,
+}
+
+impl InProcess {
+    /// The controllers of `sc` under the scheme `kind` (models relative to `base`).
+    pub fn new(
+        sc: &Scenario,
+        kind: PlannerKind,
+        base: Option<&std::path::Path>,
+    ) -> Result<InProcess, MissionError> {
+        let planner = build_planner(sc, kind, base)?;
+        let setpoints = sc.starts();
+        let lower = (0..setpoints.len())
+            .map(|_| LowerLayer::new(sc, kind))
+            .collect::<Result<_, _>>()?;
+        Ok(InProcess {
+            planner,
+            lower,
+            setpoints,
+        })
+    }
+}
+
+impl Formation for InProcess {
+    fn command(
+        &mut self,
+        m: &Measurement,
+        observer: &mut dyn Observer,
+        out: &mut Commands,
+    ) -> Result<(), MissionError> {
+        out.solves.clear();
+        if let Some(step) = m.hybrid_step {
+            let positions: Vec<Vec3> = m.states.iter().map(pos).collect();
+            let velocities: Vec<Vec3> = m.states.iter().map(vel).collect();
+            let input = PlanInput {
+                step,
+                time_s: m.time_s,
+                positions: &positions,
+                velocities: &velocities,
+                active: m.active,
+                obstacles: m.obstacles,
+            };
+            let plan = if observer.wants_miqp() {
+                let mut sink = |name: &str, p: &Miqp| observer.miqp(name, p);
+                self.planner.plan(&input, Some(&mut sink))
+            } else {
+                self.planner.plan(&input, None)
+            };
+            self.setpoints.clone_from(&plan.setpoints);
+            out.solves = plan.solves;
+        }
+        out.voltages.clear();
+        out.lmpc.clear();
+        for (v, low) in self.lower.iter_mut().enumerate() {
+            let s = low.step(m.active[v], &m.states[v], self.setpoints[v]);
+            out.voltages.push(s.voltages);
+            out.lmpc.push(s.solve);
+        }
+        out.setpoints.clone_from(&self.setpoints);
+        Ok(())
+    }
 }
 
 /// Fly the mission: `duration / Ts` samples of the nonlinear plants under their linear MPCs,
@@ -411,23 +542,24 @@ pub fn simulate(
 ) -> Result<MissionResult, MissionError> {
     let wall = Instant::now();
     let sc = effective_scenario(scenario, opts)?;
-    let kind = opts.planner;
-    let mut planner = build_planner(&sc, kind, opts.base_dir.as_deref())?;
-    let lset = lower_settings(&sc, kind);
-    let mut world = World::new(&sc)?;
-    let starts = sc.starts();
-    let nv = starts.len();
-    let mut lmpcs = Vec::with_capacity(nv);
-    for _ in 0..nv {
-        lmpcs.push(
-            LinearMpc::new(&sc.vehicle, &lset)
-                .map_err(|e| MissionError::Scenario(e.to_string()))?,
-        );
-    }
-    let hover = QuadInput::repeat(sc.vehicle.hover_voltage());
-    for m in &mut lmpcs {
-        m.reset(&hover);
-    }
+    let mut formation = InProcess::new(&sc, opts.planner, opts.base_dir.as_deref())?;
+    let mut res = run_mission(&sc, opts.planner, &mut formation, observer)?;
+    res.wall_time_s = wall.elapsed().as_secs_f64();
+    Ok(res)
+}
+
+/// The world's side of a mission (its loop, shared by [`simulate`] and `hysc world`): every
+/// sample it measures, asks the formation for voltages, flies the plants one `Ts` and records.
+/// `sc` is the scenario as flown ([`effective_scenario`]); `kind` names the scheme.
+pub fn run_mission(
+    sc: &Scenario,
+    kind: PlannerKind,
+    formation: &mut dyn Formation,
+    observer: &mut dyn Observer,
+) -> Result<MissionResult, MissionError> {
+    let wall = Instant::now();
+    let mut world = World::new(sc)?;
+    let nv = world.states.len();
     let takeoff = sc.takeoff_times();
     let n = sc.mission_samples();
     let spr = sc.samples_per_hybrid_step();
@@ -438,11 +570,9 @@ pub fn simulate(
     let mut hybrid = Vec::with_capacity(n / spr + 1);
     let mut lmpc_times = Vec::with_capacity(n * nv);
     let mut lmpc_fallbacks = 0;
-    let mut setpoints = starts.clone();
     let mut active = vec![false; nv];
-    let mut flying = vec![false; nv];
     let mut fallbacks = 0;
-    let mut volts = vec![hover; nv];
+    let mut cmd = Commands::default();
     let mut obstacles: Vec<Vec3> = (0..sc.obstacles.len())
         .map(|i| sc.obstacle_position(i, 0.0))
         .collect();
@@ -455,31 +585,26 @@ pub fn simulate(
             // a vehicle takes off at the first sample at or after its delay
             active[v] = t + 1e-9 >= takeoff[v];
         }
-        if k % spr == 0 {
+        let hybrid_step = (k % spr == 0).then_some(k / spr);
+        if hybrid_step.is_some() {
             for (i, o) in obstacles.iter_mut().enumerate() {
                 *o = sc.obstacle_position(i, t);
             }
-            let positions = world.positions();
-            let velocities = world.velocities();
-            let input = PlanInput {
-                step: k / spr,
-                time_s: t,
-                positions: &positions,
-                velocities: &velocities,
-                active: &active,
-                obstacles: &obstacles,
-            };
-            let plan = if observer.wants_miqp() {
-                let mut sink = |name: &str, p: &Miqp| observer.miqp(name, p);
-                planner.plan(&input, Some(&mut sink))
-            } else {
-                planner.plan(&input, None)
-            };
-            fallbacks += plan.solves.iter().filter(|s| s.fallback).count();
-            setpoints.clone_from(&plan.setpoints);
+        }
+        let m = Measurement {
+            sample: k,
+            time_s: t,
+            hybrid_step,
+            states: &world.states,
+            active: &active,
+            obstacles: &obstacles,
+        };
+        formation.command(&m, observer, &mut cmd)?;
+        if hybrid_step.is_some() {
+            fallbacks += cmd.solves.iter().filter(|s| s.fallback).count();
             hybrid.push(HybridStepLog {
                 sample: k,
-                solves: plan.solves,
+                solves: std::mem::take(&mut cmd.solves),
             });
             observer.progress(&Progress {
                 sample: k,
@@ -487,26 +612,15 @@ pub fn simulate(
                 fallbacks,
             });
         }
-        for v in 0..nv {
-            if active[v] {
-                if !flying[v] {
-                    lmpcs[v].reset(&volts[v]);
-                    flying[v] = true;
-                }
-                let t0 = Instant::now();
-                let (u, info) = lmpcs[v].step(&world.states[v], setpoints[v]);
-                lmpc_times.push(t0.elapsed().as_secs_f64());
-                if info.fallback {
-                    lmpc_fallbacks += 1;
-                }
-                volts[v] = u;
-            } else {
-                volts[v] = hover;
-            }
-            references[v].push(setpoints[v]);
-            voltages[v].push(volts[v]);
+        for (dt, fb) in cmd.lmpc.iter().flatten() {
+            lmpc_times.push(*dt);
+            lmpc_fallbacks += usize::from(*fb);
         }
-        world.advance(&volts);
+        for v in 0..nv {
+            references[v].push(cmd.setpoints[v]);
+            voltages[v].push(cmd.voltages[v]);
+        }
+        world.advance(&cmd.voltages);
         for (v, st) in world.states.iter().enumerate() {
             states[v].push(*st);
         }
@@ -533,6 +647,7 @@ pub fn simulate(
         obstacles: final_obstacles,
         contacts: world.contacts.clone(),
         metrics: Metrics::default(),
+        links: formation.links(),
         wall_time_s: 0.0,
     };
     let solves: Vec<_> = res.hybrid.iter().flat_map(|h| h.solves.iter()).collect();
@@ -543,7 +658,7 @@ pub fn simulate(
         solves: &solves,
         lmpc_times_s: &res.lmpc_times_s,
     };
-    res.metrics = metrics::compute(&sc, &run);
+    res.metrics = metrics::compute(sc, &run);
     res.wall_time_s = wall.elapsed().as_secs_f64();
     Ok(res)
 }

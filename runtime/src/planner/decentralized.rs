@@ -217,6 +217,28 @@ impl VehiclePlanner {
         (self.setpoint, rep)
     }
 
+    /// One hybrid step of this vehicle: on the ground it holds `start` (no solve); in flight
+    /// it plans toward `target`. The setpoint, and the solve's report when there was one.
+    pub fn hybrid_step(
+        &mut self,
+        input: &PlanInput,
+        start: Vec3,
+        target: Vec3,
+        sink: Option<MiqpSink>,
+    ) -> (Vec3, Option<SolveReport>) {
+        if !input.active[self.me] {
+            self.hold(start);
+            return (start, None);
+        }
+        let (s, rep) = self.step(input, target, sink);
+        (s, Some(rep))
+    }
+
+    /// The setpoints of the plan being followed (empty without one).
+    pub fn plan_ahead(&self) -> &[Vec3] {
+        &self.plan
+    }
+
     /// Follow the previous plan one more step; hold the setpoint when it is used up.
     fn fall_back(&mut self) {
         let old = self.setpoint;
@@ -268,7 +290,7 @@ impl Decentralized {
 
 /// The target of vehicle `i`: the mission target for the leader, the leader's measured
 /// position minus the formation offset for a follower (held over the horizon).
-pub(crate) fn vehicle_target(i: usize, target: Vec3, offsets: &[Vec3], leader: Vec3) -> Vec3 {
+pub fn vehicle_target(i: usize, target: Vec3, offsets: &[Vec3], leader: Vec3) -> Vec3 {
     if i == 0 {
         target
     } else {
@@ -286,15 +308,11 @@ impl Planner for Decentralized {
         let mut out = Plan::default();
         let leader = input.positions[0];
         for (i, v) in self.vehicles.iter_mut().enumerate() {
-            if !input.active[i] {
-                v.hold(self.starts[i]);
-                out.setpoints.push(self.starts[i]);
-                continue;
-            }
             let t = vehicle_target(i, self.target, &self.offsets, leader);
-            let (s, rep) = v.step(input, t, sink.as_mut().map(|f| &mut **f as MiqpSink));
+            let sink = sink.as_mut().map(|f| &mut **f as MiqpSink);
+            let (s, rep) = v.hybrid_step(input, self.starts[i], t, sink);
             out.setpoints.push(s);
-            out.solves.push(rep);
+            out.solves.extend(rep);
         }
         out
     }
