@@ -249,7 +249,7 @@ mod tests {
             publ.send(&msg).unwrap();
             got = sub.recv::<Control>(Duration::from_millis(100)).unwrap();
         }
-        assert_eq!(got, Some(msg));
+        assert_eq!(got.as_ref(), Some(&msg));
         // a payload of another shape is skipped and counted; the next message still arrives
         raw_put(&publ, "{\"v\":1}");
         raw_put(&publ, "{\"v\":9,\"event\":\"end\"}");
