@@ -52,6 +52,8 @@ enum Command {
     Fly(cmd::fly::Args),
     /// Start the world and one process per vehicle on loopback; print the summary.
     Formation(cmd::formation::Args),
+    /// Fly many random missions derived from a scenario in parallel; a table of outcomes.
+    Sweep(cmd::sweep::Args),
 }
 
 /// Stack for the command thread: the AST and IR walkers recurse once per expression level, and
@@ -88,6 +90,7 @@ fn run(cli: Cli) -> ExitCode {
         Command::World(a) => cmd::world::run(a),
         Command::Fly(a) => cmd::fly::run(a),
         Command::Formation(a) => cmd::formation::run(a),
+        Command::Sweep(a) => cmd::sweep::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -6,7 +6,7 @@ use super::schema::{now_ns, Beacon, Command, Control, Keys, Measured, VERSION};
 use super::transport::{Bus, BusError, Pub, Sub};
 use super::Clock;
 use runtime::mission::{Commands, Formation, LinkLog, Measurement, MissionError, Observer};
-use runtime::planner::SolveReport;
+use runtime::planner::{PlannerKind, SolveReport};
 use runtime::plant::quadcopter::QuadInput;
 use serde_json::json;
 use std::time::{Duration, Instant};
@@ -200,6 +200,10 @@ fn percentiles_ms(xs: &[f64]) -> serde_json::Value {
 }
 
 impl Formation for BusWorld {
+    fn kind(&self) -> PlannerKind {
+        PlannerKind::Decentralized
+    }
+
     fn command(
         &mut self,
         m: &Measurement,

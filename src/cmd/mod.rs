@@ -13,6 +13,7 @@ pub mod pwa;
 pub mod simulate;
 pub mod solve;
 pub mod step;
+pub mod sweep;
 pub mod world;
 
 use std::path::Path;

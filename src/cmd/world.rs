@@ -11,7 +11,6 @@ use crate::bus::world::{BusWorld, Waits};
 use crate::bus::Clock;
 use runtime::mission::simulate::effective_scenario;
 use runtime::mission::{run_mission, SimOptions};
-use runtime::planner::PlannerKind;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -78,12 +77,11 @@ pub fn run(a: Args) -> Result<(), Failure> {
     .map_err(Failure::user)?;
     let run = world.wait_for_vehicles().and_then(|_| {
         let mut obs = CliObserver::new("world", None);
-        run_mission(&flown, PlannerKind::Decentralized, &mut world, &mut obs)
+        run_mission(&flown, &mut world, &mut obs, wall)
     });
     // the vehicles stop either way
     let _ = world.finish();
-    let mut r = run.map_err(|e| mission_failure(&a.scenario, e))?;
-    r.wall_time_s = wall.elapsed().as_secs_f64();
+    let r = run.map_err(|e| mission_failure(&a.scenario, e))?;
     write_run(&a.out, &sc, &r)?;
     print_summary(&r);
     if let Some(s) = &r.links.stats {

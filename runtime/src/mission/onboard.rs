@@ -32,8 +32,7 @@ pub struct LowerStep {
 impl LowerLayer {
     /// The linear MPC of the scenario for the scheme `kind`, at hover.
     pub fn new(sc: &Scenario, kind: PlannerKind) -> Result<LowerLayer, MissionError> {
-        let mut mpc = LinearMpc::new(&sc.vehicle, &lower_settings(sc, kind))
-            .map_err(|e| MissionError::Scenario(e.to_string()))?;
+        let mut mpc = LinearMpc::new(&sc.vehicle, &lower_settings(sc, kind))?;
         let hover = QuadInput::repeat(sc.vehicle.hover_voltage());
         mpc.reset(&hover);
         Ok(LowerLayer {
@@ -129,10 +128,10 @@ impl VehicleController {
     ) -> Result<VehicleController, MissionError> {
         let nv = sc.starts().len();
         if me >= nv {
-            return Err(MissionError::Scenario(format!(
-                "vehicle {} does not exist: the scenario has {nv}",
-                me + 1
-            )));
+            return Err(MissionError::NoVehicle {
+                vehicle: me,
+                vehicles: nv,
+            });
         }
         let src = ModelSource::resolve(
             sc.hybrid.vehicle_model.as_deref(),
@@ -170,6 +169,7 @@ impl VehicleController {
                 velocities: view.velocities,
                 active: view.active,
                 obstacles: view.obstacles,
+                seen_by: None,
             };
             let target = vehicle_target(self.me, self.target, &self.offsets, view.positions[0]);
             let (s, rep) = self.planner.hybrid_step(&input, self.start, target, None);

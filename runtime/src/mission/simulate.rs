@@ -6,12 +6,14 @@
 //! segments between them); the controllers only see measurements ([`PlanInput`], the plant
 //! state) and return voltages. [`simulate`] wires them together in one process.
 
+use super::faults::{FaultCounts, FaultInjector, Measured, WorldChanges};
 use super::geometry::PolytopeGeometry;
+use super::measure::Estimator;
 use super::metrics::{self, Metrics};
 use super::onboard::LowerLayer;
-use super::scenario::{Polytope, Scenario, Vec3};
+use super::scenario::{Polytope, Scenario, ScenarioError, Vec3};
 use crate::miqp::Miqp;
-use crate::mpc::linear::LmpcSettings;
+use crate::mpc::linear::{LmpcError, LmpcSettings};
 use crate::planner::model::{ModelSource, BUILTIN_FORMATION_MODEL, BUILTIN_VEHICLE_MODEL};
 use crate::planner::{
     Centralized, Decentralized, PlanInput, Planner, PlannerError, PlannerKind, PotentialFields,
@@ -124,40 +126,70 @@ pub struct MissionResult {
     pub obstacles: Vec<Polytope>,
     /// Contacts and distances measured along the continuous path.
     pub contacts: Contacts,
-    /// Figures of merit.
-    pub metrics: Metrics,
+    /// Injected faults and detected substitutions, by kind (see [`super::faults`]); the
+    /// solver's fallbacks and the contacts are counted from the fields above.
+    pub faults: FaultCounts,
     /// Events of the links to controllers in other processes (empty in one process).
     pub links: LinkLog,
+    /// Figures of merit.
+    pub metrics: Metrics,
     /// Wall time of the run (s), compilation included.
     pub wall_time_s: f64,
 }
 
+impl MissionResult {
+    /// Contact episodes explained by an explicit "no safe plan" event: a hybrid solve of one of
+    /// the vehicles in contact (or the centralized solve) that fell back without a feasible
+    /// plan, at one of the hybrid steps at most `window_s` before the contact (the vehicle was
+    /// then flying an old plan, or had just left one).
+    pub fn explained_collisions(&self, window_s: f64) -> usize {
+        let c = &self.contacts;
+        c.events
+            .iter()
+            .zip(&c.participants)
+            .filter(|((t, _, _), (v, w))| {
+                self.hybrid.iter().any(|h| {
+                    let th = h.sample as f64 * self.ts;
+                    th <= *t + 1e-9
+                        && th + window_s >= *t
+                        && h.solves.iter().any(|s| {
+                            s.no_safe_plan() && s.vehicle.is_none_or(|x| x == *v || Some(x) == *w)
+                        })
+                })
+            })
+            .count()
+    }
+}
+
 /// Why a mission could not run (a bad scenario or model; never a solver outcome).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, thiserror::Error)]
 pub enum MissionError {
     /// The scenario is inconsistent.
-    Scenario(String),
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// An obstacle without a shape (its index).
+    #[error("obstacles[{0}]: no shape")]
+    NoShape(usize),
+    /// An obstacle whose shape is empty or unbounded (its index).
+    #[error("obstacles[{0}]: the shape is empty or unbounded")]
+    EmptyShape(usize),
+    /// The lower layer's linear MPC refused the vehicle or its settings.
+    #[error(transparent)]
+    Lower(#[from] LmpcError),
     /// A planner could not be built.
-    Planner(PlannerError),
+    #[error(transparent)]
+    Planner(#[from] PlannerError),
+    /// A vehicle past the scenario's vehicles.
+    #[error("vehicle {} does not exist: the scenario has {vehicles}", .vehicle + 1)]
+    NoVehicle {
+        /// The vehicle asked for (0 = leader).
+        vehicle: usize,
+        /// How many the scenario has.
+        vehicles: usize,
+    },
     /// The link to a controller in another process failed (a bus error, a lockstep time-out).
+    #[error("{0}")]
     Link(String),
-}
-
-impl std::fmt::Display for MissionError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            MissionError::Scenario(s) | MissionError::Link(s) => f.write_str(s),
-            MissionError::Planner(e) => write!(f, "{e}"),
-        }
-    }
-}
-
-impl std::error::Error for MissionError {}
-
-impl From<PlannerError> for MissionError {
-    fn from(e: PlannerError) -> Self {
-        MissionError::Planner(e)
-    }
 }
 
 /// Minimum distances and penetrations along the flown paths.
@@ -174,6 +206,9 @@ pub struct Contacts {
     pub collisions: usize,
     /// The episodes, for the log: (time s, vehicle, what).
     pub events: Vec<(f64, usize, String)>,
+    /// Per episode, in the order of `events`: the vehicle and, for two vehicles too close,
+    /// the other one.
+    pub participants: Vec<(usize, Option<usize>)>,
 }
 
 impl Contacts {
@@ -195,8 +230,23 @@ pub struct World {
     /// Plant states, leader first.
     pub states: Vec<QuadState>,
     time: f64,
+    /// Reference point of every obstacle at the start (its shape below is built there).
+    obstacle_starts: Vec<Vec3>,
     /// Velocity of every obstacle.
     obstacle_velocities: Vec<Vec3>,
+    /// Displacement of every obstacle from its start at `obstacle_since` (an obstacle moves at
+    /// its velocity from there; a fault's jump or change of velocity starts a new leg).
+    obstacle_offsets: Vec<Vec3>,
+    obstacle_since: Vec<f64>,
+    /// Per obstacle: scale `k`, and `k / ks`, the safety area's size relative to it.
+    obstacle_scales: Vec<(f64, f64)>,
+    /// The reference shape `T0` and its centroid.
+    tetrahedron: Polytope,
+    centroid: Vec3,
+    /// The mission area; an obstacle's reference point is kept inside it.
+    area: (Vec3, Vec3),
+    /// Per vehicle, per motor: the fraction of its normal thrust (1 without a fault).
+    motor_fraction: Vec<[f64; 4]>,
     /// Positions at the last and the current sub-step (reused buffers).
     prev: Vec<Vec3>,
     now: Vec<Vec3>,
@@ -227,10 +277,8 @@ impl World {
         for (i, o) in sc.obstacles.iter().enumerate() {
             let poly = sc
                 .obstacle_polytope(i, &o.position)
-                .ok_or_else(|| MissionError::Scenario(format!("obstacles[{i}]: no shape")))?;
-            shapes.push(PolytopeGeometry::new(&poly).ok_or_else(|| {
-                MissionError::Scenario(format!("obstacles[{i}]: the shape is empty or unbounded"))
-            })?);
+                .ok_or(MissionError::NoShape(i))?;
+            shapes.push(PolytopeGeometry::new(&poly).ok_or(MissionError::EmptyShape(i))?);
         }
         let starts = sc.starts();
         let states = starts
@@ -250,7 +298,19 @@ impl World {
             ts: sc.lower.ts,
             states,
             time: 0.0,
+            obstacle_starts: sc.obstacles.iter().map(|o| o.position).collect(),
             obstacle_velocities: sc.obstacles.iter().map(|o| o.velocity).collect(),
+            obstacle_offsets: vec![[0.0; 3]; sc.obstacles.len()],
+            obstacle_since: vec![0.0; sc.obstacles.len()],
+            obstacle_scales: sc
+                .obstacles
+                .iter()
+                .map(|o| (o.scale, 1.0 + sc.hybrid.safety_factor * o.scale))
+                .collect(),
+            tetrahedron: sc.tetrahedron.polytope(),
+            centroid: sc.reference_centroid(),
+            area: (sc.mission.area_min, sc.mission.area_max),
+            motor_fraction: vec![[1.0; 4]; nv],
             prev: Vec::with_capacity(nv),
             now: Vec::with_capacity(nv),
             inside: vec![vec![false; shapes.len()]; nv],
@@ -283,9 +343,122 @@ impl World {
         self.time
     }
 
+    /// Obstacle `i`'s displacement from its start at time `t` (on its current leg).
+    fn obstacle_offset(&self, i: usize, t: f64) -> Vec3 {
+        let (o, v, t0) = (
+            self.obstacle_offsets[i],
+            self.obstacle_velocities[i],
+            self.obstacle_since[i],
+        );
+        [0, 1, 2].map(|c| o[c] + v[c] * (t - t0))
+    }
+
+    /// The true reference point `p_i` of every obstacle now.
+    pub fn obstacle_positions(&self) -> Vec<Vec3> {
+        (0..self.shapes.len())
+            .map(|i| {
+                let off = self.obstacle_offset(i, self.time);
+                [0, 1, 2].map(|c| self.obstacle_starts[i][c] + off[c])
+            })
+            .collect()
+    }
+
+    /// The centroid of every obstacle now.
+    pub fn obstacle_centroids(&self) -> Vec<Vec3> {
+        self.obstacle_positions()
+            .iter()
+            .zip(&self.obstacle_scales)
+            .map(|(q, (k, _))| [0, 1, 2].map(|c| q[c] + self.centroid[c] / k))
+            .collect()
+    }
+
+    /// Move obstacle `i` to reference point `q` now (kept in the mission area); it goes on at
+    /// its velocity from there.
+    pub fn move_obstacle(&mut self, i: usize, q: &Vec3) {
+        let (lo, hi) = self.area;
+        let q = [0, 1, 2].map(|c| q[c].clamp(lo[c], hi[c]));
+        self.obstacle_offsets[i] = [0, 1, 2].map(|c| q[c] - self.obstacle_starts[i][c]);
+        self.obstacle_since[i] = self.time;
+    }
+
+    /// Give obstacle `i` the velocity `v` from now on.
+    pub fn set_obstacle_velocity(&mut self, i: usize, v: Vec3) {
+        self.obstacle_offsets[i] = self.obstacle_offset(i, self.time);
+        self.obstacle_since[i] = self.time;
+        self.obstacle_velocities[i] = v;
+    }
+
+    /// Motor `m` (0..4) of vehicle `v` gives `fraction` of its normal thrust from now on.
+    pub fn set_motor_fraction(&mut self, v: usize, m: usize, fraction: f64) {
+        if let Some(f) = self.motor_fraction.get_mut(v).and_then(|f| f.get_mut(m)) {
+            *f = fraction;
+        }
+    }
+
+    /// Apply a fault's changes to the world.
+    pub fn apply(&mut self, ch: &WorldChanges) {
+        for (i, q) in &ch.jumps {
+            self.move_obstacle(*i, q);
+        }
+        for (i, v) in &ch.velocities {
+            self.set_obstacle_velocity(*i, *v);
+        }
+        for (v, m, f) in &ch.motors {
+            self.set_motor_fraction(*v, *m, *f);
+        }
+    }
+
+    /// The reference point that puts obstacle `i`'s centroid at the altitude of a vehicle at
+    /// `p` with velocity `vel`, ahead of it (along its horizontal velocity; from the centroid
+    /// `from`'s side when it hardly moves), with `p` halfway between the obstacle's surface and
+    /// its safety area's.
+    pub fn jump_position(&self, i: usize, p: &Vec3, vel: &Vec3, from: &Vec3) -> Vec3 {
+        let (k, ratio) = self.obstacle_scales[i];
+        let unit = |d: [f64; 2]| {
+            let n = d[0].hypot(d[1]);
+            (n > 1e-9).then(|| [d[0] / n, d[1] / n, 0.0])
+        };
+        // u points from the new centroid to the vehicle
+        let u = unit([-vel[0], -vel[1]])
+            .filter(|_| vel[0].hypot(vel[1]) > 0.1)
+            .or_else(|| unit([p[0] - from[0], p[1] - from[1]]))
+            .unwrap_or([1.0, 0.0, 0.0]);
+        let t = &self.tetrahedron;
+        // exit of the ray c + s u from T0 / k around its centroid
+        let exit = t
+            .a
+            .iter()
+            .zip(&t.b)
+            .filter_map(|(a, b)| {
+                let au = a[0] * u[0] + a[1] * u[1] + a[2] * u[2];
+                let slack = b
+                    - (a[0] * self.centroid[0] + a[1] * self.centroid[1] + a[2] * self.centroid[2]);
+                (au > 1e-12).then(|| slack / (k * au))
+            })
+            .fold(f64::INFINITY, f64::min);
+        let exit = if exit.is_finite() { exit } else { 1.0 };
+        let d = 0.5 * (exit + exit * ratio.max(1.0 + 1e-3));
+        [0, 1, 2].map(|c| p[c] - d * u[c] - self.centroid[c] / k)
+    }
+
     /// Fly one sample `Ts` under the voltages, measuring contacts at every RK4 sub-step and on
     /// the segments between.
     pub fn advance(&mut self, voltages: &[QuadInput]) {
+        // a weakened motor flies on the same dynamics at the voltage of its reduced thrust
+        let weakened: Option<Vec<QuadInput>> = self
+            .motor_fraction
+            .iter()
+            .any(|f| f.iter().any(|x| *x != 1.0))
+            .then(|| {
+                voltages
+                    .iter()
+                    .zip(&self.motor_fraction)
+                    .map(|(v, f)| {
+                        QuadInput::from_fn(|m, _| self.params.weakened_voltage(v[m], f[m]))
+                    })
+                    .collect()
+            });
+        let voltages = weakened.as_deref().unwrap_or(voltages);
         let h = self.ts / self.substeps as f64;
         let (mut prev, mut now) = (
             std::mem::take(&mut self.prev),
@@ -305,6 +478,21 @@ impl World {
             std::mem::swap(&mut prev, &mut now);
         }
         (self.prev, self.now) = (prev, now);
+        // an obstacle moved by a fault stops at the mission area's edge
+        let (lo, hi) = self.area;
+        for i in 0..self.shapes.len() {
+            let off = self.obstacle_offset(i, self.time);
+            let q = [0, 1, 2].map(|c| self.obstacle_starts[i][c] + off[c]);
+            if (0..3).any(|c| q[c] < lo[c] - 1e-9 || q[c] > hi[c] + 1e-9) {
+                self.move_obstacle(i, &q);
+                for c in 0..3 {
+                    let v = self.obstacle_velocities[i][c];
+                    if (q[c] < lo[c] && v < 0.0) || (q[c] > hi[c] && v > 0.0) {
+                        self.obstacle_velocities[i][c] = 0.0;
+                    }
+                }
+            }
+        }
     }
 
     /// Contacts on the segment `from -> to` of every vehicle (obstacles at the current time;
@@ -313,7 +501,7 @@ impl World {
         let t = self.time;
         for (v, (a, b)) in from.iter().zip(to).enumerate() {
             for (i, g) in self.shapes.iter().enumerate() {
-                let off = [0, 1, 2].map(|c| self.obstacle_velocities[i][c] * t);
+                let off = self.obstacle_offset(i, t);
                 let a0 = [0, 1, 2].map(|c| a[c] - off[c]);
                 let b0 = [0, 1, 2].map(|c| b[c] - off[c]);
                 let pen = g.segment_penetration(&a0, &b0);
@@ -325,6 +513,7 @@ impl World {
                         c.collisions += 1;
                         c.events
                             .push((t, v, format!("entered obstacles[{i}] (depth {pen:.3} m)")));
+                        c.participants.push((v, None));
                     }
                     self.inside[v][i] = true;
                 } else {
@@ -347,6 +536,7 @@ impl World {
                     c.collisions += 1;
                     c.events
                         .push((t, v, format!("within {d:.3} m of vehicle {}", w + 1)));
+                    c.participants.push((v, Some(w)));
                 }
                 self.close[v][w] = near;
             }
@@ -393,8 +583,7 @@ pub fn effective_scenario(sc: &Scenario, opts: &SimOptions) -> Result<Scenario, 
     if let Some(b) = opts.between_samples {
         sc.hybrid.between_samples = b;
     }
-    sc.validate()
-        .map_err(|e| MissionError::Scenario(e.to_string()))?;
+    sc.validate()?;
     Ok(sc)
 }
 
@@ -406,8 +595,39 @@ pub(crate) fn lower_settings(sc: &Scenario, kind: PlannerKind) -> LmpcSettings {
     l
 }
 
-/// What the world publishes at one sample: every vehicle's measured state, whether it has
-/// taken off, and the obstacles' measured reference points.
+/// Fly the mission: `duration / Ts` samples of the nonlinear plants under their linear MPCs,
+/// the planner every `Thyb`; the result holds the trajectories, every hybrid step and the
+/// figures of merit. A failing hybrid step never stops the run (see [`crate::planner`]).
+pub fn simulate(
+    scenario: &Scenario,
+    opts: &SimOptions,
+    observer: &mut dyn Observer,
+) -> Result<MissionResult, MissionError> {
+    let wall = Instant::now();
+    let sc = effective_scenario(scenario, opts)?;
+    let mut planner = build_planner(&sc, opts.planner, opts.base_dir.as_deref())?;
+    let mut formation = InProcess::new(&sc, planner.as_mut())?;
+    run_mission(&sc, &mut formation, observer, wall)
+}
+
+/// Fly the mission `sc` (validated, the overrides of [`SimOptions`] applied: see
+/// [`effective_scenario`]) with a planner built before, for this scenario or for one with the
+/// same model ([`Planner::reset`] prepares it; an error when the model differs). Many
+/// missions then share one compiled planner; the wall time excludes its compilation.
+pub fn fly(
+    sc: &Scenario,
+    planner: &mut dyn Planner,
+    observer: &mut dyn Observer,
+) -> Result<MissionResult, MissionError> {
+    let wall = Instant::now();
+    planner.reset(sc)?;
+    let mut formation = InProcess::new(sc, planner)?;
+    run_mission(sc, &mut formation, observer, wall)
+}
+
+/// What the controllers get at one sample: every vehicle's estimated state (the estimator's
+/// finite values, never the world's), whether it has taken off, and at a hybrid step the
+/// obstacles, the vehicles' views of each other and the solve time limits.
 #[derive(Debug, Clone, Copy)]
 pub struct Measurement<'a> {
     /// Sample index `k`.
@@ -416,12 +636,17 @@ pub struct Measurement<'a> {
     pub time_s: f64,
     /// The hybrid step index when `k` is one (every `Thyb`).
     pub hybrid_step: Option<usize>,
-    /// Every vehicle's measured state (leader first).
+    /// Every vehicle's estimated state (leader first).
     pub states: &'a [QuadState],
     /// Whether each vehicle has taken off.
     pub active: &'a [bool],
-    /// Measured reference point of every real obstacle.
+    /// Estimated reference point of every real obstacle (as of the last hybrid step).
     pub obstacles: &'a [Vec3],
+    /// Per vehicle, every vehicle's position as that vehicle knows it (hybrid steps only).
+    pub views: Option<&'a [Vec<Vec3>]>,
+    /// Per vehicle, the hybrid solve's time limit (s) and whether a fault injected it (hybrid
+    /// steps only; empty otherwise).
+    pub time_limits: &'a [(f64, bool)],
 }
 
 /// The formation's answer to one sample, one entry per vehicle.
@@ -438,7 +663,7 @@ pub struct Commands {
 }
 
 /// Events of the links between the world and controllers in other processes (empty in one
-/// process): deadline misses, dropped or late messages, restarts, silences.
+/// process): deadline misses, late commands, restarts, silences.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct LinkLog {
     /// How often each kind of event happened (only the kinds that occurred).
@@ -449,9 +674,11 @@ pub struct LinkLog {
     pub stats: Option<serde_json::Value>,
 }
 
-/// The controllers of every vehicle, wherever they run: one process ([`simulate`]) or one
+/// The controllers of every vehicle, wherever they run: one process ([`InProcess`]) or one
 /// process per vehicle over a bus (`hysc world`).
 pub trait Formation {
+    /// The scheme flown.
+    fn kind(&self) -> PlannerKind;
     /// Answer one sample's measurement: `out` gets one entry per vehicle.
     fn command(
         &mut self,
@@ -466,20 +693,16 @@ pub trait Formation {
 }
 
 /// Every controller in this process: the planner of any scheme and one linear MPC per vehicle.
-pub struct InProcess {
-    planner: Box<dyn Planner>,
+pub struct InProcess<'p> {
+    planner: &'p mut dyn Planner,
     lower: Vec<LowerLayer>,
     setpoints: Vec<Vec3>,
 }
 
-impl InProcess {
-    /// The controllers of `sc` under the scheme `kind` (models relative to `base`).
-    pub fn new(
-        sc: &Scenario,
-        kind: PlannerKind,
-        base: Option<&std::path::Path>,
-    ) -> Result<InProcess, MissionError> {
-        let planner = build_planner(sc, kind, base)?;
+impl<'p> InProcess<'p> {
+    /// The controllers of `sc` around `planner` (built for `sc`).
+    pub fn new(sc: &Scenario, planner: &'p mut dyn Planner) -> Result<InProcess<'p>, MissionError> {
+        let kind = planner.kind();
         let setpoints = sc.starts();
         let lower = (0..setpoints.len())
             .map(|_| LowerLayer::new(sc, kind))
@@ -492,7 +715,11 @@ impl InProcess {
     }
 }
 
-impl Formation for InProcess {
+impl Formation for InProcess<'_> {
+    fn kind(&self) -> PlannerKind {
+        self.planner.kind()
+    }
+
     fn command(
         &mut self,
         m: &Measurement,
@@ -501,6 +728,9 @@ impl Formation for InProcess {
     ) -> Result<(), MissionError> {
         out.solves.clear();
         if let Some(step) = m.hybrid_step {
+            for (v, (limit, _)) in m.time_limits.iter().enumerate() {
+                self.planner.set_time_limit(v, *limit);
+            }
             let positions: Vec<Vec3> = m.states.iter().map(pos).collect();
             let velocities: Vec<Vec3> = m.states.iter().map(vel).collect();
             let input = PlanInput {
@@ -510,6 +740,7 @@ impl Formation for InProcess {
                 velocities: &velocities,
                 active: m.active,
                 obstacles: m.obstacles,
+                seen_by: m.views,
             };
             let plan = if observer.wants_miqp() {
                 let mut sink = |name: &str, p: &Miqp| observer.miqp(name, p);
@@ -532,32 +763,33 @@ impl Formation for InProcess {
     }
 }
 
-/// Fly the mission: `duration / Ts` samples of the nonlinear plants under their linear MPCs,
-/// the planner every `Thyb`; the result holds the trajectories, every hybrid step and the
-/// figures of merit. A failing hybrid step never stops the run (see [`crate::planner`]).
-pub fn simulate(
-    scenario: &Scenario,
-    opts: &SimOptions,
-    observer: &mut dyn Observer,
-) -> Result<MissionResult, MissionError> {
-    let wall = Instant::now();
-    let sc = effective_scenario(scenario, opts)?;
-    let mut formation = InProcess::new(&sc, opts.planner, opts.base_dir.as_deref())?;
-    let mut res = run_mission(&sc, opts.planner, &mut formation, observer)?;
-    res.wall_time_s = wall.elapsed().as_secs_f64();
-    Ok(res)
+/// What a hybrid step's solves add to the counts: solves under an injected time limit, and
+/// solves without a safe plan.
+fn count_solves(faults: &mut FaultInjector, solves: &[SolveReport], limits: &[(f64, bool)]) {
+    let injected = solves
+        .iter()
+        .filter(|s| match s.vehicle {
+            Some(v) => limits.get(v).is_some_and(|l| l.1),
+            None => limits.iter().any(|l| l.1),
+        })
+        .count();
+    faults.count("time_limit_solves", injected);
+    let none = solves.iter().filter(|s| s.no_safe_plan()).count();
+    faults.count("no_safe_plan", none);
 }
 
-/// The world's side of a mission (its loop, shared by [`simulate`] and `hysc world`): every
-/// sample it measures, asks the formation for voltages, flies the plants one `Ts` and records.
-/// `sc` is the scenario as flown ([`effective_scenario`]); `kind` names the scheme.
+/// The world's side of a mission, its one loop (shared by [`simulate`], [`fly`] and `hysc
+/// world`): every sample it measures (world -> faults -> estimator), asks the formation for
+/// voltages, flies the plants one `Ts` and records. The controllers see only the estimator's
+/// finite values, never the world's states. `sc` is the scenario as flown
+/// ([`effective_scenario`]); the wall time counts from `wall`.
 pub fn run_mission(
     sc: &Scenario,
-    kind: PlannerKind,
     formation: &mut dyn Formation,
     observer: &mut dyn Observer,
+    wall: Instant,
 ) -> Result<MissionResult, MissionError> {
-    let wall = Instant::now();
+    let kind = formation.kind();
     let mut world = World::new(sc)?;
     let nv = world.states.len();
     let takeoff = sc.takeoff_times();
@@ -573,9 +805,10 @@ pub fn run_mission(
     let mut active = vec![false; nv];
     let mut fallbacks = 0;
     let mut cmd = Commands::default();
-    let mut obstacles: Vec<Vec3> = (0..sc.obstacles.len())
-        .map(|i| sc.obstacle_position(i, 0.0))
-        .collect();
+    let mut faults = FaultInjector::new(sc);
+    let mut estimator = Estimator::new(&world.states, &world.obstacle_positions(), ts);
+    let mut measured = Measured::default();
+    let mut obstacles = world.obstacle_positions();
     for (v, st) in world.states.iter().enumerate() {
         states[v].push(*st);
     }
@@ -585,23 +818,39 @@ pub fn run_mission(
             // a vehicle takes off at the first sample at or after its delay
             active[v] = t + 1e-9 >= takeoff[v];
         }
-        let hybrid_step = (k % spr == 0).then_some(k / spr);
-        if hybrid_step.is_some() {
-            for (i, o) in obstacles.iter_mut().enumerate() {
-                *o = sc.obstacle_position(i, t);
-            }
+        if !faults.is_empty() {
+            let (p, v, c) = (
+                world.positions(),
+                world.velocities(),
+                world.obstacle_centroids(),
+            );
+            let changes =
+                faults.before_sample(t, &p, &v, &c, |i, p, v, c| world.jump_position(i, p, v, c));
+            world.apply(&changes);
         }
+        faults.corrupt(t, &world.states, &mut measured);
+        estimator.update(&measured, t);
+        let hybrid_step = (k % spr == 0).then_some(k / spr);
+        let (views, limits) = if hybrid_step.is_some() {
+            obstacles = estimator.obstacles(&world.obstacle_positions()).to_vec();
+            (Some(estimator.views(t)), faults.time_limits(t))
+        } else {
+            (None, Vec::new())
+        };
         let m = Measurement {
             sample: k,
             time_s: t,
             hybrid_step,
-            states: &world.states,
+            states: estimator.states(),
             active: &active,
             obstacles: &obstacles,
+            views: views.as_deref(),
+            time_limits: &limits,
         };
         formation.command(&m, observer, &mut cmd)?;
         if hybrid_step.is_some() {
             fallbacks += cmd.solves.iter().filter(|s| s.fallback).count();
+            count_solves(&mut faults, &cmd.solves, &limits);
             hybrid.push(HybridStepLog {
                 sample: k,
                 solves: std::mem::take(&mut cmd.solves),
@@ -630,9 +879,16 @@ pub fn run_mission(
         samples: n,
         fallbacks,
     });
-    let final_obstacles = (0..sc.obstacles.len())
-        .filter_map(|i| sc.obstacle_polytope(i, &sc.obstacle_position(i, n as f64 * ts)))
+    let final_obstacles = world
+        .obstacle_positions()
+        .iter()
+        .enumerate()
+        .filter_map(|(i, q)| sc.obstacle_polytope(i, q))
         .collect();
+    let mut events = faults.counts().clone();
+    for (kind, c) in estimator.counts() {
+        super::faults::count(&mut events, kind, *c);
+    }
     let mut res = MissionResult {
         planner: kind,
         between_samples: sc.hybrid.between_samples,
@@ -646,8 +902,9 @@ pub fn run_mission(
         lmpc_fallbacks,
         obstacles: final_obstacles,
         contacts: world.contacts.clone(),
-        metrics: Metrics::default(),
+        faults: events,
         links: formation.links(),
+        metrics: Metrics::default(),
         wall_time_s: 0.0,
     };
     let solves: Vec<_> = res.hybrid.iter().flat_map(|h| h.solves.iter()).collect();

@@ -30,16 +30,17 @@ const AX: [&str; 3] = ["x", "y", "z"];
 impl Layout {
     fn of(m: &Mld, nv: usize, nobs: usize, faces: usize) -> Result<Layout, PlannerError> {
         let x = |n: String| model::find(&m.names.x, &n, "state");
-        let per =
-            |names: &[String], base: &str, what: &str| -> Result<Vec<[usize; 3]>, PlannerError> {
-                (1..=nv)
-                    .map(|v| {
-                        let f =
-                            |a: usize| model::find(names, &format!("{base}{}({v})", AX[a]), what);
-                        Ok([f(0)?, f(1)?, f(2)?])
-                    })
-                    .collect()
-            };
+        let per = |names: &[String],
+                   base: &str,
+                   what: &'static str|
+         -> Result<Vec<[usize; 3]>, PlannerError> {
+            (1..=nv)
+                .map(|v| {
+                    let f = |a: usize| model::find(names, &format!("{base}{}({v})", AX[a]), what);
+                    Ok([f(0)?, f(1)?, f(2)?])
+                })
+                .collect()
+        };
         let grid = |base: &str, rows: usize| -> Result<Vec<Vec<usize>>, PlannerError> {
             (1..=rows)
                 .map(|i| (1..=faces).map(|j| x(format!("{base}({i},{j})"))).collect())
@@ -79,6 +80,10 @@ pub struct Centralized {
     setpoints: Vec<Vec3>,
     plan: Vec<Vec<Vec3>>,
     next: usize,
+    /// What the compiled model depends on ([`model::model_key`]).
+    key: Scenario,
+    /// The time limit asked for each vehicle (s); the one solve takes the smallest.
+    limits: Vec<f64>,
 }
 
 impl Centralized {
@@ -89,9 +94,11 @@ impl Centralized {
         let mld = compile_model(src, model::formation_params(sc, nv)?)?;
         let lay = Layout::of(&mld, nv, sc.obstacles.len(), sc.tetrahedron.a.len())?;
         let cfg = hybrid_config(sc, &mld);
-        let mpc = HybridMpc::new(&mld, cfg).map_err(|e| PlannerError::Hybrid(e.to_string()))?;
+        let mpc = HybridMpc::new(&mld, cfg)?;
         let r = vec![0.0; mld.ny];
         Ok(Centralized {
+            key: model::model_key(sc),
+            limits: vec![mpc.time_limit(); nv],
             sc: sc.clone(),
             x0: vec![0.0; mld.nx],
             u_prev: vec![0.0; mld.nu],
@@ -229,5 +236,32 @@ impl Planner for Centralized {
             setpoints: self.setpoints.clone(),
             solves: vec![rep],
         }
+    }
+
+    fn set_time_limit(&mut self, vehicle: usize, seconds: f64) {
+        if let Some(l) = self.limits.get_mut(vehicle) {
+            *l = seconds;
+            let min = self.limits.iter().copied().fold(f64::INFINITY, f64::min);
+            self.mpc.set_time_limit(min);
+        }
+    }
+
+    fn reset(&mut self, sc: &Scenario) -> Result<(), PlannerError> {
+        model::check_key(&self.key, sc)?;
+        self.sc = sc.clone();
+        self.starts = sc.starts();
+        self.setpoints.clone_from(&self.starts);
+        self.plan.clear();
+        self.next = 0;
+        self.x0.iter_mut().for_each(|v| *v = 0.0);
+        self.u_prev.iter_mut().for_each(|v| *v = 0.0);
+        if let Some(Reference::Constant(r)) = &mut self.refs.y {
+            r.iter_mut().for_each(|v| *v = 0.0);
+        }
+        let base = sc.hybrid.time_limit.unwrap_or(sc.hybrid.thyb);
+        self.limits.iter_mut().for_each(|l| *l = base);
+        self.mpc.set_time_limit(base);
+        self.mpc.reset_hint();
+        Ok(())
     }
 }

@@ -47,7 +47,9 @@ mod relax;
 mod search;
 mod settings;
 
-pub use settings::{Branching, MiqpResult, MiqpSettings, MiqpSettingsError, MiqpStatus};
+pub use settings::{
+    Branching, MiqpResult, MiqpSettings, MiqpSettingsError, MiqpStatus, PropagationSettings,
+};
 
 use super::presolve::{presolve_validated, PresolveOutcome};
 use super::{Miqp, MiqpError};
@@ -56,6 +58,7 @@ use ctx::Ctx;
 use heuristics::RoundScratch;
 use node::{root_fixings, Root, RootState};
 use propagate::PropScratch;
+use relax::RegScale;
 use search::{Flow, Search};
 use std::time::Instant;
 
@@ -79,6 +82,12 @@ pub struct MiqpSolver {
     /// Dense `P` (n x n column-major) with the binary regularization, and `q` with it.
     h: Vec<f64>,
     f: Vec<f64>,
+    /// The binary regularization `c` of the solve in progress (`binary_regularization`,
+    /// scaled down at the root by `regularization_budget`).
+    c_reg: f64,
+    /// The binaries without quadratic cost (those `c` applies to), and the least `c` the
+    /// scaling may reach; rescalings left.
+    reg: RegScale,
 }
 
 impl MiqpSolver {
@@ -93,6 +102,8 @@ impl MiqpSolver {
             round: RoundScratch::default(),
             h: Vec::new(),
             f: Vec::new(),
+            c_reg: 0.0,
+            reg: RegScale::default(),
         }
     }
 
@@ -101,14 +112,20 @@ impl MiqpSolver {
         &self.settings
     }
 
+    /// Change the time limit of the next solves (s; NaN or negative is ignored, as
+    /// [`MiqpSettings::validate`] would refuse it).
+    pub fn set_time_limit(&mut self, seconds: f64) {
+        if seconds >= 0.0 {
+            self.settings.time_limit_s = seconds;
+        }
+    }
+
     /// Solve `p`, optionally starting from the binary assignment `hint` (one value per binary in
     /// variable order; `NaN` leaves a binary free; ignored if it has the wrong length or another
     /// value is not 0/1).
     pub fn solve(&mut self, p: &Miqp, hint: Option<&[f64]>) -> Result<MiqpResult, MiqpError> {
         let t0 = Instant::now();
-        self.settings
-            .validate()
-            .map_err(|e| MiqpError::Settings(e.to_string()))?;
+        self.settings.validate().map_err(MiqpError::Settings)?;
         p.validate()?;
         if !self.settings.presolve {
             return self.solve_tightened(p, hint, t0);
@@ -167,6 +184,7 @@ impl MiqpSolver {
         let mut sc = std::mem::take(&mut self.prop);
         ctx.build(p);
         ctx.tol = self.settings.feasibility_tol;
+        ctx.prop = self.settings.propagation;
         sc.reset(ctx.m());
         let mut root_state = None;
         if self.settings.propagate && !ctx.bins.is_empty() {
@@ -211,6 +229,9 @@ impl MiqpSolver {
         hint: Option<&[f64]>,
         t0: Instant,
     ) -> Result<MiqpResult, MiqpError> {
+        self.c_reg = self.settings.binary_regularization;
+        self.reg
+            .prepare(p, ctx, self.settings.regularization_budget > 0.0);
         self.load_relaxation(p, ctx)?;
         let mut res = MiqpResult::empty();
         let Some(root_fix) = root_fixings(ctx) else {

@@ -1,6 +1,6 @@
 //! Settings, statuses and results of the branch-and-bound.
 
-use crate::miqp::presolve::{PresolveSettings, PresolveStats};
+use crate::miqp::presolve::{PresolveSettings, PresolveSettingsError, PresolveStats};
 use crate::qp::{ActiveSetSettings, ActiveSetSettingsError};
 
 /// Branching rule; in configuration files and the Python package `"earliest"`,
@@ -31,6 +31,33 @@ impl Branching {
     }
 }
 
+/// Tolerances of the bound propagation at the nodes and in rounding (`miqp::propagation`'s
+/// engine; presolve applies it with its own, [`PresolveSettings`]). Implied continuous bounds
+/// only narrow the local bounds the propagation works on; they never enter a node QP.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PropagationSettings {
+    /// Continuous bounds, relative to `1 + |bound|`: a tightening smaller than this is not
+    /// applied, and bounds crossing by more than this prove a node infeasible (1e-7).
+    pub bound_tol: f64,
+    /// A tightened continuous bound revisits the variable's other rows only when it moved by
+    /// at least this fraction of the variable's range (5e-2): along cycles of rows, bounds
+    /// would otherwise creep by small steps.
+    pub requeue_fraction: f64,
+    /// Row visits of one propagation, at most `visits_per_row` times the propagation rows,
+    /// plus 100 (3).
+    pub visits_per_row: usize,
+}
+
+impl Default for PropagationSettings {
+    fn default() -> Self {
+        PropagationSettings {
+            bound_tol: 1e-7,
+            requeue_fraction: 5e-2,
+            visits_per_row: 3,
+        }
+    }
+}
+
 /// Branch-and-bound settings.
 #[derive(Debug, Clone)]
 pub struct MiqpSettings {
@@ -46,6 +73,13 @@ pub struct MiqpSettings {
     pub time_limit_s: f64,
     /// The weight `c` of `c/2 d^2 - c/2 d` added for binaries without quadratic cost.
     pub binary_regularization: f64,
+    /// How much the regularization may weaken the root relaxation, as a fraction of
+    /// `1 + |its value|`: a larger `c` is scaled down at the root until it does not (0, the
+    /// default: `c` as given). Opt-in: with 1e-3 the plain sparse UAV dumps that the default
+    /// `c = 1` leaves at the time limit are all proven, but on `miqp_bench`'s obstacle
+    /// problems without propagation one instance then ends "optimal" 12 % above the optimum
+    /// (a bound that is not valid at a small `c`, not yet found); see docs/solvers.md.
+    pub regularization_budget: f64,
     /// Branching rule.
     pub branching: Branching,
     /// Bound propagation on rows with binaries at every node.
@@ -54,6 +88,13 @@ pub struct MiqpSettings {
     /// tightening: a row violated by more than `feasibility_tol (1 + |bound|)` over the
     /// propagated bounds is infeasible; a binary's bound within it of 0 or 1 fixes it.
     pub feasibility_tol: f64,
+    /// How the node propagation applies what it infers on continuous bounds.
+    pub propagation: PropagationSettings,
+    /// An incumbent (binaries set to exactly 0 or 1) must meet every row and bound within
+    /// `incumbent_tol (1 + |bound|)`, plus `1e-9` times the sum of the row's `|a_j x_j|` for
+    /// the rounding of that sum: a relaxation whose binaries are integral only within
+    /// `int_tol` can lean on huge big-M coefficients, and rounding it must not hide that.
+    pub incumbent_tol: f64,
     /// Presolve (`miqp::presolve`) before branch-and-bound; solutions are mapped back.
     pub presolve: bool,
     /// Settings of that presolve.
@@ -134,9 +175,12 @@ impl Default for MiqpSettings {
             node_limit: 1_000_000,
             time_limit_s: f64::INFINITY,
             binary_regularization: 1.0,
+            regularization_budget: 0.0,
             branching: Branching::EarliestIndex,
             propagate: true,
             feasibility_tol: 1e-9,
+            propagation: PropagationSettings::default(),
+            incumbent_tol: 1e-6,
             presolve: true,
             presolve_settings: PresolveSettings::default(),
             linearized_bound: true,
@@ -156,6 +200,13 @@ impl MiqpSettings {
             ("int_tol", self.int_tol),
             ("feasibility_tol", self.feasibility_tol),
             ("binary_regularization", self.binary_regularization),
+            ("regularization_budget", self.regularization_budget),
+            ("incumbent_tol", self.incumbent_tol),
+            ("propagation.bound_tol", self.propagation.bound_tol),
+            (
+                "propagation.requeue_fraction",
+                self.propagation.requeue_fraction,
+            ),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(MiqpSettingsError::Negative { name, value: v });
@@ -173,9 +224,7 @@ impl MiqpSettings {
         if self.node_limit == 0 {
             return Err(MiqpSettingsError::NodeLimit);
         }
-        self.presolve_settings
-            .validate()
-            .map_err(MiqpSettingsError::Presolve)?;
+        self.presolve_settings.validate()?;
         Ok(self.qp.validate()?)
     }
 }
@@ -187,7 +236,8 @@ pub enum MiqpSettingsError {
     #[error("{name} must be finite and >= 0, got {value}")]
     Negative {
         /// The field (`abs_gap`, `rel_gap`, `int_tol`, `feasibility_tol`,
-        /// `binary_regularization`).
+        /// `binary_regularization`, `incumbent_tol`, `propagation.bound_tol`,
+        /// `propagation.requeue_fraction`).
         name: &'static str,
         /// Its value.
         value: f64,
@@ -204,9 +254,9 @@ pub enum MiqpSettingsError {
     /// `node_limit` is 0.
     #[error("node_limit must be positive")]
     NodeLimit,
-    /// The presolve settings are invalid (`PresolveSettings::validate`'s message).
-    #[error("{0}")]
-    Presolve(String),
+    /// The presolve settings are invalid.
+    #[error(transparent)]
+    Presolve(#[from] PresolveSettingsError),
     /// The node QP settings are invalid.
     #[error(transparent)]
     Qp(#[from] ActiveSetSettingsError),
