@@ -29,13 +29,19 @@ pub struct FlyFaults {
 pub enum FlyError {
     /// The controller could not be built.
     #[error("{0}")]
-    Mission(#[from] MissionError),
+    Mission(Box<MissionError>),
     /// The bus failed.
     #[error("{0}")]
     Bus(#[from] BusError),
     /// The world went quiet.
     #[error("no measurement from the world for {0:.0} s")]
     WorldSilent(f64),
+}
+
+impl From<MissionError> for FlyError {
+    fn from(e: MissionError) -> Self {
+        FlyError::Mission(Box::new(e))
+    }
 }
 
 /// What a vehicle process did.

@@ -24,6 +24,9 @@ pub enum BusError {
         /// Zenoh's message.
         msg: String,
     },
+    /// A peer did not answer in time (who, and how long we waited).
+    #[error("{0}")]
+    Silent(String),
     /// A peer sent something that is no message of our schema.
     #[error("{key}: {err}")]
     Schema {

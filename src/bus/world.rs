@@ -107,7 +107,7 @@ impl BusWorld {
     }
 
     /// Wait until every vehicle has said hello, then tell them all to start.
-    pub fn wait_for_vehicles(&mut self) -> Result<(), MissionError> {
+    pub fn wait_for_vehicles(&mut self) -> Result<(), BusError> {
         let nv = self.last.len();
         let mut heard = vec![false; nv];
         let t0 = Instant::now();
@@ -118,24 +118,22 @@ impl BusWorld {
                     .filter(|v| !heard[*v])
                     .map(|v| (v + 1).to_string())
                     .collect();
-                return Err(MissionError::Link(format!(
+                return Err(BusError::Silent(format!(
                     "vehicles {} did not say hello within {:.0} s",
                     who.join(", "),
                     self.waits.hello.as_secs_f64()
                 )));
             }
-            if let Some(b) = self.hellos.recv::<Beacon>(left).map_err(link)? {
+            if let Some(b) = self.hellos.recv::<Beacon>(left)? {
                 if (1..=nv).contains(&b.vehicle) {
                     heard[b.vehicle - 1] = true;
                 }
             }
         }
-        self.control
-            .send(&Control {
-                v: VERSION,
-                event: "start".into(),
-            })
-            .map_err(link)
+        self.control.send(&Control {
+            v: VERSION,
+            event: "start".into(),
+        })
     }
 
     /// Tell every process that the run is over.
@@ -156,8 +154,8 @@ impl BusWorld {
     }
 
     /// Later hellos are restarted vehicles; other beacons are for the vehicles only.
-    fn drain_hellos(&mut self, t: f64) -> Result<(), MissionError> {
-        while let Some(b) = self.hellos.try_recv::<Beacon>().map_err(link)? {
+    fn drain_hellos(&mut self, t: f64) -> Result<(), BusError> {
+        while let Some(b) = self.hellos.try_recv::<Beacon>()? {
             let v = b.vehicle.wrapping_sub(1);
             if b.sample.is_none() && v < self.last.len() && self.answered[v] && !self.restarted[v] {
                 self.restarted[v] = true;
@@ -220,7 +218,7 @@ impl Formation for BusWorld {
                 std::thread::sleep(d);
             }
         }
-        self.drain_hellos(m.time_s)?;
+        self.drain_hellos(m.time_s).map_err(link)?;
         let obstacles: Vec<[f64; 3]> = m.obstacles.to_vec();
         self.published_at = Instant::now();
         for (v, p) in self.measured.iter().enumerate() {

@@ -77,7 +77,7 @@ pub fn run(a: Args) -> Result<(), Failure> {
         &faults,
     )
     .map_err(|e| match e {
-        FlyError::Mission(m) => mission_failure(&a.scenario, m),
+        FlyError::Mission(m) => mission_failure(&a.scenario, *m),
         other => Failure::user(format!("vehicle {}: {other}", a.vehicle)),
     })?;
     eprintln!(

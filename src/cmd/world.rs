@@ -10,7 +10,7 @@ use crate::bus::transport::{Bus, Role};
 use crate::bus::world::{BusWorld, Waits};
 use crate::bus::Clock;
 use runtime::mission::simulate::effective_scenario;
-use runtime::mission::{run_mission, SimOptions};
+use runtime::mission::{run_mission, MissionError, SimOptions};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -75,10 +75,13 @@ pub fn run(a: Args) -> Result<(), Failure> {
         Waits::default(),
     )
     .map_err(Failure::user)?;
-    let run = world.wait_for_vehicles().and_then(|_| {
-        let mut obs = CliObserver::new("world", None);
-        run_mission(&flown, &mut world, &mut obs, wall)
-    });
+    let run = match world.wait_for_vehicles() {
+        Ok(()) => {
+            let mut obs = CliObserver::new("world", None);
+            run_mission(&flown, &mut world, &mut obs, wall)
+        }
+        Err(e) => Err(MissionError::Link(e.to_string())),
+    };
     // the vehicles stop either way
     let _ = world.finish();
     let r = run.map_err(|e| mission_failure(&a.scenario, e))?;
