@@ -4,6 +4,8 @@
 //! point and prints. Exit codes: 0 success, 1 user error (bad model, bad scenario, ...), 2 bad
 //! arguments (clap's own exit code).
 
+#[cfg(feature = "bus")]
+mod bus;
 mod cmd;
 
 use clap::{Parser, Subcommand};
@@ -45,6 +47,15 @@ enum Command {
     Simulate(cmd::simulate::Args),
     /// Fly the mission under every planner; print the paper's Table 3 beside ours.
     Compare(cmd::compare::Args),
+    /// The mission's plants and obstacles as a process; vehicles are `hysc fly` on a bus.
+    #[cfg(feature = "bus")]
+    World(cmd::world::Args),
+    /// One vehicle's controller as a process on the bus.
+    #[cfg(feature = "bus")]
+    Fly(cmd::fly::Args),
+    /// Start the world and one process per vehicle on loopback; print the summary.
+    #[cfg(feature = "bus")]
+    Formation(cmd::formation::Args),
     /// Fly many random missions derived from a scenario in parallel; a table of outcomes.
     Sweep(cmd::sweep::Args),
 }
@@ -80,6 +91,12 @@ fn run(cli: Cli) -> ExitCode {
         Command::Pwa(a) => cmd::pwa::run(a),
         Command::Simulate(a) => cmd::simulate::run(a),
         Command::Compare(a) => cmd::compare::run(a),
+        #[cfg(feature = "bus")]
+        Command::World(a) => cmd::world::run(a),
+        #[cfg(feature = "bus")]
+        Command::Fly(a) => cmd::fly::run(a),
+        #[cfg(feature = "bus")]
+        Command::Formation(a) => cmd::formation::run(a),
         Command::Sweep(a) => cmd::sweep::run(a),
     };
     match result {

@@ -3,7 +3,11 @@
 pub mod check;
 pub mod compare;
 pub mod compile;
+#[cfg(feature = "bus")]
+pub mod fly;
 pub mod fmt;
+#[cfg(feature = "bus")]
+pub mod formation;
 pub mod identify;
 pub mod mpc;
 pub mod parse;
@@ -12,6 +16,8 @@ pub mod simulate;
 pub mod solve;
 pub mod step;
 pub mod sweep;
+#[cfg(feature = "bus")]
+pub mod world;
 
 use std::path::Path;
 use std::process::ExitCode;

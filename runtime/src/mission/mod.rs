@@ -5,10 +5,15 @@ pub mod faults;
 pub mod geometry;
 pub mod measure;
 pub mod metrics;
+pub mod onboard;
 pub mod report;
 pub mod scenario;
 pub mod simulate;
 pub mod sweep;
 
+pub use onboard::{LowerLayer, VehicleCommand, VehicleController, VehicleView};
 pub use scenario::{Scenario, ScenarioError};
-pub use simulate::{simulate, MissionError, MissionResult, Observer, SimOptions};
+pub use simulate::{
+    run_mission, simulate, Commands, Formation, InProcess, LinkLog, Measurement, MissionError,
+    MissionResult, Observer, SimOptions,
+};

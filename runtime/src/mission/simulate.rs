@@ -10,9 +10,10 @@ use super::faults::{FaultCounts, FaultInjector, Measured, WorldChanges};
 use super::geometry::PolytopeGeometry;
 use super::measure::Estimator;
 use super::metrics::{self, Metrics};
+use super::onboard::LowerLayer;
 use super::scenario::{Polytope, Scenario, ScenarioError, Vec3};
 use crate::miqp::Miqp;
-use crate::mpc::linear::{LinearMpc, LmpcError, LmpcSettings};
+use crate::mpc::linear::{LmpcError, LmpcSettings};
 use crate::planner::model::{ModelSource, BUILTIN_FORMATION_MODEL, BUILTIN_VEHICLE_MODEL};
 use crate::planner::{
     Centralized, Decentralized, PlanInput, Planner, PlannerError, PlannerKind, PotentialFields,
@@ -128,6 +129,8 @@ pub struct MissionResult {
     /// Injected faults and detected substitutions, by kind (see [`super::faults`]); the
     /// solver's fallbacks and the contacts are counted from the fields above.
     pub faults: FaultCounts,
+    /// Events of the links to controllers in other processes (empty in one process).
+    pub links: LinkLog,
     /// Figures of merit.
     pub metrics: Metrics,
     /// Wall time of the run (s), compilation included.
@@ -176,6 +179,17 @@ pub enum MissionError {
     /// A planner could not be built.
     #[error(transparent)]
     Planner(#[from] PlannerError),
+    /// A vehicle past the scenario's vehicles.
+    #[error("vehicle {} does not exist: the scenario has {vehicles}", .vehicle + 1)]
+    NoVehicle {
+        /// The vehicle asked for (0 = leader).
+        vehicle: usize,
+        /// How many the scenario has.
+        vehicles: usize,
+    },
+    /// The link to a controller in another process failed (a bus error, a lockstep time-out).
+    #[error("{0}")]
+    Link(String),
 }
 
 /// Minimum distances and penetrations along the flown paths.
@@ -573,7 +587,7 @@ pub fn effective_scenario(sc: &Scenario, opts: &SimOptions) -> Result<Scenario, 
     Ok(sc)
 }
 
-fn lower_settings(sc: &Scenario, kind: PlannerKind) -> LmpcSettings {
+pub(crate) fn lower_settings(sc: &Scenario, kind: PlannerKind) -> LmpcSettings {
     let mut l = sc.lower.clone();
     if kind == PlannerKind::Potential {
         l.z_max = Some(sc.potential.z_max);
@@ -592,7 +606,8 @@ pub fn simulate(
     let wall = Instant::now();
     let sc = effective_scenario(scenario, opts)?;
     let mut planner = build_planner(&sc, opts.planner, opts.base_dir.as_deref())?;
-    run(&sc, planner.as_mut(), observer, wall)
+    let mut formation = InProcess::new(&sc, planner.as_mut())?;
+    run_mission(&sc, &mut formation, observer, wall)
 }
 
 /// Fly the mission `sc` (validated, the overrides of [`SimOptions`] applied: see
@@ -606,7 +621,146 @@ pub fn fly(
 ) -> Result<MissionResult, MissionError> {
     let wall = Instant::now();
     planner.reset(sc)?;
-    run(sc, planner, observer, wall)
+    let mut formation = InProcess::new(sc, planner)?;
+    run_mission(sc, &mut formation, observer, wall)
+}
+
+/// What the controllers get at one sample: every vehicle's estimated state (the estimator's
+/// finite values, never the world's), whether it has taken off, and at a hybrid step the
+/// obstacles, the vehicles' views of each other and the solve time limits.
+#[derive(Debug, Clone, Copy)]
+pub struct Measurement<'a> {
+    /// Sample index `k`.
+    pub sample: usize,
+    /// Time `k Ts` (s).
+    pub time_s: f64,
+    /// The hybrid step index when `k` is one (every `Thyb`).
+    pub hybrid_step: Option<usize>,
+    /// Every vehicle's estimated state (leader first).
+    pub states: &'a [QuadState],
+    /// Whether each vehicle has taken off.
+    pub active: &'a [bool],
+    /// Estimated reference point of every real obstacle (as of the last hybrid step).
+    pub obstacles: &'a [Vec3],
+    /// Per vehicle, every vehicle's position as that vehicle knows it (hybrid steps only).
+    pub views: Option<&'a [Vec<Vec3>]>,
+    /// Per vehicle, the hybrid solve's time limit (s) and whether a fault injected it (hybrid
+    /// steps only; empty otherwise).
+    pub time_limits: &'a [(f64, bool)],
+}
+
+/// The formation's answer to one sample, one entry per vehicle.
+#[derive(Debug, Clone, Default)]
+pub struct Commands {
+    /// Voltages over the next sample.
+    pub voltages: Vec<QuadInput>,
+    /// The setpoints tracked.
+    pub setpoints: Vec<Vec3>,
+    /// Linear MPC solve times (s) and fallback flags of the vehicles in flight.
+    pub lmpc: Vec<Option<(f64, bool)>>,
+    /// The hybrid solves of a hybrid step, in vehicle order (empty between them).
+    pub solves: Vec<SolveReport>,
+}
+
+/// Events of the links between the world and controllers in other processes (empty in one
+/// process): deadline misses, late commands, restarts, silences.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct LinkLog {
+    /// How often each kind of event happened (only the kinds that occurred).
+    pub counts: std::collections::BTreeMap<String, usize>,
+    /// The events, for the log: (time s, vehicle, what).
+    pub events: Vec<(f64, Option<usize>, String)>,
+    /// Transport figures for `summary.json` (latencies, clock mode), when a bus was used.
+    pub stats: Option<serde_json::Value>,
+}
+
+/// The controllers of every vehicle, wherever they run: one process ([`InProcess`]) or one
+/// process per vehicle over a bus (`hysc world`).
+pub trait Formation {
+    /// The scheme flown.
+    fn kind(&self) -> PlannerKind;
+    /// Answer one sample's measurement: `out` gets one entry per vehicle.
+    fn command(
+        &mut self,
+        m: &Measurement,
+        observer: &mut dyn Observer,
+        out: &mut Commands,
+    ) -> Result<(), MissionError>;
+    /// The links' events at the end of the run.
+    fn links(&mut self) -> LinkLog {
+        LinkLog::default()
+    }
+}
+
+/// Every controller in this process: the planner of any scheme and one linear MPC per vehicle.
+pub struct InProcess<'p> {
+    planner: &'p mut dyn Planner,
+    lower: Vec<LowerLayer>,
+    setpoints: Vec<Vec3>,
+}
+
+impl<'p> InProcess<'p> {
+    /// The controllers of `sc` around `planner` (built for `sc`).
+    pub fn new(sc: &Scenario, planner: &'p mut dyn Planner) -> Result<InProcess<'p>, MissionError> {
+        let kind = planner.kind();
+        let setpoints = sc.starts();
+        let lower = (0..setpoints.len())
+            .map(|_| LowerLayer::new(sc, kind))
+            .collect::<Result<_, _>>()?;
+        Ok(InProcess {
+            planner,
+            lower,
+            setpoints,
+        })
+    }
+}
+
+impl Formation for InProcess<'_> {
+    fn kind(&self) -> PlannerKind {
+        self.planner.kind()
+    }
+
+    fn command(
+        &mut self,
+        m: &Measurement,
+        observer: &mut dyn Observer,
+        out: &mut Commands,
+    ) -> Result<(), MissionError> {
+        out.solves.clear();
+        if let Some(step) = m.hybrid_step {
+            for (v, (limit, _)) in m.time_limits.iter().enumerate() {
+                self.planner.set_time_limit(v, *limit);
+            }
+            let positions: Vec<Vec3> = m.states.iter().map(pos).collect();
+            let velocities: Vec<Vec3> = m.states.iter().map(vel).collect();
+            let input = PlanInput {
+                step,
+                time_s: m.time_s,
+                positions: &positions,
+                velocities: &velocities,
+                active: m.active,
+                obstacles: m.obstacles,
+                seen_by: m.views,
+            };
+            let plan = if observer.wants_miqp() {
+                let mut sink = |name: &str, p: &Miqp| observer.miqp(name, p);
+                self.planner.plan(&input, Some(&mut sink))
+            } else {
+                self.planner.plan(&input, None)
+            };
+            self.setpoints.clone_from(&plan.setpoints);
+            out.solves = plan.solves;
+        }
+        out.voltages.clear();
+        out.lmpc.clear();
+        for (v, low) in self.lower.iter_mut().enumerate() {
+            let s = low.step(m.active[v], &m.states[v], self.setpoints[v]);
+            out.voltages.push(s.voltages);
+            out.lmpc.push(s.solve);
+        }
+        out.setpoints.clone_from(&self.setpoints);
+        Ok(())
+    }
 }
 
 /// What a hybrid step's solves add to the counts: solves under an injected time limit, and
@@ -624,27 +778,20 @@ fn count_solves(faults: &mut FaultInjector, solves: &[SolveReport], limits: &[(f
     faults.count("no_safe_plan", none);
 }
 
-/// The loop itself. The measurement path runs world -> faults -> estimator -> controllers:
-/// the controllers see only the estimator's finite values, never the world's states.
-fn run(
+/// The world's side of a mission, its one loop (shared by [`simulate`], [`fly`] and `hysc
+/// world`): every sample it measures (world -> faults -> estimator), asks the formation for
+/// voltages, flies the plants one `Ts` and records. The controllers see only the estimator's
+/// finite values, never the world's states. `sc` is the scenario as flown
+/// ([`effective_scenario`]); the wall time counts from `wall`.
+pub fn run_mission(
     sc: &Scenario,
-    planner: &mut dyn Planner,
+    formation: &mut dyn Formation,
     observer: &mut dyn Observer,
     wall: Instant,
 ) -> Result<MissionResult, MissionError> {
-    let kind = planner.kind();
-    let lset = lower_settings(sc, kind);
+    let kind = formation.kind();
     let mut world = World::new(sc)?;
-    let starts = sc.starts();
-    let nv = starts.len();
-    let mut lmpcs = Vec::with_capacity(nv);
-    for _ in 0..nv {
-        lmpcs.push(LinearMpc::new(&sc.vehicle, &lset)?);
-    }
-    let hover = QuadInput::repeat(sc.vehicle.hover_voltage());
-    for m in &mut lmpcs {
-        m.reset(&hover);
-    }
+    let nv = world.states.len();
     let takeoff = sc.takeoff_times();
     let n = sc.mission_samples();
     let spr = sc.samples_per_hybrid_step();
@@ -655,14 +802,13 @@ fn run(
     let mut hybrid = Vec::with_capacity(n / spr + 1);
     let mut lmpc_times = Vec::with_capacity(n * nv);
     let mut lmpc_fallbacks = 0;
-    let mut setpoints = starts.clone();
     let mut active = vec![false; nv];
-    let mut flying = vec![false; nv];
     let mut fallbacks = 0;
-    let mut volts = vec![hover; nv];
+    let mut cmd = Commands::default();
     let mut faults = FaultInjector::new(sc);
     let mut estimator = Estimator::new(&world.states, &world.obstacle_positions(), ts);
     let mut measured = Measured::default();
+    let mut obstacles = world.obstacle_positions();
     for (v, st) in world.states.iter().enumerate() {
         states[v].push(*st);
     }
@@ -684,36 +830,30 @@ fn run(
         }
         faults.corrupt(t, &world.states, &mut measured);
         estimator.update(&measured, t);
-        if k % spr == 0 {
-            let obstacles = estimator.obstacles(&world.obstacle_positions()).to_vec();
-            let positions = estimator.positions();
-            let velocities = estimator.velocities();
-            let views = estimator.views(t);
-            let limits = faults.time_limits(t);
-            for (v, (limit, _)) in limits.iter().enumerate() {
-                planner.set_time_limit(v, *limit);
-            }
-            let input = PlanInput {
-                step: k / spr,
-                time_s: t,
-                positions: &positions,
-                velocities: &velocities,
-                active: &active,
-                obstacles: &obstacles,
-                seen_by: Some(&views),
-            };
-            let plan = if observer.wants_miqp() {
-                let mut sink = |name: &str, p: &Miqp| observer.miqp(name, p);
-                planner.plan(&input, Some(&mut sink))
-            } else {
-                planner.plan(&input, None)
-            };
-            fallbacks += plan.solves.iter().filter(|s| s.fallback).count();
-            count_solves(&mut faults, &plan.solves, &limits);
-            setpoints.clone_from(&plan.setpoints);
+        let hybrid_step = (k % spr == 0).then_some(k / spr);
+        let (views, limits) = if hybrid_step.is_some() {
+            obstacles = estimator.obstacles(&world.obstacle_positions()).to_vec();
+            (Some(estimator.views(t)), faults.time_limits(t))
+        } else {
+            (None, Vec::new())
+        };
+        let m = Measurement {
+            sample: k,
+            time_s: t,
+            hybrid_step,
+            states: estimator.states(),
+            active: &active,
+            obstacles: &obstacles,
+            views: views.as_deref(),
+            time_limits: &limits,
+        };
+        formation.command(&m, observer, &mut cmd)?;
+        if hybrid_step.is_some() {
+            fallbacks += cmd.solves.iter().filter(|s| s.fallback).count();
+            count_solves(&mut faults, &cmd.solves, &limits);
             hybrid.push(HybridStepLog {
                 sample: k,
-                solves: plan.solves,
+                solves: std::mem::take(&mut cmd.solves),
             });
             observer.progress(&Progress {
                 sample: k,
@@ -721,26 +861,15 @@ fn run(
                 fallbacks,
             });
         }
-        for v in 0..nv {
-            if active[v] {
-                if !flying[v] {
-                    lmpcs[v].reset(&volts[v]);
-                    flying[v] = true;
-                }
-                let t0 = Instant::now();
-                let (u, info) = lmpcs[v].step(&estimator.states()[v], setpoints[v]);
-                lmpc_times.push(t0.elapsed().as_secs_f64());
-                if info.fallback {
-                    lmpc_fallbacks += 1;
-                }
-                volts[v] = u;
-            } else {
-                volts[v] = hover;
-            }
-            references[v].push(setpoints[v]);
-            voltages[v].push(volts[v]);
+        for (dt, fb) in cmd.lmpc.iter().flatten() {
+            lmpc_times.push(*dt);
+            lmpc_fallbacks += usize::from(*fb);
         }
-        world.advance(&volts);
+        for v in 0..nv {
+            references[v].push(cmd.setpoints[v]);
+            voltages[v].push(cmd.voltages[v]);
+        }
+        world.advance(&cmd.voltages);
         for (v, st) in world.states.iter().enumerate() {
             states[v].push(*st);
         }
@@ -774,6 +903,7 @@ fn run(
         obstacles: final_obstacles,
         contacts: world.contacts.clone(),
         faults: events,
+        links: formation.links(),
         metrics: Metrics::default(),
         wall_time_s: 0.0,
     };
