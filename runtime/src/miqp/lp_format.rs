@@ -1027,7 +1027,14 @@ impl Parser {
             }
         };
         let (value, at) = self.value_at()?;
+        // The 1e30 convention applies to the right-hand side the row ends up with, so that a
+        // constant moved across (`1e92 - x = 1`) reads as the written row (`- x = -1e92`) does.
         let rhs = value - e.constant;
+        let rhs = if rhs.is_finite() && rhs.abs() >= 1e30 {
+            rhs.signum() * f64::INFINITY
+        } else {
+            rhs
+        };
         if e.lin.is_empty() && e.constant == 0.0 {
             return Err(Parser::err_at(
                 self.loc_since(start),
