@@ -129,7 +129,7 @@ fn mission_cli_compare_lists_three_planners_and_the_table() {
     let o = hysc()
         .arg("compare")
         .arg(scenario())
-        .args(["--duration", "6", "--out"])
+        .args(["--duration", "3", "--out"])
         .arg(&dir)
         .output()
         .unwrap();

@@ -104,10 +104,9 @@ fn octave_loads_every_model() {
 /// the tightened MLD still passes `check` (same behaviour as the model).
 #[test]
 fn tightened_models_still_pass_check() {
-    let mut tightened = 0;
-    let mut failures = Vec::new();
-    for path in model_files() {
-        let (c, _) = compile_with(&path, true);
+    // (sites tightened, the check's failure report) per model
+    let per_model = par_map(&model_files(), |path| {
+        let (c, _) = compile_with(path, true);
         let rep = c.tighten.as_ref().expect("a tighten report");
         eprintln!(
             "{}: {} of {} sites tightened",
@@ -116,6 +115,7 @@ fn tightened_models_still_pass_check() {
             rep.entries.len()
         );
         assert_eq!(rep.entries.len(), c.big_m.len());
+        let mut tightened = 0;
         for e in &rep.entries {
             assert!(
                 e.after.lo >= e.before.lo && e.after.hi <= e.before.hi,
@@ -133,10 +133,11 @@ fn tightened_models_still_pass_check() {
                 ..Default::default()
             },
         );
-        if !r.passed() {
-            failures.push(format!("{}:\n{}", path.display(), r.to_text()));
-        }
-    }
+        let failure = (!r.passed()).then(|| format!("{}:\n{}", path.display(), r.to_text()));
+        (tightened, failure)
+    });
+    let tightened: usize = per_model.iter().map(|p| p.0).sum();
+    let failures: Vec<String> = per_model.into_iter().filter_map(|p| p.1).collect();
     let total: usize = model_files().len();
     eprintln!("tighten: {tightened} big-M sites tightened over {total} models");
     assert!(tightened > 0, "no big-M was tightened in any model");

@@ -10,6 +10,7 @@ use common::brute::{brute_force, Qp};
 use compiler::mld::Mld;
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
+use rayon::prelude::*;
 use runtime::miqp::MiqpStatus;
 use runtime::mpc::hybrid::{HybridConfig, HybridMpc, Reference, References, Weight, Weights};
 use std::collections::BTreeMap;
@@ -146,9 +147,7 @@ fn check_model(name: &str, params: Option<&str>, trials: usize, max_bins: usize)
 
 #[test]
 fn models_bnb_equals_brute_force() {
-    let mut total_feasible = 0;
-    let mut total_infeasible = 0;
-    for (name, params, trials) in [
+    let cases = [
         ("pwa_bm99", None, 4),
         ("heater", None, 4),
         ("mass_contact", None, 4),
@@ -157,12 +156,18 @@ fn models_bnb_equals_brute_force() {
         ("thermal_room", None, 3),
         ("cascade_tanks", None, 3),
         ("dc_motor_sat", Some("dc_motor_sat"), 3),
-    ] {
-        let (f, i) = check_model(name, params, trials, 10);
-        assert!(f + i == trials);
-        total_feasible += f;
-        total_infeasible += i;
-    }
+    ];
+    // the models in parallel: each brute force is a thousand clarabel solves per trial
+    let counts: Vec<(usize, usize)> = cases
+        .par_iter()
+        .map(|&(name, params, trials)| {
+            let (f, i) = check_model(name, params, trials, 10);
+            assert!(f + i == trials);
+            (f, i)
+        })
+        .collect();
+    let total_feasible: usize = counts.iter().map(|c| c.0).sum();
+    let total_infeasible: usize = counts.iter().map(|c| c.1).sum();
     assert!(total_feasible >= 15, "only {total_feasible} feasible cases");
     eprintln!("feasible {total_feasible}, infeasible {total_infeasible}");
 }

@@ -8,6 +8,7 @@ use common::brute::{brute_force, Qp};
 use common::random::{random_miqp, Options};
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
+use rayon::prelude::*;
 use runtime::miqp::{self, Branching, Miqp, MiqpSettings, MiqpStatus};
 
 fn tight_settings() -> MiqpSettings {
@@ -52,7 +53,8 @@ fn check(p: &Miqp, s: &MiqpSettings, reference: Option<f64>, label: &str) -> Miq
 fn miqp_random_vs_brute_force() {
     let mut rng = SmallRng::seed_from_u64(11);
     let s = tight_settings();
-    let (mut feasible, mut infeasible) = (0, 0);
+    // the instances (and hints) drawn in order, then checked in parallel
+    let mut cases = Vec::new();
     for case in 0..320 {
         // most instances small; a few up to 15 binaries (32768 assignments)
         let nb = if case % 100 == 99 {
@@ -67,65 +69,9 @@ fn miqp_random_vs_brute_force() {
             ..Default::default()
         };
         let p = random_miqp(&mut rng, nc, nb, o);
-        let reference = brute_force(&p, Qp::Ours).map(|b| b.0);
-        if nb <= 4 {
-            let rc = brute_force(&p, Qp::Clarabel).map(|b| b.0);
-            match (reference, rc) {
-                (Some(a), Some(b)) => {
-                    assert!((a - b).abs() <= 1e-7 * b.abs().max(1.0), "case {case}")
-                }
-                (a, b) => assert_eq!(a.is_some(), b.is_some(), "case {case}"),
-            }
-        }
-        let st = check(&p, &s, reference, &format!("case {case} nb {nb} nc {nc}"));
-        if st == MiqpStatus::Optimal {
-            feasible += 1;
-        } else {
-            infeasible += 1;
-        }
-        // the node bound without and with more proximal re-centering rounds
-        if case % 4 == 1 {
-            for rounds in [0, 3] {
-                let sr = MiqpSettings {
-                    bound_rounds: rounds,
-                    ..tight_settings()
-                };
-                check(
-                    &p,
-                    &sr,
-                    reference,
-                    &format!("case {case} (bound_rounds {rounds})"),
-                );
-            }
-        }
-        // variants: other branching, no propagation, a (random) warm-start hint
-        if case % 4 == 0 {
-            let s2 = MiqpSettings {
-                branching: Branching::MostFractional,
-                propagate: false,
-                ..tight_settings()
-            };
-            check(
-                &p,
-                &s2,
-                reference,
-                &format!("case {case} (most fractional, no propagation)"),
-            );
-            let s3 = MiqpSettings {
-                branching: Branching::Pseudocost,
-                presolve: false,
-                rounding: false,
-                linearized_bound: false,
-                ..tight_settings()
-            };
-            check(
-                &p,
-                &s3,
-                reference,
-                &format!("case {case} (pseudocost, no presolve, rounding or linearized bound)"),
-            );
-            // a partial hint: NaN leaves a binary free
-            let hint: Vec<f64> = (0..nb)
+        // a partial hint: NaN leaves a binary free
+        let hint: Option<Vec<f64>> = (case % 4 == 0).then(|| {
+            (0..nb)
                 .map(|i| {
                     if i % 3 == 2 {
                         f64::NAN
@@ -133,23 +79,87 @@ fn miqp_random_vs_brute_force() {
                         rng.random_range(0..2) as f64
                     }
                 })
-                .collect();
-            let r = miqp::MiqpSolver::new(s.clone())
-                .solve(&p, Some(&hint))
-                .unwrap();
-            assert_eq!(
-                r.status == MiqpStatus::Optimal,
-                reference.is_some(),
-                "case {case} hint"
-            );
-            if let Some(b) = reference {
-                assert!(
-                    (r.objective - b).abs() <= 1e-6 * b.abs().max(1.0),
+                .collect()
+        });
+        cases.push((case, nb, nc, p, hint));
+    }
+    let optimal: Vec<bool> = cases
+        .par_iter()
+        .map(|(case, nb, nc, p, hint)| {
+            let (case, nb, nc) = (*case, *nb, *nc);
+            let reference = brute_force(p, Qp::Ours).map(|b| b.0);
+            if nb <= 4 {
+                let rc = brute_force(p, Qp::Clarabel).map(|b| b.0);
+                match (reference, rc) {
+                    (Some(a), Some(b)) => {
+                        assert!((a - b).abs() <= 1e-7 * b.abs().max(1.0), "case {case}")
+                    }
+                    (a, b) => assert_eq!(a.is_some(), b.is_some(), "case {case}"),
+                }
+            }
+            let st = check(p, &s, reference, &format!("case {case} nb {nb} nc {nc}"));
+            // the node bound without and with more proximal re-centering rounds
+            if case % 4 == 1 {
+                for rounds in [0, 3] {
+                    let sr = MiqpSettings {
+                        bound_rounds: rounds,
+                        ..tight_settings()
+                    };
+                    check(
+                        p,
+                        &sr,
+                        reference,
+                        &format!("case {case} (bound_rounds {rounds})"),
+                    );
+                }
+            }
+            // variants: other branching, no propagation, a (random) warm-start hint
+            if case % 4 == 0 {
+                let s2 = MiqpSettings {
+                    branching: Branching::MostFractional,
+                    propagate: false,
+                    ..tight_settings()
+                };
+                check(
+                    p,
+                    &s2,
+                    reference,
+                    &format!("case {case} (most fractional, no propagation)"),
+                );
+                let s3 = MiqpSettings {
+                    branching: Branching::Pseudocost,
+                    presolve: false,
+                    rounding: false,
+                    linearized_bound: false,
+                    ..tight_settings()
+                };
+                check(
+                    p,
+                    &s3,
+                    reference,
+                    &format!("case {case} (pseudocost, no presolve, rounding or linearized bound)"),
+                );
+                let hint = hint.as_deref().expect("drawn for every fourth case");
+                let r = miqp::MiqpSolver::new(s.clone())
+                    .solve(p, Some(hint))
+                    .unwrap();
+                assert_eq!(
+                    r.status == MiqpStatus::Optimal,
+                    reference.is_some(),
                     "case {case} hint"
                 );
+                if let Some(b) = reference {
+                    assert!(
+                        (r.objective - b).abs() <= 1e-6 * b.abs().max(1.0),
+                        "case {case} hint"
+                    );
+                }
             }
-        }
-    }
+            st == MiqpStatus::Optimal
+        })
+        .collect();
+    let feasible = optimal.iter().filter(|&&o| o).count();
+    let infeasible = optimal.len() - feasible;
     assert!(
         feasible >= 150 && infeasible >= 20,
         "feasible {feasible} infeasible {infeasible}"

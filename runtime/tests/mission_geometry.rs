@@ -2,6 +2,7 @@
 //! the surfaces (from independently written vertex and face lists), the projection's optimality
 //! certificate, Dykstra's alternating projections, and dense samples of segments.
 
+use rayon::prelude::*;
 use runtime::mission::geometry::{distance, penetration, segment_penetration, PolytopeGeometry};
 use runtime::mission::scenario::{Polytope, Vec3};
 
@@ -334,11 +335,17 @@ fn random_polytope(rng: &mut Rng) -> Polytope {
 #[test]
 fn geometry_random_polytopes_projection_certificate_and_dykstra() {
     let mut rng = Rng(2024);
-    for _ in 0..20 {
-        let poly = random_polytope(&mut rng);
-        let g = PolytopeGeometry::new(&poly).expect("bounded");
-        for k in 0..200 {
-            let p = rng.point(&[-3.0; 3], &[3.0; 3]);
+    // drawn in order, checked in parallel (Dykstra's 20,000 iterations dominate)
+    let cases: Vec<_> = (0..20)
+        .map(|_| {
+            let poly = random_polytope(&mut rng);
+            let points: Vec<_> = (0..200).map(|_| rng.point(&[-3.0; 3], &[3.0; 3])).collect();
+            (poly, points)
+        })
+        .collect();
+    cases.par_iter().for_each(|(poly, points)| {
+        let g = PolytopeGeometry::new(poly).expect("bounded");
+        for (k, &p) in points.iter().enumerate() {
             if poly.max_face_value(&p) > 0.0 {
                 assert_projection(&g, &poly, &p);
                 if k % 10 == 0 {
@@ -354,7 +361,7 @@ fn geometry_random_polytopes_projection_certificate_and_dykstra() {
                 assert_eq!(g.distance(&p), 0.0);
             }
         }
-    }
+    });
 }
 
 #[test]

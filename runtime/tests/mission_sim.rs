@@ -2,6 +2,7 @@
 //! on changed scenarios, checked on their outcomes (no collision, fallbacks counted, the models
 //! following the scenario file).
 
+use rayon::prelude::*;
 use runtime::miqp::lp_format::{read_lp, write_lp};
 use runtime::miqp::Miqp;
 use runtime::mission::simulate::{build_planner, Quiet};
@@ -69,12 +70,17 @@ fn mission_sim_potential_and_centralized_run() {
     let sc = reference();
     let last = sc.mission.follower_starts.len();
     let mut first_moves = Vec::new();
-    for kind in [
+    let kinds = [
         PlannerKind::Potential,
         PlannerKind::Centralized,
         PlannerKind::Decentralized,
-    ] {
-        let r = simulate(&sc, &opts(kind, 7.5), &mut Quiet).unwrap();
+    ];
+    // the three runs in parallel, checked in order
+    let runs: Vec<_> = kinds
+        .par_iter()
+        .map(|&kind| simulate(&sc, &opts(kind, 7.5), &mut Quiet).unwrap())
+        .collect();
+    for (kind, r) in kinds.into_iter().zip(runs) {
         assert_eq!(r.planner, kind);
         assert_eq!(r.hybrid.len(), 5);
         assert_eq!(r.contacts.collisions, 0);
