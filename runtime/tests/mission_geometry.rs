@@ -347,9 +347,9 @@ fn geometry_random_polytopes_projection_certificate_and_dykstra() {
         let g = PolytopeGeometry::new(poly).expect("bounded");
         for (k, &p) in points.iter().enumerate() {
             if poly.max_face_value(&p) > 0.0 {
-                assert_projection(&g, &poly, &p);
+                assert_projection(&g, poly, &p);
                 if k % 10 == 0 {
-                    let q = dykstra(&poly, &p, 20_000);
+                    let q = dykstra(poly, &p, 20_000);
                     assert!(
                         (dist(&q, &p) - g.distance(&p)).abs() < 1e-7,
                         "{p:?}: dykstra {} vs {}",
