@@ -356,13 +356,14 @@ impl ActiveSetSolver {
             for t in c.x0 as usize..c.x1 as usize {
                 axs += gr.xxs[t] * x[gr.xent.idx[t]];
             }
-            let vh = axs - c.shi;
+            let allow = self.work.allow[r];
+            let vh = axs - c.shi - allow;
             if vh > best {
                 best = vh;
                 br = r;
                 bup = true;
             }
-            let vl = c.slo - axs;
+            let vl = c.slo - axs - allow;
             if vl > best {
                 best = vl;
                 br = r;

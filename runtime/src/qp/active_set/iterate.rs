@@ -212,16 +212,20 @@ impl ActiveSetSolver {
                 continue;
             }
             let mu = self.mdot(r, &self.sc.u);
-            if mu - dh > best {
-                best = mu - dh;
+            let allow = self.work.allow[r];
+            if mu - dh - allow > best {
+                best = mu - dh - allow;
                 br = r;
                 bup = true;
             }
-            if dl - mu > best {
-                best = dl - mu;
+            if dl - mu - allow > best {
+                best = dl - mu - allow;
                 br = r;
                 bup = false;
             }
+        }
+        if br != usize::MAX {
+            self.sc.violation = best + self.work.allow[br];
         }
         (br != usize::MAX).then_some((br, bup))
     }
@@ -289,6 +293,14 @@ impl ActiveSetSolver {
             }
         }
         if jb == usize::MAX {
+            // a dependent row with no blocking multiplier: infeasible, unless its violation
+            // is within `infeasible_tol` (a feasible set of zero width, e.g. inputs at their
+            // bounds exactly meeting a big-M row: a certificate from rounding noise)
+            if self.sc.violation <= self.settings.infeasible_tol && self.work.allow[br] == 0.0 {
+                self.work.allow[br] = self.settings.infeasible_tol;
+                self.work.allowed.push(br);
+                return Ok(());
+            }
             return Err(LdpStatus::Infeasible);
         }
         let t = tmin.max(0.0);
@@ -345,13 +357,14 @@ impl ActiveSetSolver {
                 s
             };
             let axs = ax * self.fac.inv_norm[r];
-            let vh = axs - self.sc.shi[r];
+            let allow = self.work.allow[r];
+            let vh = axs - self.sc.shi[r] - allow;
             if vh > best {
                 best = vh;
                 br = r;
                 bup = true;
             }
-            let vl = self.sc.slo[r] - axs;
+            let vl = self.sc.slo[r] - axs - allow;
             if vl > best {
                 best = vl;
                 br = r;
