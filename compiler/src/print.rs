@@ -1,7 +1,8 @@
 //! The one printer of numbers and affine forms, for every output of the compiler. Two styles,
 //! both visible to users (and pinned by snapshots):
 //! - [`Style::Source`], the compiler's messages and source maps: `2*x + z(2) - 1`, numbers as
-//!   short as they read exactly (`0.1`, `1e-7` as `0.0000001`);
+//!   short as they read exactly (`0.1`, `1e-7` as `0.0000001`; below 1e-9 and from 1e12 on in
+//!   scientific notation, `1e-13`, `1e300`);
 //! - [`Style::Listing`], the text listing of an MLD and the tightening report:
 //!   `2 x - u + 1.5`, numbers with at most 10 significant digits, `Inf`, `NaN`.
 //!
@@ -22,8 +23,11 @@ pub enum Style {
 pub fn num(v: f64, style: Style) -> String {
     match style {
         Style::Source => {
-            if v == v.trunc() && v.abs() < 1e15 {
+            if v == v.trunc() && v.abs() < 1e12 {
                 format!("{}", v as i64)
+            } else if v.is_finite() && (v.abs() >= 1e12 || v.abs() < 1e-9) {
+                // `1e300`, `1e-13` rather than hundreds of digits (still exact)
+                format!("{v:e}")
             } else {
                 format!("{v}")
             }
@@ -72,6 +76,25 @@ fn readable(v: f64) -> String {
         "0".into()
     } else {
         s
+    }
+}
+
+/// A magnitude for a message about scaling: four significant digits, in scientific notation
+/// from 1e6 on and below 1e-3 (`2e9`, `1.235e13`, `6.5e-9`, `0.25`, `6135`).
+pub fn short(v: f64) -> String {
+    if !v.is_finite() || v == 0.0 {
+        return readable(v);
+    }
+    let a = v.abs();
+    if (1e-3..1e6).contains(&a) {
+        return readable(format!("{v:.3e}").parse().unwrap_or(v));
+    }
+    let s = format!("{v:.3e}");
+    match s.split_once('e') {
+        Some((m, e)) if m.contains('.') => {
+            format!("{}e{e}", m.trim_end_matches('0').trim_end_matches('.'))
+        }
+        _ => s,
     }
 }
 
@@ -150,6 +173,17 @@ mod tests {
         assert_eq!(l(1.0 / 3.0), "0.3333333333");
         assert_eq!(num(0.1 + 0.2, Style::Source), "0.30000000000000004");
         assert_eq!(num(-3.0, Style::Source), "-3");
+        assert_eq!(num(1e-7, Style::Source), "0.0000001");
+        assert_eq!(num(1e-13, Style::Source), "1e-13");
+        assert_eq!(num(-1e300, Style::Source), "-1e300");
+        assert_eq!(num(2.5e15, Style::Source), "2.5e15");
+        assert_eq!(num(999999999999.0, Style::Source), "999999999999");
+        assert_eq!(num(1e12, Style::Source), "1e12");
+        assert_eq!(short(2e9), "2e9");
+        assert_eq!(short(1.23456e13), "1.235e13");
+        assert_eq!(short(-6.5e-9), "-6.5e-9");
+        assert_eq!(short(0.25), "0.25");
+        assert_eq!(short(6134.732713), "6135");
         assert_eq!(exact(0.1 + 0.2), "0.30000000000000004");
         assert_eq!(exact(1e-6).parse::<f64>().ok(), Some(1e-6));
         assert_eq!(exact(-7.0), "-7");

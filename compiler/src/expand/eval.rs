@@ -103,7 +103,10 @@ impl<'a> Expander<'a> {
                     }
                 }
             }
-            ExprKind::Call { name, args } => self.call(e, name, args),
+            ExprKind::Call { name, args } => {
+                let v = self.call(e, name, args)?;
+                self.finite_val(v, e)
+            }
             ExprKind::Paren(x) => self.eval(x),
             ExprKind::Unary { op, expr } => {
                 let v = self.eval(expr)?;
@@ -128,7 +131,10 @@ impl<'a> Expander<'a> {
                     }
                 }
             }
-            ExprKind::Binary { op, lhs, rhs } => self.binary(e, *op, lhs, rhs),
+            ExprKind::Binary { op, lhs, rhs } => {
+                let v = self.binary(e, *op, lhs, rhs)?;
+                self.finite_val(v, e)
+            }
             ExprKind::Cast { ty, expr } => {
                 let v = self.eval(expr)?;
                 let mut out = Vec::with_capacity(v.len());
@@ -589,6 +595,41 @@ impl<'a> Expander<'a> {
         }
         let v = x.constant.powf(y.constant);
         self.finite(v, e).map(Affine::constant)
+    }
+
+    /// `v` when every coefficient and constant of its real entries is finite; otherwise a
+    /// located error naming the first that is not (huge values overflow: `1e200*(1e200*x)`,
+    /// `1e308 + 1e308`, or `inf*0` in a constant).
+    pub(super) fn finite_val(&mut self, v: Val, e: &Expr) -> R<Val> {
+        let bad = v.d.iter().find_map(|s| match s {
+            S::R(a) => a
+                .terms
+                .iter()
+                .find(|t| !t.1.is_finite())
+                .map(|&(var, c)| (Some(var), c))
+                .or_else(|| (!a.constant.is_finite()).then_some((None, a.constant))),
+            S::B(_) => None,
+        });
+        let Some((var, c)) = bad else {
+            return Ok(v);
+        };
+        let value = if c.is_nan() { "NaN" } else { "inf" };
+        let message = match var {
+            Some(var) => format!(
+                "the coefficient of `{}` in `{}` evaluates to {value}",
+                self.vars[var].name,
+                expr_text(e)
+            ),
+            None => format!("`{}` evaluates to {value}", expr_text(e)),
+        };
+        self.err(
+            Diagnostic::error(message, e.span)
+                .with_label("not a finite number")
+                .with_note(
+                    "the values overflow floating point (beyond about 1.8e308): rescale the model",
+                ),
+        );
+        Err(())
     }
 
     pub(super) fn finite(&mut self, v: f64, e: &Expr) -> R<f64> {
