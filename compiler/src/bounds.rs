@@ -259,7 +259,9 @@ impl Bounds {
         Ok(out)
     }
 
-    /// The range of `f` for a big-M: finite, or the reason it is not.
+    /// The range of `f` for a big-M, or the reason it cannot be computed (a variable without
+    /// a bound, a cycle). Finite bounds whose products or sum overflow give an infinite range
+    /// (the lowering reports that as an overflow).
     pub fn affine(&mut self, f: &Affine) -> Result<Interval, BoundProblem> {
         let mut out = Interval::new(f.constant, f.constant);
         for &(v, c) in &f.terms {
@@ -272,8 +274,9 @@ impl Bounds {
             } else {
                 (c * b.hi, c * b.lo)
             };
-            if !hi.is_finite() || !lo.is_finite() {
-                // Report the side of the variable that is missing (upper first).
+            if (!hi.is_finite() || !lo.is_finite()) && !b.is_finite() {
+                // Report the side of the variable that is missing (upper first). (Finite
+                // bounds whose product overflows give an infinite range, for the caller.)
                 let upper = !b.hi.is_finite();
                 let trace = self.trace(v, upper);
                 return Err(BoundProblem::Unbounded {

@@ -55,6 +55,7 @@ impl Ctx<'_> {
         let Some(b) = self.site_bound(h, given, format!("h = {htext}")) else {
             return;
         };
+        self.hygiene_ad(d, h, b, eps, given.is_some());
         let (m, big_m) = (b.lo, b.hi);
         let dn = self.name(d);
         if big_m <= 0.0 || m > 0.0 {

@@ -62,6 +62,9 @@ impl Ctx<'_> {
         else {
             return;
         };
+        if self.hygiene_da(z, d, (f1, b1, g1.is_some()), (f2, b2, g2.is_some())) {
+            return;
+        }
         let (m1, big_m1, m2, big_m2) = (b1.lo, b1.hi, b2.lo, b2.hi);
         let dv = Affine::var(d);
         let dn = self.name(d);

@@ -12,6 +12,7 @@
 pub mod ad;
 pub mod da;
 pub mod dynamics;
+pub mod hygiene;
 pub mod linear;
 pub mod logic;
 pub mod must;
@@ -23,6 +24,8 @@ use crate::mld::{ColumnOrigin, Mat, Mld, RowSource, Slot, VecKind};
 use dsl::diagnostic::Diagnostic;
 use std::collections::{HashMap, HashSet};
 
+pub use hygiene::Hygiene;
+
 /// Settings of the lowering.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LowerOptions {
@@ -31,6 +34,9 @@ pub struct LowerOptions {
     /// Most clauses the distribution of one disjunction may give before sub-formulas get
     /// Tseitin auxiliaries (at least 1).
     pub max_clauses: usize,
+    /// Thresholds of the numerical-hygiene warnings (badly scaled coefficients, big-M, eps
+    /// against a condition's range).
+    pub hygiene: Hygiene,
 }
 
 impl Default for LowerOptions {
@@ -38,6 +44,7 @@ impl Default for LowerOptions {
         LowerOptions {
             epsilon: None,
             max_clauses: 16,
+            hygiene: Hygiene::default(),
         }
     }
 }
@@ -53,6 +60,9 @@ impl LowerOptions {
         if self.max_clauses == 0 {
             return Err(LowerOptionsError::MaxClauses);
         }
+        if !self.hygiene.is_valid() {
+            return Err(LowerOptionsError::Hygiene);
+        }
         Ok(())
     }
 }
@@ -66,6 +76,10 @@ pub enum LowerOptionsError {
     /// [`LowerOptions::max_clauses`] is 0.
     #[error("max_clauses must be at least 1")]
     MaxClauses,
+    /// A threshold of [`LowerOptions::hygiene`] is not a positive number (or the ratio is
+    /// below 1).
+    #[error("the numerical-hygiene thresholds must be positive numbers (the ratio at least 1)")]
+    Hygiene,
 }
 
 /// One big-M site: the range of an affine form that a lowering used as big-M constants.
@@ -140,6 +154,10 @@ pub(crate) struct Ctx<'m> {
     overrides: Overrides,
     /// Variables of cycles already reported as errors (to skip the warning).
     cycle_errors: HashSet<VarId>,
+    hygiene: Hygiene,
+    hygiene_pending: Vec<hygiene::Pending>,
+    /// Length of `hygiene_pending` before the current item was lowered.
+    hygiene_item_start: usize,
 }
 
 fn f64_key(v: f64) -> u64 {
@@ -167,6 +185,9 @@ impl<'m> Ctx<'m> {
             sites: Vec::new(),
             overrides: HashMap::new(),
             cycle_errors: HashSet::new(),
+            hygiene: opts.hygiene,
+            hygiene_pending: Vec::new(),
+            hygiene_item_start: 0,
         }
     }
 
@@ -226,6 +247,9 @@ impl<'m> Ctx<'m> {
     /// an error ("never holds").
     pub(crate) fn emit(&mut self, f: Affine, part: String) {
         let f = f.normalize();
+        if self.row_not_finite(&f, &part) {
+            return;
+        }
         if f.terms.is_empty() {
             if f.constant > 1e-9 {
                 self.row_always_false(&part);
@@ -239,6 +263,9 @@ impl<'m> Ctx<'m> {
     /// Emit the equality `f == 0` as the two rows `f <= 0`, `-f <= 0`, marked as equalities.
     pub(crate) fn emit_eq(&mut self, f: Affine, part: String) {
         let f = f.normalize();
+        if self.row_not_finite(&f, &part) {
+            return;
+        }
         if f.terms.is_empty() {
             if f.constant.abs() > 1e-9 {
                 self.row_always_false(&part);
@@ -252,6 +279,27 @@ impl<'m> Ctx<'m> {
             src: src.clone(),
         });
         self.rows.push(PendingRow { f: neg, src });
+    }
+
+    /// An error (and true) when a row has a coefficient or constant that is not finite: the
+    /// net behind the checks of expressions and big-M ranges.
+    fn row_not_finite(&mut self, f: &Affine, part: &str) -> bool {
+        if f.constant.is_finite() && f.terms.iter().all(|t| t.1.is_finite()) {
+            return false;
+        }
+        let it = self.item();
+        self.diags.push(
+            Diagnostic::error(
+                format!(
+                    "a row of {} is not finite ({part}): the values overflow floating point",
+                    section_item(it)
+                ),
+                it.source.span,
+            )
+            .with_label("not a finite number")
+            .with_note("help: declare tighter bounds or rescale the model"),
+        );
+        true
     }
 
     fn row_always_false(&mut self, part: &str) {
@@ -296,6 +344,9 @@ impl<'m> Ctx<'m> {
                 }
             }
         };
+        if self.range_not_finite(b, &what) {
+            return None;
+        }
         self.sites.push(BigM {
             item: self.cur,
             ordinal,
@@ -388,8 +439,13 @@ impl<'m> Ctx<'m> {
         for i in 0..self.model.items.len() {
             self.cur = i;
             self.ordinal = 0;
-            self.lower_item();
+            self.hygiene_item_start = self.hygiene_pending.len();
+            if !self.item_not_finite() {
+                self.lower_item();
+                self.scan_coefficients();
+            }
         }
+        self.flush_hygiene();
         for chain in &cycles.chains {
             if chain.iter().any(|v| self.cycle_errors.contains(v)) {
                 continue;
