@@ -5,11 +5,21 @@
 use std::path::PathBuf;
 
 /// The files whose diagnostics are only warnings (the model still compiles).
-const WARNING_CLASSES: [&str; 4] = [
+const WARNING_CLASSES: &[&str] = &[
     "state_never_updated",
     "aux_never_defined",
     "exponent_misreading",
     "legacy_reversed",
+    // numerical hygiene (docs/compiler.md, "Numerical hygiene")
+    "scaling_huge_coefficient",
+    "scaling_tiny_coefficient",
+    "scaling_coefficient_ratio",
+    "scaling_big_m_ad",
+    "scaling_big_m_da",
+    "scaling_fine_threshold",
+    "scaling_epsilon_resolution",
+    "scaling_logic_comparison",
+    "scaling_for_loop",
 ];
 
 fn rendered(stem: &str) -> (bool, String) {
