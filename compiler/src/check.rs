@@ -12,10 +12,13 @@
 //! 3. where a MUST item is violated, the MLD admits no (d, z) at all.
 //!
 //! Points strictly inside the `(0, eps)` gap of a threshold (where the MLD by design has no
-//! solution: `eps = MLD_epsilon`), points within 1e-9 of a MUST boundary, and points where the
-//! only other d the MLD admits satisfies its rows within the search's tolerance but not up to
-//! rounding, with the leaf's z or the model's (a point nearer a threshold than that tolerance
-//! resolves: with a big-M of 700 it spans more than `eps`), are skipped and counted. Free
+//! solution: `eps = MLD_epsilon`) are skipped and counted. Points whose verdict rests on a
+//! tolerance are counted as "cannot decide at tolerance" ([`ToleranceCase`], the first one
+//! reported with its item and margin), which is not a pass: a MUST item violated only within
+//! its band ([`MUST_TOL`], 1e-7 relative), the model's own (d, z) satisfying a row only within
+//! the search's tolerance ([`FEAS_TOL`], 1e-9 relative to the row's activity) and not up to
+//! rounding, and another d the MLD admits only within that tolerance (a point nearer a
+//! threshold than the tolerance resolves: with a big-M of 700 it spans more than `eps`). Free
 //! auxiliaries (never defined) are sampled like inputs and fixed in the MLD.
 //!
 //! The search's bound propagation is this module's own, on purpose: `check` is an independent
@@ -69,6 +72,41 @@ pub struct Counterexample {
     pub item: Option<String>,
 }
 
+/// A sample whose verdict rests on the check's tolerance: the value that decides it lies
+/// within the tolerance of its boundary (a row of the MLD satisfied or violated only within
+/// it, a MUST item violated only within its band), so the check can neither pass nor fail it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ToleranceCase {
+    /// Which sample (0-based, in generation order).
+    pub sample: usize,
+    /// The point: `(name, value)` of every state, input and free auxiliary.
+    pub point: Vec<(String, f64)>,
+    /// The tolerance of the judgement, relative ([`FEAS_TOL`] for rows, [`MUST_TOL`] for MUST).
+    pub tolerance: f64,
+    /// The tolerance at this point, absolute (the relative one times the row's scale).
+    pub band: f64,
+    /// How far the deciding value is on the wrong side of its boundary (a row's violation, a
+    /// MUST item's violation), at most `band`.
+    pub margin: f64,
+    /// What rests on the tolerance, in plain words.
+    pub what: String,
+    /// The row or item it implicates, readable (`d = x - 1 <= 0  [AD, line 12]`).
+    pub item: String,
+}
+
+impl ToleranceCase {
+    /// `cannot decide at tolerance 1e-9: item ..., margin ...`.
+    pub fn summary(&self) -> String {
+        format!(
+            "cannot decide at tolerance {} (relative; {} here): item {}, margin {}",
+            crate::print::short(self.tolerance),
+            crate::print::short(self.band),
+            self.item,
+            crate::print::short(self.margin)
+        )
+    }
+}
+
 /// What [`check`] found.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct CheckReport {
@@ -86,6 +124,10 @@ pub struct CheckReport {
     pub skipped: usize,
     /// Samples where the search hit its node limit.
     pub undecided: usize,
+    /// Samples whose verdict rests on the tolerance (see [`ToleranceCase`]): not a pass.
+    pub cannot_decide: usize,
+    /// The first of them.
+    pub tolerance_case: Option<ToleranceCase>,
     /// Search nodes over all samples.
     pub nodes: usize,
     /// LPs solved at leaves.
@@ -101,18 +143,25 @@ pub struct CheckReport {
 }
 
 impl CheckReport {
-    /// PASS: something was checked, no failure, nothing undecided.
+    /// PASS: something was checked, no failure, nothing undecided (by the search limit or by
+    /// the tolerance).
     pub fn passed(&self) -> bool {
         self.failure.is_none()
             && self.not_run.is_none()
             && self.undecided == 0
+            && self.cannot_decide == 0
             && self.samples > self.skipped
     }
 
     /// The summary line: `check: PASS ...` or `check: FAIL ...`.
     pub fn summary(&self) -> String {
+        let tolerance = if self.cannot_decide > 0 {
+            format!(", {} cannot decide at tolerance", self.cannot_decide)
+        } else {
+            String::new()
+        };
         let counts = format!(
-            "{} samples ({} uniform, {} at thresholds): {} admissible, {} violating MUST, {} skipped, {} undecided; {} search nodes, {} LPs",
+            "{} samples ({} uniform, {} at thresholds): {} admissible, {} violating MUST, {} skipped, {} undecided{tolerance}; {} search nodes, {} LPs",
             self.samples,
             self.uniform,
             self.threshold,
@@ -134,6 +183,10 @@ impl CheckReport {
             None if self.undecided > 0 => {
                 format!("check: FAIL undecided samples (search limit): {counts}")
             }
+            None if self.tolerance_case.is_some() => format!(
+                "check: FAIL {}: {counts}",
+                self.tolerance_case.as_ref().map(|t| t.summary()).unwrap_or_default()
+            ),
             None => format!("check: FAIL nothing checked: {counts}"),
             Some(f) => format!(
                 "check: FAIL at sample {}: {}{}",
@@ -160,7 +213,81 @@ impl CheckReport {
                 s.push_str(&format!("  implicated item: {i}\n"));
             }
         }
+        if let Some(t) = &self.tolerance_case {
+            s.push_str(&format!(
+                "cannot decide at tolerance {} (sample {}, {} such sample{}):\n",
+                crate::print::short(t.tolerance),
+                t.sample,
+                self.cannot_decide,
+                if self.cannot_decide == 1 { "" } else { "s" }
+            ));
+            for (n, v) in &t.point {
+                s.push_str(&format!("  {n} = {v}\n"));
+            }
+            s.push_str(&format!("  problem: {}\n", t.what));
+            s.push_str(&format!(
+                "  margin: {} against a tolerance of {} here ({} relative)\n",
+                crate::print::short(t.margin),
+                crate::print::short(t.band),
+                crate::print::short(t.tolerance)
+            ));
+            s.push_str(&format!("  implicated item: {}\n", t.item));
+        }
         s.push_str(&self.summary());
+        s.push('\n');
+        s
+    }
+}
+
+impl CheckReport {
+    /// The report as JSON: every count, `passed`, the summary line, the counterexample and the
+    /// first sample the tolerance cannot decide (`null` when there is none).
+    pub fn to_json(&self) -> String {
+        let point = |p: &[(String, f64)]| -> serde_json::Value {
+            p.iter()
+                .map(|(n, v)| (n.clone(), serde_json::json!(v)))
+                .collect::<serde_json::Map<_, _>>()
+                .into()
+        };
+        let failure = self.failure.as_ref().map(|f| {
+            serde_json::json!({
+                "sample": f.sample,
+                "point": point(&f.point),
+                "what": f.what,
+                "item": f.item,
+            })
+        });
+        let tolerance = self.tolerance_case.as_ref().map(|t| {
+            serde_json::json!({
+                "sample": t.sample,
+                "point": point(&t.point),
+                "tolerance": t.tolerance,
+                "band": t.band,
+                "margin": t.margin,
+                "what": t.what,
+                "item": t.item,
+                "summary": t.summary(),
+            })
+        });
+        let v = serde_json::json!({
+            "passed": self.passed(),
+            "summary": self.summary(),
+            "samples": self.samples,
+            "uniform": self.uniform,
+            "threshold": self.threshold,
+            "admissible": self.admissible,
+            "must_violating": self.must_violating,
+            "skipped": self.skipped,
+            "undecided": self.undecided,
+            "cannot_decide": self.cannot_decide,
+            "nodes": self.nodes,
+            "lps": self.lps,
+            "failure": failure,
+            "cannot_decide_at_tolerance": tolerance,
+            "not_run": self.not_run,
+            "cyclic": self.cyclic,
+        });
+        let mut s = serde_json::to_string_pretty(&v).unwrap_or_default();
         s.push('\n');
         s
     }
@@ -193,6 +320,16 @@ fn row_text(r: &RowSource) -> String {
     format!("{}  [{}, line {}]", r.text, r.section.keyword(), r.line)
 }
 
+/// [`row_text`] with the row's number and which part of the item's lowering it is.
+fn row_part_text(mld: &Mld, i: usize) -> String {
+    let r = &mld.rows[i];
+    if r.part.is_empty() {
+        format!("{}, row {}", row_text(r), i + 1)
+    } else {
+        format!("{}, row {}: {}", row_text(r), i + 1, r.part)
+    }
+}
+
 /// One row `sum a_j v_j <= b` over the mixed vector `v = (d, z)`.
 #[derive(Debug, Clone)]
 struct Row {
@@ -214,7 +351,13 @@ struct Problem<'a> {
     max_nodes: usize,
 }
 
-const FEAS_TOL: f64 = 1e-9;
+/// Relative feasibility tolerance of the search (rows hold within `FEAS_TOL` times their
+/// scale).
+pub const FEAS_TOL: f64 = 1e-9;
+
+/// Relative band of a MUST item's boundary: a violation within `MUST_TOL` times the item's
+/// scale decides nothing.
+pub const MUST_TOL: f64 = 1e-7;
 
 fn row_tol(r: &Row, v: &[f64]) -> f64 {
     let act: f64 = r.terms.iter().map(|&(j, a)| (a * v[j]).abs()).sum();
@@ -641,6 +784,10 @@ pub fn check(model: &Model, mld: &Mld, opts: &CheckOptions) -> CheckReport {
             Verdict::Admissible => report.admissible += 1,
             Verdict::MustViolating => report.must_violating += 1,
             Verdict::Undecided => report.undecided += 1,
+            Verdict::CannotDecide(t) => {
+                report.cannot_decide += 1;
+                report.tolerance_case.get_or_insert(*t);
+            }
             Verdict::Failed(f) => {
                 report.failure = Some(f);
                 break;
@@ -662,6 +809,8 @@ enum Verdict {
     MustViolating,
     /// A search limit was hit, or the search could not decide.
     Undecided,
+    /// The verdict rests on the tolerance.
+    CannotDecide(Box<ToleranceCase>),
     /// The MLD disagrees with the model here.
     Failed(Counterexample),
 }
@@ -764,13 +913,9 @@ impl SampleRun<'_> {
             // The evaluation's auxiliaries mean nothing here; MUST is judged per MLD solution.
             must_ok = true;
         }
-        if self.in_gap(&e) || (boundary && must_ok && self.cyclic.is_none()) {
+        if self.in_gap(&e) {
             return Verdict::Skipped;
         }
-        let x: Vec<f64> = self.xs.iter().map(|&v| given[v]).collect();
-        let u: Vec<f64> = self.us.iter().map(|&v| given[v]).collect();
-        self.prob.set_rhs(&x, &u);
-        let cols = self.columns(&e);
         let point: Vec<(String, f64)> = self
             .model
             .vars
@@ -779,6 +924,26 @@ impl SampleRun<'_> {
             .filter(|(v, _)| self.sampler.is_given(*v))
             .map(|(v, var)| (var.name.clone(), given[v]))
             .collect();
+        if let (Some(b), true, None) = (boundary, must_ok, self.cyclic) {
+            // Violated only within the band: whether MUST holds rests on the tolerance.
+            return Verdict::CannotDecide(Box::new(ToleranceCase {
+                sample: si,
+                point,
+                tolerance: MUST_TOL,
+                band: MUST_TOL * b.scale,
+                margin: b.violation,
+                what: format!(
+                    "MUST is violated only within its tolerance here (by `{}`): whether the point \
+                     is admissible rests on the tolerance",
+                    self.model.items[b.item].source.text
+                ),
+                item: item_text(self.model, b.item),
+            }));
+        }
+        let x: Vec<f64> = self.xs.iter().map(|&v| given[v]).collect();
+        let u: Vec<f64> = self.us.iter().map(|&v| given[v]).collect();
+        self.prob.set_rhs(&x, &u);
+        let cols = self.columns(&e);
         let fail = |what: String, item: Option<String>| Counterexample {
             sample: si,
             point: point.clone(),
@@ -788,7 +953,19 @@ impl SampleRun<'_> {
         if let Some(cycle) = self.cyclic {
             return self.cyclic_sample(given, &x, &u, &cols, cycle, &fail);
         }
-        self.acyclic_sample(&e, must_ok, violated_item, &x, &u, &cols, &fail)
+        let mld = self.mld;
+        let undecided = |w: Violation, what: String| {
+            Verdict::CannotDecide(Box::new(ToleranceCase {
+                sample: si,
+                point: point.clone(),
+                tolerance: FEAS_TOL,
+                band: FEAS_TOL * w.scale,
+                margin: w.violation,
+                what,
+                item: row_part_text(mld, w.row),
+            }))
+        };
+        self.acyclic_sample(&e, must_ok, violated_item, &x, &u, &cols, &fail, &undecided)
     }
 
     /// Definitions in a cycle: every (d, z) the MLD admits satisfies the definitions and MUST,
@@ -910,6 +1087,7 @@ impl SampleRun<'_> {
         u: &[f64],
         cols: &Columns,
         fail: &dyn Fn(String, Option<String>) -> Counterexample,
+        undecided: &dyn Fn(Violation, String) -> Verdict,
     ) -> Verdict {
         let (model, mld, opts) = (self.model, self.mld, self.opts);
         let Columns {
@@ -929,21 +1107,47 @@ impl SampleRun<'_> {
                 }
             }
             let mut found = false;
+            // The completion's worst row beyond rounding, while no completion holds exactly:
+            // then the model's own point satisfies the MLD only within the tolerance.
+            let mut inexact: Option<Violation> = None;
+            let mut leaves = 0usize;
             let mut conflict = None;
+            let model_z = &prefer[mld.nd..];
             let res = search(
                 &mut self.prob,
                 l1,
                 h1,
                 prefer,
-                &mut |_| {
+                &mut |leaf| {
                     found = true;
-                    false
+                    leaves += 1;
+                    match worst_violation(mld, x, u, &leaf.d, model_z) {
+                        None => {
+                            inexact = None;
+                            false
+                        }
+                        Some(w) => {
+                            if inexact.is_none_or(|b| w.relative() < b.relative()) {
+                                inexact = Some(w);
+                            }
+                            // a few other completions of the added binaries may hold exactly
+                            leaves < INEXACT_LEAVES
+                        }
+                    }
                 },
                 &mut conflict,
             );
-            if matches!(res, Search::Limit) {
+            if matches!(res, Search::Limit) && !found {
                 self.prob.nodes = self.prob.nodes.max(nodes_before);
                 return Verdict::Undecided;
+            }
+            if let Some(w) = inexact {
+                return undecided(
+                    w,
+                    "the model's own (d, z) satisfy this row of the MLD only within the \
+                     tolerance: whether the MLD admits them rests on it"
+                        .into(),
+                );
             }
             if !found {
                 let item = conflict.map(|r| row_text(&mld.rows[r]));
@@ -961,8 +1165,8 @@ impl SampleRun<'_> {
         let mut conflict = None;
         // A leaf that contradicts the model but satisfies the rows only within the search's
         // tolerance: the point is closer to a threshold than that tolerance resolves (a big-M
-        // row scales it far past `eps`), so the sample cannot decide.
-        let mut tolerance_only = false;
+        // row scales it far past `eps`), so the sample cannot decide (the row it rests on).
+        let mut tolerance_only: Option<Violation> = None;
         let nd = mld.nd;
         let res = search(
             &mut self.prob,
@@ -974,15 +1178,25 @@ impl SampleRun<'_> {
                 // Only claims about d are re-judged.
                 let d_claim =
                     !must_ok || (0..nd).any(|j| declared[j] && (leaf.d[j] - prefer[j]).abs() > 0.5);
-                let exact = !d_claim || {
-                    // z as the leaf has it (pinned only to 1e-7) or as the model defines it
+                // z as the leaf has it (pinned only to 1e-7) or as the model defines it: the
+                // smaller violation beyond rounding, none when either holds exactly
+                let inexact = if d_claim {
                     let model_z = &prefer[nd..];
-                    admits_exactly(mld, x, u, &leaf.d, &leaf.z)
-                        || admits_exactly(mld, x, u, &leaf.d, model_z)
+                    match (
+                        worst_violation(mld, x, u, &leaf.d, &leaf.z),
+                        worst_violation(mld, x, u, &leaf.d, model_z),
+                    ) {
+                        (Some(a), Some(b)) => {
+                            Some(if a.relative() <= b.relative() { a } else { b })
+                        }
+                        _ => None,
+                    }
+                } else {
+                    None
                 };
                 if !must_ok {
-                    if !exact {
-                        tolerance_only = true;
+                    if let Some(w) = inexact {
+                        tolerance_only.get_or_insert(w);
                         return true;
                     }
                     let i = violated_item.unwrap_or(0);
@@ -996,8 +1210,8 @@ impl SampleRun<'_> {
                     return false;
                 }
                 if let Some(f) = compare_leaf(model, mld, e, x, u, leaf, declared, prefer, opts) {
-                    if !exact {
-                        tolerance_only = true;
+                    if let Some(w) = inexact {
+                        tolerance_only.get_or_insert(w);
                         return true;
                     }
                     failure = Some(fail(f.0, f.1));
@@ -1010,8 +1224,14 @@ impl SampleRun<'_> {
         if let Some(f) = failure {
             return Verdict::Failed(f);
         }
-        if tolerance_only {
-            return Verdict::Skipped;
+        if let Some(w) = tolerance_only {
+            return undecided(
+                w,
+                "the MLD also admits a (d, z) that contradicts the model but satisfies this row \
+                 only within the tolerance: the point is nearer a threshold than the tolerance \
+                 resolves"
+                    .into(),
+            );
         }
         match res {
             Search::Limit | Search::Inconclusive => Verdict::Undecided,
@@ -1025,10 +1245,19 @@ impl SampleRun<'_> {
     }
 }
 
-/// `(holds, on a boundary, first violated item)` with a tolerance band of 1e-7 (relative).
-fn must_status(model: &Model, e: &Evaluation) -> (bool, bool, Option<usize>) {
+/// A MUST item violated only within its band.
+#[derive(Debug, Clone, Copy)]
+struct Boundary {
+    item: usize,
+    violation: f64,
+    scale: f64,
+}
+
+/// `(holds, the first item violated only within the band, first violated item)` with a
+/// tolerance band of [`MUST_TOL`] (relative).
+fn must_status(model: &Model, e: &Evaluation) -> (bool, Option<Boundary>, Option<usize>) {
     let mut must_ok = true;
-    let mut boundary = false;
+    let mut boundary = None;
     let mut violated_item = None;
     for &(i, viol) in &e.must {
         if viol <= 0.0 {
@@ -1044,11 +1273,15 @@ fn must_status(model: &Model, e: &Evaluation) -> (bool, bool, Option<usize>) {
             }
             _ => 1.0,
         };
-        if viol.is_infinite() || viol > 1e-7 * scale {
+        if viol.is_infinite() || viol > MUST_TOL * scale {
             must_ok = false;
             violated_item.get_or_insert(i);
         } else {
-            boundary = true;
+            boundary.get_or_insert(Boundary {
+                item: i,
+                violation: viol,
+                scale,
+            });
         }
     }
     (must_ok, boundary, violated_item)
@@ -1071,25 +1304,53 @@ fn slots_of(mld: &Mld, vec: VecKind) -> Vec<VarId> {
     out
 }
 
-/// Relative tolerance of [`admits_exactly`]: rounding only.
+/// Relative tolerance of [`worst_violation`]: rounding only.
 const EXACT_TOL: f64 = 1e-11;
 
-/// Whether `(d, z)` satisfies every MLD row at `(x, u)` up to rounding (relative to the row's
-/// absolute activity), not only within the search's tolerance.
-fn admits_exactly(mld: &Mld, x: &[f64], u: &[f64], d: &[f64], z: &[f64]) -> bool {
+/// How many completions of the added binaries step 1 looks at for one that satisfies the
+/// rows up to rounding, once the first does only within the tolerance.
+const INEXACT_LEAVES: usize = 8;
+
+/// A row that `(d, z)` violates beyond rounding: its index, the violation and its scale (1
+/// plus the row's absolute activity).
+#[derive(Debug, Clone, Copy)]
+struct Violation {
+    row: usize,
+    violation: f64,
+    scale: f64,
+}
+
+impl Violation {
+    fn relative(&self) -> f64 {
+        self.violation / self.scale
+    }
+}
+
+/// The row that `(d, z)` violates most beyond rounding at `(x, u)` (relative to the row's
+/// absolute activity, [`EXACT_TOL`]), or `None` when every row holds up to rounding, not only
+/// within the search's tolerance.
+fn worst_violation(mld: &Mld, x: &[f64], u: &[f64], d: &[f64], z: &[f64]) -> Option<Violation> {
     let dot_abs = |row: &[f64], v: &[f64]| -> f64 {
         row.iter().zip(v).map(|(a, b)| (a * b).abs()).sum::<f64>()
     };
     let slacks = mld.slacks(x, u, d, z);
-    slacks.iter().enumerate().all(|(i, &slack)| {
+    let mut worst: Option<Violation> = None;
+    for (i, &slack) in slacks.iter().enumerate() {
         let scale = 1.0
             + mld.E5[i].abs()
             + dot_abs(mld.E1.row(i), u)
             + dot_abs(mld.E4.row(i), x)
             + dot_abs(mld.E2.row(i), d)
             + dot_abs(mld.E3.row(i), z);
-        slack >= -EXACT_TOL * scale
-    })
+        if slack < -EXACT_TOL * scale && worst.is_none_or(|w| -slack / scale > w.relative()) {
+            worst = Some(Violation {
+                row: i,
+                violation: -slack,
+                scale,
+            });
+        }
+    }
+    worst
 }
 
 /// Compare a feasible leaf with the evaluation: `Some((what, item))` on a difference.

@@ -244,9 +244,10 @@ fn thresholds_through_linear_definitions() {
 /// Found by fuzzing (fuzz/corpus/compile/regression_check_tolerance_must): with a coefficient
 /// of 100 the AD's big-M is about 700, so the search's tolerance (relative to the row) spans
 /// more than `eps` in `h`, and the threshold sample at `h = eps` looked as if the MLD admitted
-/// d = 1. Such a sample cannot decide: it is skipped, and a wrong MLD is still caught.
+/// d = 1. Such a sample cannot decide: it is reported as such (not a counterexample, not a
+/// pass), and a wrong MLD is still caught.
 #[test]
-fn threshold_samples_below_the_tolerance_are_skipped() {
+fn threshold_samples_below_the_tolerance_cannot_decide() {
     let c = compile_src(
         "SYSTEM t {
   INTERFACE { STATE { REAL x [4, 10]; } INPUT { REAL u [-4, 7]; REAL v [-19, 2]; } }
@@ -259,8 +260,24 @@ fn threshold_samples_below_the_tolerance_are_skipped() {
 ",
     );
     let r = check_of(&c, &c.mld);
-    assert!(r.passed(), "{}", r.to_text());
-    assert!(r.skipped >= 1, "{}", r.summary());
+    assert!(r.failure.is_none(), "{}", r.to_text());
+    assert!(!r.passed(), "{}", r.to_text());
+    assert_eq!(r.cannot_decide, 1, "{}", r.summary());
+    let t = r.tolerance_case.as_ref().expect("the sample");
+    assert_eq!(t.tolerance, 1e-9);
+    assert!(t.margin > 0.0 && t.margin <= t.band, "{t:?}");
+    assert!(
+        t.item.contains("[AD, line 5], row 1: d = 1 ->"),
+        "{}",
+        t.item
+    );
+    assert!(
+        r.summary()
+            .starts_with("check: FAIL cannot decide at tolerance 1e-9 (relative; "),
+        "{}",
+        r.summary()
+    );
+    assert!(r.summary().contains(", 1 cannot decide at tolerance;"));
     // A d = 1 row shifted by 1e-3 (far more than rounding) is still a counterexample.
     let mut m = c.mld.clone();
     let i = (0..m.ne)
@@ -274,7 +291,7 @@ fn threshold_samples_below_the_tolerance_are_skipped() {
 /// The same through a LINEAR definition (fuzz/corpus/compile/regression_check_tolerance_through_z):
 /// the AD row holds z, and the other d is judged with the model's z.
 #[test]
-fn threshold_samples_through_z_below_the_tolerance_are_skipped() {
+fn threshold_samples_through_z_below_the_tolerance_cannot_decide() {
     let c = compile_src(
         "SYSTEM t {
   INTERFACE { STATE { REAL x [3, 17]; REAL w [-11, -3]; } INPUT { REAL u [-8, 15]; } }
@@ -288,6 +305,95 @@ fn threshold_samples_through_z_below_the_tolerance_are_skipped() {
 ",
     );
     let r = check_of(&c, &c.mld);
-    assert!(r.passed(), "{}", r.to_text());
+    assert!(r.failure.is_none(), "{}", r.to_text());
     assert!(r.threshold >= 1, "{}", r.summary());
+    assert_eq!(r.cannot_decide, 1, "{}", r.summary());
+    assert!(!r.passed());
+}
+
+/// A MUST item violated only within its band (1e-7 relative): whether the point is admissible
+/// rests on the tolerance, reported as such in the text and the JSON.
+#[test]
+fn must_boundary_samples_cannot_decide() {
+    let c = compile_src(
+        "SYSTEM t {
+  INTERFACE { STATE { REAL x [0, 100]; } INPUT { REAL u [-1, 1]; } }
+  IMPLEMENTATION {
+    AUX { BOOL d; }
+    AD { d = x <= 50; }
+    CONTINUOUS { x = 0.5*x + u; }
+    MUST { x <= 50; }
+  }
+}
+",
+    );
+    let r = check_of(&c, &c.mld);
+    assert!(r.failure.is_none(), "{}", r.to_text());
+    assert!(!r.passed());
+    // the threshold samples at h = eps and 2 eps violate MUST by 1e-6 and 2e-6, within the
+    // band of 1e-7 times 101
+    assert_eq!(r.cannot_decide, 2, "{}", r.summary());
+    let t = r.tolerance_case.clone().unwrap();
+    assert_eq!(t.tolerance, 1e-7);
+    assert!(t.item.contains("[MUST, line 7]"), "{}", t.item);
+    assert!((t.margin - 1e-6).abs() < 1e-9, "{t:?}");
+    let text = r.to_text();
+    assert!(
+        text.contains("cannot decide at tolerance 1e-7 (sample"),
+        "{text}"
+    );
+    assert!(
+        text.contains("  margin: 1e-6 against a tolerance of 1.01e-5 here"),
+        "{text}"
+    );
+    assert!(text
+        .lines()
+        .last()
+        .unwrap()
+        .starts_with("check: FAIL cannot decide at tolerance 1e-7"));
+    let json: serde_json::Value = serde_json::from_str(&r.to_json()).unwrap();
+    assert_eq!(json["passed"], false);
+    assert_eq!(json["cannot_decide"], 2);
+    assert_eq!(json["cannot_decide_at_tolerance"]["tolerance"], 1e-7);
+    assert!(
+        json["cannot_decide_at_tolerance"]["point"]["x"]
+            .as_f64()
+            .unwrap()
+            > 50.0
+    );
+    assert!(json["failure"].is_null());
+}
+
+/// The model's own (d, z) satisfying a row of the MLD only within the search's tolerance
+/// (here a LINEAR row moved by 3e-10, beyond rounding and within 1e-9): not a pass, not a
+/// counterexample; moved by 1e-3 it is a counterexample.
+#[test]
+fn rows_satisfied_only_within_the_tolerance_cannot_decide() {
+    let c = compile_src(
+        "SYSTEM t {
+  INTERFACE { STATE { REAL x [-1, 1]; } INPUT { REAL u [-1, 1]; } }
+  IMPLEMENTATION {
+    AUX { REAL z; }
+    LINEAR { z = x + u; }
+    CONTINUOUS { x = 0.5*z; }
+  }
+}
+",
+    );
+    let r = check_of(&c, &c.mld);
+    assert!(r.passed(), "{}", r.to_text());
+    assert_eq!(r.cannot_decide, 0);
+    assert!(r.to_json().contains("\"cannot_decide_at_tolerance\": null"));
+    let mut m = c.mld.clone();
+    m.E5[0] -= 3e-10;
+    let r = check_of(&c, &m);
+    assert!(r.failure.is_none(), "{}", r.to_text());
+    assert!(!r.passed());
+    assert!(r.cannot_decide > 0);
+    let t = r.tolerance_case.as_ref().unwrap();
+    assert!(t.what.contains("only within the tolerance"), "{}", t.what);
+    assert!(t.item.contains("[LINEAR, line 5], row 1"), "{}", t.item);
+    assert!((t.margin - 3e-10).abs() < 1e-12, "{t:?}");
+    m.E5[0] -= 1e-3;
+    assert!(check_of(&c, &m).failure.is_some());
 }
