@@ -379,3 +379,61 @@ fn m_layouts() {
     let (code, _, _) = run(hysc().arg("compile").arg(&m).args(["--m-layout", "b6"]));
     assert_eq!(code, 2);
 }
+
+/// `hysc check --format json`, and a sample the tolerance cannot decide: reported distinctly
+/// (text and JSON), exit 1 like any check that does not pass.
+#[test]
+fn check_json_and_cannot_decide_at_tolerance() {
+    let (code, stdout, stderr) = run(hysc().arg("check").arg(model("heater.hys")).args([
+        "--samples",
+        "30",
+        "--format",
+        "json",
+    ]));
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(v["passed"], true);
+    assert_eq!(v["cannot_decide"], 0);
+    assert!(v["cannot_decide_at_tolerance"].is_null());
+    assert!(v["summary"].as_str().unwrap().starts_with("check: PASS"));
+    // A big-M of 1e4: at the threshold sample h = eps the tolerance of the d = 1 row (1e-9 of
+    // its activity, 2e-5 here) spans eps.
+    let dir = tmpdir("tolerance");
+    let src = dir.join("wide.hys");
+    std::fs::write(
+        &src,
+        "SYSTEM wide {
+  INTERFACE { STATE { REAL x [-10000, 10000]; } INPUT { REAL u [-1, 1]; } }
+  IMPLEMENTATION {
+    AUX { BOOL d; }
+    AD { d = x <= 0; }
+    CONTINUOUS { x = 0.5*x + 1000*(REAL d) + u; }
+  }
+}
+",
+    )
+    .unwrap();
+    let (code, stdout, stderr) = run(hysc().arg("check").arg(&src));
+    assert_eq!(code, 1, "{stdout}{stderr}");
+    let last = stdout.trim_end().lines().last().unwrap();
+    assert!(
+        last.starts_with("check: FAIL cannot decide at tolerance 1e-9 (relative; "),
+        "{stdout}"
+    );
+    assert!(
+        last.contains("item d = x <= 0  [AD, line 5], row 1"),
+        "{last}"
+    );
+    assert!(stdout.contains("  margin: "), "{stdout}");
+    let (code, stdout, _) = run(hysc().arg("check").arg(&src).args(["--format", "json"]));
+    assert_eq!(code, 1);
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(v["passed"], false);
+    assert!(v["failure"].is_null());
+    assert!(v["cannot_decide"].as_u64().unwrap() >= 1);
+    let t = &v["cannot_decide_at_tolerance"];
+    assert_eq!(t["tolerance"], 1e-9);
+    assert!(t["margin"].as_f64().unwrap() <= t["band"].as_f64().unwrap());
+    let (code, _, _) = run(hysc().arg("check").arg(&src).args(["--format", "yaml"]));
+    assert_eq!(code, 2);
+}

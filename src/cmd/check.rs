@@ -1,6 +1,7 @@
-//! `hysc check FILE.hys [--samples N] [--seed S] [--param ...]`: compile the model and check, on
-//! sampled states and inputs, that its MLD means the model (see `compiler::check`). The last line
-//! is `check: PASS ...` or `check: FAIL ...`; exit 1 on FAIL.
+//! `hysc check FILE.hys [--samples N] [--seed S] [--param ...] [--format text|json]`: compile
+//! the model and check, on sampled states and inputs, that its MLD means the model (see
+//! `compiler::check`). The last line of the text is `check: PASS ...` or `check: FAIL ...`
+//! (undecided samples, by the search limit or by the tolerance, are a FAIL); exit 1 on FAIL.
 
 use super::compile::{compile_file, ParamArgs};
 use super::Failure;
@@ -25,6 +26,20 @@ pub struct Args {
     /// Check the MLD compiled with `--tighten`.
     #[arg(long)]
     tighten: bool,
+    /// Report format: the text (counterexample, samples the tolerance cannot decide, summary
+    /// line last) or JSON (every count, `passed`, `summary`, `failure`,
+    /// `cannot_decide_at_tolerance`).
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    format: Format,
+}
+
+/// Report formats of `hysc check`.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum Format {
+    /// Readable lines, the summary last.
+    Text,
+    /// One JSON object (`compiler::check::CheckReport::to_json`).
+    Json,
 }
 
 /// Runs `hysc check`.
@@ -37,6 +52,14 @@ pub fn run(args: Args) -> Result<(), Failure> {
         ..Default::default()
     };
     let report = compiler::check::check(&c.model, &c.mld, &opts);
+    if let Format::Json = args.format {
+        print!("{}", report.to_json());
+        return if report.passed() {
+            Ok(())
+        } else {
+            Err(Failure::reported())
+        };
+    }
     print!(
         "{}: nx={} nu={} ny={} nd={} nz={} ne={}\n{}",
         args.file.display(),
