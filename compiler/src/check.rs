@@ -1150,6 +1150,16 @@ impl SampleRun<'_> {
                 );
             }
             if !found {
+                let near = conflict.and_then(|r| within_tolerance(mld, r, x, u, prefer, declared));
+                if let Some(w) = near {
+                    // the search's bounds on the variables are stricter than its row tolerance
+                    return undecided(
+                        w,
+                        "the model's own (d, z) violate this row of the MLD only within the \
+                         tolerance: whether the MLD admits them rests on it"
+                            .into(),
+                    );
+                }
                 let item = conflict.map(|r| row_text(&mld.rows[r]));
                 return Verdict::Failed(fail(
                     "the model's own (d, z) violate the MLD inequalities (no values of the \
@@ -1326,22 +1336,32 @@ impl Violation {
     }
 }
 
+/// Row `i`'s slack at `(x, u, d, z)` and its scale (1 plus the row's absolute activity).
+fn row_slack(mld: &Mld, i: usize, x: &[f64], u: &[f64], d: &[f64], z: &[f64]) -> (f64, f64) {
+    let dot = |row: &[f64], v: &[f64]| -> (f64, f64) {
+        row.iter()
+            .zip(v)
+            .fold((0.0, 0.0), |(s, a), (c, w)| (s + c * w, a + (c * w).abs()))
+    };
+    let (eu, au) = dot(mld.E1.row(i), u);
+    let (ex, ax) = dot(mld.E4.row(i), x);
+    let (ed, ad) = dot(mld.E2.row(i), d);
+    let (ez, az) = dot(mld.E3.row(i), z);
+    let slack = mld.E5[i] + eu + ex - ed - ez;
+    (slack, 1.0 + mld.E5[i].abs() + au + ax + ad + az)
+}
+
 /// The row that `(d, z)` violates most beyond rounding at `(x, u)` (relative to the row's
 /// absolute activity, [`EXACT_TOL`]), or `None` when every row holds up to rounding, not only
 /// within the search's tolerance.
 fn worst_violation(mld: &Mld, x: &[f64], u: &[f64], d: &[f64], z: &[f64]) -> Option<Violation> {
-    let dot_abs = |row: &[f64], v: &[f64]| -> f64 {
-        row.iter().zip(v).map(|(a, b)| (a * b).abs()).sum::<f64>()
-    };
     let slacks = mld.slacks(x, u, d, z);
     let mut worst: Option<Violation> = None;
     for (i, &slack) in slacks.iter().enumerate() {
-        let scale = 1.0
-            + mld.E5[i].abs()
-            + dot_abs(mld.E1.row(i), u)
-            + dot_abs(mld.E4.row(i), x)
-            + dot_abs(mld.E2.row(i), d)
-            + dot_abs(mld.E3.row(i), z);
+        if slack >= 0.0 {
+            continue;
+        }
+        let (_, scale) = row_slack(mld, i, x, u, d, z);
         if slack < -EXACT_TOL * scale && worst.is_none_or(|w| -slack / scale > w.relative()) {
             worst = Some(Violation {
                 row: i,
@@ -1351,6 +1371,49 @@ fn worst_violation(mld: &Mld, x: &[f64], u: &[f64], d: &[f64], z: &[f64]) -> Opt
         }
     }
     worst
+}
+
+/// Most binaries added by the compiler in one row whose values [`within_tolerance`] tries.
+const WITHIN_TOLERANCE_BINARIES: usize = 6;
+
+/// Row `i`, where the search found no completion of the model's own (d, z) (`prefer`, the
+/// declared columns): its least violation over the values of the added binaries it holds,
+/// when that lies beyond rounding but within the search's row tolerance ([`FEAS_TOL`]). The
+/// search's bounds on single variables are stricter than that tolerance (1e-9 of the
+/// variable), so such a point is rejected on the tolerance alone.
+fn within_tolerance(
+    mld: &Mld,
+    i: usize,
+    x: &[f64],
+    u: &[f64],
+    prefer: &[f64],
+    declared: &[bool],
+) -> Option<Violation> {
+    let nd = mld.nd;
+    let free: Vec<usize> = (0..nd)
+        .filter(|&j| !declared[j] && mld.E2.get(i, j) != 0.0)
+        .collect();
+    if free.len() > WITHIN_TOLERANCE_BINARIES {
+        return None;
+    }
+    let z = &prefer[nd..];
+    let mut best: Option<Violation> = None;
+    for mask in 0..(1usize << free.len()) {
+        let mut d = prefer[..nd].to_vec();
+        for (k, &j) in free.iter().enumerate() {
+            d[j] = f64::from(u8::from((mask >> k) & 1 == 1));
+        }
+        let (slack, scale) = row_slack(mld, i, x, u, &d, z);
+        let v = Violation {
+            row: i,
+            violation: (-slack).max(0.0),
+            scale,
+        };
+        if best.is_none_or(|b| v.relative() < b.relative()) {
+            best = Some(v);
+        }
+    }
+    best.filter(|b| b.violation > EXACT_TOL * b.scale && b.violation <= FEAS_TOL * b.scale)
 }
 
 /// Compare a feasible leaf with the evaluation: `Some((what, item))` on a difference.

@@ -397,3 +397,45 @@ fn rows_satisfied_only_within_the_tolerance_cannot_decide() {
     m.E5[0] -= 1e-3;
     assert!(check_of(&c, &m).failure.is_some());
 }
+
+/// The formerly open fuzz finding (fuzz/corpus/compile/regression_check_own_point, a generated
+/// model): at the threshold sample `h` = 2.5e-14 through a chain of LINEAR definitions the
+/// model says d5 = 0, whose row wants `h >= eps`. The row holds within its tolerance (1e-9 of
+/// an activity near 1,500, more than eps) but the search's bound on z2 is stricter (1e-9 of
+/// z2), so step 1 claimed "the model's own (d, z) violate the MLD inequalities". Now the
+/// sample cannot decide, at tolerance 1e-9 with a margin of 1e-6, instead.
+#[test]
+fn threshold_sample_through_a_linear_chain_cannot_decide() {
+    let c = compile_src(
+        "SYSTEM fuzz {
+  INTERFACE {
+    STATE { REAL x0 [3, 17]; REAL x1 [-7, -1]; BOOL s0; }
+    INPUT { REAL u0 [-8, -7]; BOOL e0, e1; }
+  }
+  IMPLEMENTATION {
+    AUX { REAL z0, z1, z2; BOOL d5; }
+    LINEAR { z0 = 100*(REAL e0); }
+    LINEAR { z1 = 1*x1 + (-3)*x1 + 1e-3*(REAL s0) + 2; }
+    LINEAR { z2 = 7*z1 + 2*x0 + 7; }
+    AD { d5 = 10*z2 + 1*(REAL e1) + 100*u0 < 0.1; }
+    CONTINUOUS { x1 = (-1)*x0; x0 = x0; }
+    AUTOMATA { s0 = FALSE; }
+  }
+}
+",
+    );
+    let r = check(
+        &c.model,
+        &c.mld,
+        &CheckOptions {
+            samples: 20,
+            max_nodes: 2_000,
+            ..Default::default()
+        },
+    );
+    assert!(r.failure.is_none(), "{}", r.to_text());
+    assert!(r.cannot_decide >= 1, "{}", r.summary());
+    let t = r.tolerance_case.as_ref().unwrap();
+    assert!(t.item.contains("d5 = 0 ->"), "{}", t.item);
+    assert!(t.margin <= t.band && t.margin > 0.5e-6, "{t:?}");
+}
