@@ -160,6 +160,60 @@ pub(crate) struct Ctx<'m> {
     hygiene_item_start: usize,
 }
 
+/// HYSDEL 2's variable order: x, u, y with the reals first, then the Booleans (each in
+/// declaration order); the declared d (BOOL aux) and z (REAL aux).
+struct Layout {
+    xs: Vec<VarId>,
+    nxr: usize,
+    us: Vec<VarId>,
+    nur: usize,
+    ys: Vec<VarId>,
+    nyr: usize,
+    ds_decl: Vec<VarId>,
+    zs: Vec<VarId>,
+}
+
+impl Layout {
+    fn of(model: &Model) -> Layout {
+        let n = model.vars.len();
+        let order = |kind: VarKind| -> (Vec<VarId>, usize) {
+            let reals: Vec<VarId> = (0..n)
+                .filter(|&v| model.vars[v].kind == kind && model.vars[v].ty == VarType::Real)
+                .collect();
+            let nr = reals.len();
+            let mut all = reals;
+            all.extend(
+                (0..n).filter(|&v| model.vars[v].kind == kind && model.vars[v].ty == VarType::Bool),
+            );
+            (all, nr)
+        };
+        let (xs, nxr) = order(VarKind::State);
+        let (us, nur) = order(VarKind::Input);
+        let (ys, nyr) = order(VarKind::Output);
+        let (aux, _) = order(VarKind::Aux);
+        let zs: Vec<VarId> = aux
+            .iter()
+            .copied()
+            .filter(|&v| model.vars[v].ty == VarType::Real)
+            .collect();
+        let ds_decl: Vec<VarId> = aux
+            .iter()
+            .copied()
+            .filter(|&v| model.vars[v].ty == VarType::Bool)
+            .collect();
+        Layout {
+            xs,
+            nxr,
+            us,
+            nur,
+            ys,
+            nyr,
+            ds_decl,
+            zs,
+        }
+    }
+}
+
 fn f64_key(v: f64) -> u64 {
     (v + 0.0).to_bits()
 }
@@ -522,60 +576,28 @@ impl<'m> Ctx<'m> {
         }
     }
 
-    /// Assemble the MLD.
+    /// Assemble the MLD: the variable order, the columns (slots, names, origins), the
+    /// bounds, the state-update and output rows, the inequalities.
     fn assemble(&mut self) -> Mld {
         let model = self.model;
         let n = model.vars.len();
-        let order = |kind: VarKind| -> (Vec<VarId>, usize) {
-            let reals: Vec<VarId> = (0..n)
-                .filter(|&v| model.vars[v].kind == kind && model.vars[v].ty == VarType::Real)
-                .collect();
-            let nr = reals.len();
-            let mut all = reals;
-            all.extend(
-                (0..n).filter(|&v| model.vars[v].kind == kind && model.vars[v].ty == VarType::Bool),
-            );
-            (all, nr)
-        };
-        let (xs, nxr) = order(VarKind::State);
-        let (us, nur) = order(VarKind::Input);
-        let (ys, nyr) = order(VarKind::Output);
-        let (aux, _) = order(VarKind::Aux);
-        let zs: Vec<VarId> = aux
-            .iter()
-            .copied()
-            .filter(|&v| model.vars[v].ty == VarType::Real)
-            .collect();
-        let ds_decl: Vec<VarId> = aux
-            .iter()
-            .copied()
-            .filter(|&v| model.vars[v].ty == VarType::Bool)
-            .collect();
-        let nd = ds_decl.len() + self.added.len();
-        let mut mld = Mld::empty(&model.name, xs.len(), us.len(), ys.len(), nd, zs.len());
-        mld.nxr = nxr;
-        mld.nxb = xs.len() - nxr;
-        mld.nur = nur;
-        mld.nub = us.len() - nur;
-        mld.nyr = nyr;
-        mld.nyb = ys.len() - nyr;
-        let mut slot: Vec<Option<Slot>> = vec![None; n + self.added.len()];
-        let mut place = |ids: &[VarId], vec: VecKind| {
-            for (i, &v) in ids.iter().enumerate() {
-                slot[v] = Some(Slot { vec, index: i });
-            }
-        };
-        place(&xs, VecKind::X);
-        place(&us, VecKind::U);
-        place(&ys, VecKind::Y);
-        place(&ds_decl, VecKind::D);
-        place(&zs, VecKind::Z);
-        for k in 0..self.added.len() {
-            slot[n + k] = Some(Slot {
-                vec: VecKind::D,
-                index: ds_decl.len() + k,
-            });
-        }
+        let lay = Layout::of(model);
+        let nd = lay.ds_decl.len() + self.added.len();
+        let mut mld = Mld::empty(
+            &model.name,
+            lay.xs.len(),
+            lay.us.len(),
+            lay.ys.len(),
+            nd,
+            lay.zs.len(),
+        );
+        mld.nxr = lay.nxr;
+        mld.nxb = lay.xs.len() - lay.nxr;
+        mld.nur = lay.nur;
+        mld.nub = lay.us.len() - lay.nur;
+        mld.nyr = lay.nyr;
+        mld.nyb = lay.ys.len() - lay.nyr;
+        let slot = self.slots(&lay);
         mld.var_slots = slot[..n]
             .iter()
             .map(|s| {
@@ -585,37 +607,97 @@ impl<'m> Ctx<'m> {
                 })
             })
             .collect();
-        // names, origins, bounds
+        self.names_and_origins(&mut mld, &lay);
+        self.variable_bounds(&mut mld, &lay);
+        // dynamics and outputs
+        mld.x_rows = vec![None; lay.xs.len()];
+        mld.y_rows = vec![None; lay.ys.len()];
+        let x_def = std::mem::take(&mut self.x_def);
+        let y_def = std::mem::take(&mut self.y_def);
+        let dynamics = [&mut mld.A, &mut mld.B1, &mut mld.B2, &mut mld.B3];
+        self.place_rows(
+            &x_def,
+            &lay.xs,
+            &slot,
+            dynamics,
+            &mut mld.B5,
+            &mut mld.x_rows,
+        );
+        let outputs = [&mut mld.C, &mut mld.D1, &mut mld.D2, &mut mld.D3];
+        self.place_rows(
+            &y_def,
+            &lay.ys,
+            &slot,
+            outputs,
+            &mut mld.D5,
+            &mut mld.y_rows,
+        );
+        self.place_inequalities(&mut mld, &slot);
+        mld
+    }
+
+    /// Where every column goes: model variables by `lay`, the added binaries after the
+    /// declared d.
+    fn slots(&self, lay: &Layout) -> Vec<Option<Slot>> {
+        let n = self.model.vars.len();
+        let mut slot: Vec<Option<Slot>> = vec![None; n + self.added.len()];
+        let mut place = |ids: &[VarId], vec: VecKind| {
+            for (i, &v) in ids.iter().enumerate() {
+                slot[v] = Some(Slot { vec, index: i });
+            }
+        };
+        place(&lay.xs, VecKind::X);
+        place(&lay.us, VecKind::U);
+        place(&lay.ys, VecKind::Y);
+        place(&lay.ds_decl, VecKind::D);
+        place(&lay.zs, VecKind::Z);
+        for k in 0..self.added.len() {
+            slot[n + k] = Some(Slot {
+                vec: VecKind::D,
+                index: lay.ds_decl.len() + k,
+            });
+        }
+        slot
+    }
+
+    /// The names and origins of every column.
+    fn names_and_origins(&self, mld: &mut Mld, lay: &Layout) {
+        let model = self.model;
         let nm = |ids: &[VarId]| ids.iter().map(|&v| model.vars[v].name.clone()).collect();
         let org = |ids: &[VarId]| ids.iter().map(|&v| ColumnOrigin::Declared(v)).collect();
-        mld.names.x = nm(&xs);
-        mld.names.u = nm(&us);
-        mld.names.y = nm(&ys);
-        mld.names.z = nm(&zs);
-        mld.names.d = nm(&ds_decl);
+        mld.names.x = nm(&lay.xs);
+        mld.names.u = nm(&lay.us);
+        mld.names.y = nm(&lay.ys);
+        mld.names.z = nm(&lay.zs);
+        mld.names.d = nm(&lay.ds_decl);
         mld.names
             .d
             .extend(self.added.iter().map(|a| a.name.clone()));
-        mld.columns.x = org(&xs);
-        mld.columns.u = org(&us);
-        mld.columns.y = org(&ys);
-        mld.columns.z = org(&zs);
-        mld.columns.d = org(&ds_decl);
+        mld.columns.x = org(&lay.xs);
+        mld.columns.u = org(&lay.us);
+        mld.columns.y = org(&lay.ys);
+        mld.columns.z = org(&lay.zs);
+        mld.columns.d = org(&lay.ds_decl);
         mld.columns
             .d
             .extend(self.added.iter().map(|a| ColumnOrigin::Added {
                 item: a.item,
                 meaning: a.meaning.clone(),
             }));
-        for (i, &v) in xs.iter().enumerate() {
+    }
+
+    /// The bounds of x and u (declared), y (declared or derived) and z (derived).
+    fn variable_bounds(&mut self, mld: &mut Mld, lay: &Layout) {
+        let model = self.model;
+        for (i, &v) in lay.xs.iter().enumerate() {
             mld.xl[i] = model.vars[v].lo;
             mld.xu[i] = model.vars[v].hi;
         }
-        for (i, &v) in us.iter().enumerate() {
+        for (i, &v) in lay.us.iter().enumerate() {
             mld.ul[i] = model.vars[v].lo;
             mld.uu[i] = model.vars[v].hi;
         }
-        for (i, &v) in ys.iter().enumerate() {
+        for (i, &v) in lay.ys.iter().enumerate() {
             let var = &model.vars[v];
             let b = if var.ty == VarType::Bool {
                 Interval::binary()
@@ -627,21 +709,15 @@ impl<'m> Ctx<'m> {
             mld.yl[i] = b.lo;
             mld.yu[i] = b.hi;
         }
-        for (i, &v) in zs.iter().enumerate() {
+        for (i, &v) in lay.zs.iter().enumerate() {
             let b = self.bounds.var(v).unwrap_or(Interval::unbounded());
             mld.zl[i] = b.lo;
             mld.zu[i] = b.hi;
         }
-        // dynamics and outputs
-        mld.x_rows = vec![None; xs.len()];
-        mld.y_rows = vec![None; ys.len()];
-        let x_def = std::mem::take(&mut self.x_def);
-        let y_def = std::mem::take(&mut self.y_def);
-        let dynamics = [&mut mld.A, &mut mld.B1, &mut mld.B2, &mut mld.B3];
-        self.place_rows(&x_def, &xs, &slot, dynamics, &mut mld.B5, &mut mld.x_rows);
-        let outputs = [&mut mld.C, &mut mld.D1, &mut mld.D2, &mut mld.D3];
-        self.place_rows(&y_def, &ys, &slot, outputs, &mut mld.D5, &mut mld.y_rows);
-        // inequalities: E2 d + E3 z <= E1 u + E4 x + E5 from f <= 0
+    }
+
+    /// The inequalities `E2 d + E3 z <= E1 u + E4 x + E5` from the pending rows `f <= 0`.
+    fn place_inequalities(&mut self, mld: &mut Mld, slot: &[Option<Slot>]) {
         let ne = self.rows.len();
         mld.ne = ne;
         mld.E1 = Mat::zeros(ne, mld.nu);
@@ -675,7 +751,6 @@ impl<'m> Ctx<'m> {
             mld.E5[r] = -row.f.constant;
         }
         mld.rows = rows.into_iter().map(|r| r.src).collect();
-        mld
     }
 
     /// The state-update (or output) rows: for each variable of `vars` defined in `defs`, its
