@@ -1074,6 +1074,97 @@ impl SampleRun<'_> {
         }
     }
 
+    /// Step 1 where MUST holds: the evaluator's point, completed by added binaries, is
+    /// feasible. `Some` verdict when the sample ends here: undecided (search limit), cannot
+    /// decide (only within the tolerance) or failed.
+    fn own_point(
+        &mut self,
+        x: &[f64],
+        u: &[f64],
+        cols: &Columns,
+        fail: &dyn Fn(String, Option<String>) -> Counterexample,
+        undecided: &dyn Fn(Violation, String) -> Verdict,
+    ) -> Option<Verdict> {
+        let mld = self.mld;
+        let Columns {
+            lo,
+            hi,
+            prefer,
+            declared,
+        } = cols;
+        let nodes_before = self.prob.nodes;
+        let (mut l1, mut h1) = (lo.clone(), hi.clone());
+        for j in 0..lo.len() {
+            if declared[j] {
+                l1[j] = prefer[j];
+                h1[j] = prefer[j];
+            }
+        }
+        let mut found = false;
+        // The completion's worst row beyond rounding, while no completion holds exactly:
+        // then the model's own point satisfies the MLD only within the tolerance.
+        let mut inexact: Option<Violation> = None;
+        let mut leaves = 0usize;
+        let mut conflict = None;
+        let model_z = &prefer[mld.nd..];
+        let res = search(
+            &mut self.prob,
+            l1,
+            h1,
+            prefer,
+            &mut |leaf| {
+                found = true;
+                leaves += 1;
+                match worst_violation(mld, x, u, &leaf.d, model_z) {
+                    None => {
+                        inexact = None;
+                        false
+                    }
+                    Some(w) => {
+                        if inexact.is_none_or(|b| w.relative() < b.relative()) {
+                            inexact = Some(w);
+                        }
+                        // a few other completions of the added binaries may hold exactly
+                        leaves < INEXACT_LEAVES
+                    }
+                }
+            },
+            &mut conflict,
+        );
+        if matches!(res, Search::Limit) && !found {
+            self.prob.nodes = self.prob.nodes.max(nodes_before);
+            return Some(Verdict::Undecided);
+        }
+        if let Some(w) = inexact {
+            return Some(undecided(
+                w,
+                "the model's own (d, z) satisfy this row of the MLD only within the \
+                 tolerance: whether the MLD admits them rests on it"
+                    .into(),
+            ));
+        }
+        if !found {
+            let near = conflict.and_then(|r| within_tolerance(mld, r, x, u, prefer, declared));
+            if let Some(w) = near {
+                // the search's bounds on the variables are stricter than its row tolerance
+                return Some(undecided(
+                    w,
+                    "the model's own (d, z) violate this row of the MLD only within the \
+                     tolerance: whether the MLD admits them rests on it"
+                        .into(),
+                ));
+            }
+            let item = conflict.map(|r| row_text(&mld.rows[r]));
+            return Some(Verdict::Failed(fail(
+                "the model's own (d, z) violate the MLD inequalities (no values of the \
+                 added binaries complete them)"
+                    .into(),
+                item,
+            )));
+        }
+        None
+    }
+
     /// Definitions in order: 1. the evaluator's point, completed by added binaries, is
     /// feasible (where MUST holds); 2./3. every (d, z) the MLD admits agrees with the model,
     /// and there is none where MUST is violated.
@@ -1096,77 +1187,10 @@ impl SampleRun<'_> {
             prefer,
             declared,
         } = cols;
-        let nodes_before = self.prob.nodes;
         if must_ok {
             // 1. The evaluator's point, completed by added binaries, is feasible.
-            let (mut l1, mut h1) = (lo.clone(), hi.clone());
-            for j in 0..lo.len() {
-                if declared[j] {
-                    l1[j] = prefer[j];
-                    h1[j] = prefer[j];
-                }
-            }
-            let mut found = false;
-            // The completion's worst row beyond rounding, while no completion holds exactly:
-            // then the model's own point satisfies the MLD only within the tolerance.
-            let mut inexact: Option<Violation> = None;
-            let mut leaves = 0usize;
-            let mut conflict = None;
-            let model_z = &prefer[mld.nd..];
-            let res = search(
-                &mut self.prob,
-                l1,
-                h1,
-                prefer,
-                &mut |leaf| {
-                    found = true;
-                    leaves += 1;
-                    match worst_violation(mld, x, u, &leaf.d, model_z) {
-                        None => {
-                            inexact = None;
-                            false
-                        }
-                        Some(w) => {
-                            if inexact.is_none_or(|b| w.relative() < b.relative()) {
-                                inexact = Some(w);
-                            }
-                            // a few other completions of the added binaries may hold exactly
-                            leaves < INEXACT_LEAVES
-                        }
-                    }
-                },
-                &mut conflict,
-            );
-            if matches!(res, Search::Limit) && !found {
-                self.prob.nodes = self.prob.nodes.max(nodes_before);
-                return Verdict::Undecided;
-            }
-            if let Some(w) = inexact {
-                return undecided(
-                    w,
-                    "the model's own (d, z) satisfy this row of the MLD only within the \
-                     tolerance: whether the MLD admits them rests on it"
-                        .into(),
-                );
-            }
-            if !found {
-                let near = conflict.and_then(|r| within_tolerance(mld, r, x, u, prefer, declared));
-                if let Some(w) = near {
-                    // the search's bounds on the variables are stricter than its row tolerance
-                    return undecided(
-                        w,
-                        "the model's own (d, z) violate this row of the MLD only within the \
-                         tolerance: whether the MLD admits them rests on it"
-                            .into(),
-                    );
-                }
-                let item = conflict.map(|r| row_text(&mld.rows[r]));
-                return Verdict::Failed(fail(
-                    "the model's own (d, z) violate the MLD inequalities (no values of the \
-                     added binaries complete them)"
-                        .into(),
-                    item,
-                ));
+            if let Some(v) = self.own_point(x, u, cols, fail, undecided) {
+                return v;
             }
         }
         // 2./3. Every (d, z) the MLD admits.
