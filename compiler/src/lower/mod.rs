@@ -12,6 +12,7 @@
 pub mod ad;
 pub mod da;
 pub mod dynamics;
+pub mod hygiene;
 pub mod linear;
 pub mod logic;
 pub mod must;
@@ -23,6 +24,8 @@ use crate::mld::{ColumnOrigin, Mat, Mld, RowSource, Slot, VecKind};
 use dsl::diagnostic::Diagnostic;
 use std::collections::{HashMap, HashSet};
 
+pub use hygiene::Hygiene;
+
 /// Settings of the lowering.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LowerOptions {
@@ -31,6 +34,9 @@ pub struct LowerOptions {
     /// Most clauses the distribution of one disjunction may give before sub-formulas get
     /// Tseitin auxiliaries (at least 1).
     pub max_clauses: usize,
+    /// Thresholds of the numerical-hygiene warnings (badly scaled coefficients, big-M, eps
+    /// against a condition's range).
+    pub hygiene: Hygiene,
 }
 
 impl Default for LowerOptions {
@@ -38,6 +44,7 @@ impl Default for LowerOptions {
         LowerOptions {
             epsilon: None,
             max_clauses: 16,
+            hygiene: Hygiene::default(),
         }
     }
 }
@@ -53,6 +60,9 @@ impl LowerOptions {
         if self.max_clauses == 0 {
             return Err(LowerOptionsError::MaxClauses);
         }
+        if !self.hygiene.is_valid() {
+            return Err(LowerOptionsError::Hygiene);
+        }
         Ok(())
     }
 }
@@ -66,6 +76,10 @@ pub enum LowerOptionsError {
     /// [`LowerOptions::max_clauses`] is 0.
     #[error("max_clauses must be at least 1")]
     MaxClauses,
+    /// A threshold of [`LowerOptions::hygiene`] is not a positive number (or the ratio is
+    /// below 1).
+    #[error("the numerical-hygiene thresholds must be positive numbers (the ratio at least 1)")]
+    Hygiene,
 }
 
 /// One big-M site: the range of an affine form that a lowering used as big-M constants.
@@ -140,6 +154,64 @@ pub(crate) struct Ctx<'m> {
     overrides: Overrides,
     /// Variables of cycles already reported as errors (to skip the warning).
     cycle_errors: HashSet<VarId>,
+    hygiene: Hygiene,
+    hygiene_pending: Vec<hygiene::Pending>,
+    /// Length of `hygiene_pending` before the current item was lowered.
+    hygiene_item_start: usize,
+}
+
+/// HYSDEL 2's variable order: x, u, y with the reals first, then the Booleans (each in
+/// declaration order); the declared d (BOOL aux) and z (REAL aux).
+struct Layout {
+    xs: Vec<VarId>,
+    nxr: usize,
+    us: Vec<VarId>,
+    nur: usize,
+    ys: Vec<VarId>,
+    nyr: usize,
+    ds_decl: Vec<VarId>,
+    zs: Vec<VarId>,
+}
+
+impl Layout {
+    fn of(model: &Model) -> Layout {
+        let n = model.vars.len();
+        let order = |kind: VarKind| -> (Vec<VarId>, usize) {
+            let reals: Vec<VarId> = (0..n)
+                .filter(|&v| model.vars[v].kind == kind && model.vars[v].ty == VarType::Real)
+                .collect();
+            let nr = reals.len();
+            let mut all = reals;
+            all.extend(
+                (0..n).filter(|&v| model.vars[v].kind == kind && model.vars[v].ty == VarType::Bool),
+            );
+            (all, nr)
+        };
+        let (xs, nxr) = order(VarKind::State);
+        let (us, nur) = order(VarKind::Input);
+        let (ys, nyr) = order(VarKind::Output);
+        let (aux, _) = order(VarKind::Aux);
+        let zs: Vec<VarId> = aux
+            .iter()
+            .copied()
+            .filter(|&v| model.vars[v].ty == VarType::Real)
+            .collect();
+        let ds_decl: Vec<VarId> = aux
+            .iter()
+            .copied()
+            .filter(|&v| model.vars[v].ty == VarType::Bool)
+            .collect();
+        Layout {
+            xs,
+            nxr,
+            us,
+            nur,
+            ys,
+            nyr,
+            ds_decl,
+            zs,
+        }
+    }
 }
 
 fn f64_key(v: f64) -> u64 {
@@ -167,6 +239,9 @@ impl<'m> Ctx<'m> {
             sites: Vec::new(),
             overrides: HashMap::new(),
             cycle_errors: HashSet::new(),
+            hygiene: opts.hygiene,
+            hygiene_pending: Vec::new(),
+            hygiene_item_start: 0,
         }
     }
 
@@ -226,6 +301,9 @@ impl<'m> Ctx<'m> {
     /// an error ("never holds").
     pub(crate) fn emit(&mut self, f: Affine, part: String) {
         let f = f.normalize();
+        if self.row_not_finite(&f, &part) {
+            return;
+        }
         if f.terms.is_empty() {
             if f.constant > 1e-9 {
                 self.row_always_false(&part);
@@ -239,6 +317,9 @@ impl<'m> Ctx<'m> {
     /// Emit the equality `f == 0` as the two rows `f <= 0`, `-f <= 0`, marked as equalities.
     pub(crate) fn emit_eq(&mut self, f: Affine, part: String) {
         let f = f.normalize();
+        if self.row_not_finite(&f, &part) {
+            return;
+        }
         if f.terms.is_empty() {
             if f.constant.abs() > 1e-9 {
                 self.row_always_false(&part);
@@ -252,6 +333,27 @@ impl<'m> Ctx<'m> {
             src: src.clone(),
         });
         self.rows.push(PendingRow { f: neg, src });
+    }
+
+    /// An error (and true) when a row has a coefficient or constant that is not finite: the
+    /// net behind the checks of expressions and big-M ranges.
+    fn row_not_finite(&mut self, f: &Affine, part: &str) -> bool {
+        if f.constant.is_finite() && f.terms.iter().all(|t| t.1.is_finite()) {
+            return false;
+        }
+        let it = self.item();
+        self.diags.push(
+            Diagnostic::error(
+                format!(
+                    "a row of {} is not finite ({part}): the values overflow floating point",
+                    section_item(it)
+                ),
+                it.source.span,
+            )
+            .with_label("not a finite number")
+            .with_note("help: declare tighter bounds or rescale the model"),
+        );
+        true
     }
 
     fn row_always_false(&mut self, part: &str) {
@@ -296,6 +398,9 @@ impl<'m> Ctx<'m> {
                 }
             }
         };
+        if self.range_not_finite(b, &what) {
+            return None;
+        }
         self.sites.push(BigM {
             item: self.cur,
             ordinal,
@@ -388,8 +493,13 @@ impl<'m> Ctx<'m> {
         for i in 0..self.model.items.len() {
             self.cur = i;
             self.ordinal = 0;
-            self.lower_item();
+            self.hygiene_item_start = self.hygiene_pending.len();
+            if !self.item_not_finite() {
+                self.lower_item();
+                self.scan_coefficients();
+            }
         }
+        self.flush_hygiene();
         for chain in &cycles.chains {
             if chain.iter().any(|v| self.cycle_errors.contains(v)) {
                 continue;
@@ -466,60 +576,28 @@ impl<'m> Ctx<'m> {
         }
     }
 
-    /// Assemble the MLD.
+    /// Assemble the MLD: the variable order, the columns (slots, names, origins), the
+    /// bounds, the state-update and output rows, the inequalities.
     fn assemble(&mut self) -> Mld {
         let model = self.model;
         let n = model.vars.len();
-        let order = |kind: VarKind| -> (Vec<VarId>, usize) {
-            let reals: Vec<VarId> = (0..n)
-                .filter(|&v| model.vars[v].kind == kind && model.vars[v].ty == VarType::Real)
-                .collect();
-            let nr = reals.len();
-            let mut all = reals;
-            all.extend(
-                (0..n).filter(|&v| model.vars[v].kind == kind && model.vars[v].ty == VarType::Bool),
-            );
-            (all, nr)
-        };
-        let (xs, nxr) = order(VarKind::State);
-        let (us, nur) = order(VarKind::Input);
-        let (ys, nyr) = order(VarKind::Output);
-        let (aux, _) = order(VarKind::Aux);
-        let zs: Vec<VarId> = aux
-            .iter()
-            .copied()
-            .filter(|&v| model.vars[v].ty == VarType::Real)
-            .collect();
-        let ds_decl: Vec<VarId> = aux
-            .iter()
-            .copied()
-            .filter(|&v| model.vars[v].ty == VarType::Bool)
-            .collect();
-        let nd = ds_decl.len() + self.added.len();
-        let mut mld = Mld::empty(&model.name, xs.len(), us.len(), ys.len(), nd, zs.len());
-        mld.nxr = nxr;
-        mld.nxb = xs.len() - nxr;
-        mld.nur = nur;
-        mld.nub = us.len() - nur;
-        mld.nyr = nyr;
-        mld.nyb = ys.len() - nyr;
-        let mut slot: Vec<Option<Slot>> = vec![None; n + self.added.len()];
-        let mut place = |ids: &[VarId], vec: VecKind| {
-            for (i, &v) in ids.iter().enumerate() {
-                slot[v] = Some(Slot { vec, index: i });
-            }
-        };
-        place(&xs, VecKind::X);
-        place(&us, VecKind::U);
-        place(&ys, VecKind::Y);
-        place(&ds_decl, VecKind::D);
-        place(&zs, VecKind::Z);
-        for k in 0..self.added.len() {
-            slot[n + k] = Some(Slot {
-                vec: VecKind::D,
-                index: ds_decl.len() + k,
-            });
-        }
+        let lay = Layout::of(model);
+        let nd = lay.ds_decl.len() + self.added.len();
+        let mut mld = Mld::empty(
+            &model.name,
+            lay.xs.len(),
+            lay.us.len(),
+            lay.ys.len(),
+            nd,
+            lay.zs.len(),
+        );
+        mld.nxr = lay.nxr;
+        mld.nxb = lay.xs.len() - lay.nxr;
+        mld.nur = lay.nur;
+        mld.nub = lay.us.len() - lay.nur;
+        mld.nyr = lay.nyr;
+        mld.nyb = lay.ys.len() - lay.nyr;
+        let slot = self.slots(&lay);
         mld.var_slots = slot[..n]
             .iter()
             .map(|s| {
@@ -529,37 +607,97 @@ impl<'m> Ctx<'m> {
                 })
             })
             .collect();
-        // names, origins, bounds
+        self.names_and_origins(&mut mld, &lay);
+        self.variable_bounds(&mut mld, &lay);
+        // dynamics and outputs
+        mld.x_rows = vec![None; lay.xs.len()];
+        mld.y_rows = vec![None; lay.ys.len()];
+        let x_def = std::mem::take(&mut self.x_def);
+        let y_def = std::mem::take(&mut self.y_def);
+        let dynamics = [&mut mld.A, &mut mld.B1, &mut mld.B2, &mut mld.B3];
+        self.place_rows(
+            &x_def,
+            &lay.xs,
+            &slot,
+            dynamics,
+            &mut mld.B5,
+            &mut mld.x_rows,
+        );
+        let outputs = [&mut mld.C, &mut mld.D1, &mut mld.D2, &mut mld.D3];
+        self.place_rows(
+            &y_def,
+            &lay.ys,
+            &slot,
+            outputs,
+            &mut mld.D5,
+            &mut mld.y_rows,
+        );
+        self.place_inequalities(&mut mld, &slot);
+        mld
+    }
+
+    /// Where every column goes: model variables by `lay`, the added binaries after the
+    /// declared d.
+    fn slots(&self, lay: &Layout) -> Vec<Option<Slot>> {
+        let n = self.model.vars.len();
+        let mut slot: Vec<Option<Slot>> = vec![None; n + self.added.len()];
+        let mut place = |ids: &[VarId], vec: VecKind| {
+            for (i, &v) in ids.iter().enumerate() {
+                slot[v] = Some(Slot { vec, index: i });
+            }
+        };
+        place(&lay.xs, VecKind::X);
+        place(&lay.us, VecKind::U);
+        place(&lay.ys, VecKind::Y);
+        place(&lay.ds_decl, VecKind::D);
+        place(&lay.zs, VecKind::Z);
+        for k in 0..self.added.len() {
+            slot[n + k] = Some(Slot {
+                vec: VecKind::D,
+                index: lay.ds_decl.len() + k,
+            });
+        }
+        slot
+    }
+
+    /// The names and origins of every column.
+    fn names_and_origins(&self, mld: &mut Mld, lay: &Layout) {
+        let model = self.model;
         let nm = |ids: &[VarId]| ids.iter().map(|&v| model.vars[v].name.clone()).collect();
         let org = |ids: &[VarId]| ids.iter().map(|&v| ColumnOrigin::Declared(v)).collect();
-        mld.names.x = nm(&xs);
-        mld.names.u = nm(&us);
-        mld.names.y = nm(&ys);
-        mld.names.z = nm(&zs);
-        mld.names.d = nm(&ds_decl);
+        mld.names.x = nm(&lay.xs);
+        mld.names.u = nm(&lay.us);
+        mld.names.y = nm(&lay.ys);
+        mld.names.z = nm(&lay.zs);
+        mld.names.d = nm(&lay.ds_decl);
         mld.names
             .d
             .extend(self.added.iter().map(|a| a.name.clone()));
-        mld.columns.x = org(&xs);
-        mld.columns.u = org(&us);
-        mld.columns.y = org(&ys);
-        mld.columns.z = org(&zs);
-        mld.columns.d = org(&ds_decl);
+        mld.columns.x = org(&lay.xs);
+        mld.columns.u = org(&lay.us);
+        mld.columns.y = org(&lay.ys);
+        mld.columns.z = org(&lay.zs);
+        mld.columns.d = org(&lay.ds_decl);
         mld.columns
             .d
             .extend(self.added.iter().map(|a| ColumnOrigin::Added {
                 item: a.item,
                 meaning: a.meaning.clone(),
             }));
-        for (i, &v) in xs.iter().enumerate() {
+    }
+
+    /// The bounds of x and u (declared), y (declared or derived) and z (derived).
+    fn variable_bounds(&mut self, mld: &mut Mld, lay: &Layout) {
+        let model = self.model;
+        for (i, &v) in lay.xs.iter().enumerate() {
             mld.xl[i] = model.vars[v].lo;
             mld.xu[i] = model.vars[v].hi;
         }
-        for (i, &v) in us.iter().enumerate() {
+        for (i, &v) in lay.us.iter().enumerate() {
             mld.ul[i] = model.vars[v].lo;
             mld.uu[i] = model.vars[v].hi;
         }
-        for (i, &v) in ys.iter().enumerate() {
+        for (i, &v) in lay.ys.iter().enumerate() {
             let var = &model.vars[v];
             let b = if var.ty == VarType::Bool {
                 Interval::binary()
@@ -571,21 +709,15 @@ impl<'m> Ctx<'m> {
             mld.yl[i] = b.lo;
             mld.yu[i] = b.hi;
         }
-        for (i, &v) in zs.iter().enumerate() {
+        for (i, &v) in lay.zs.iter().enumerate() {
             let b = self.bounds.var(v).unwrap_or(Interval::unbounded());
             mld.zl[i] = b.lo;
             mld.zu[i] = b.hi;
         }
-        // dynamics and outputs
-        mld.x_rows = vec![None; xs.len()];
-        mld.y_rows = vec![None; ys.len()];
-        let x_def = std::mem::take(&mut self.x_def);
-        let y_def = std::mem::take(&mut self.y_def);
-        let dynamics = [&mut mld.A, &mut mld.B1, &mut mld.B2, &mut mld.B3];
-        self.place_rows(&x_def, &xs, &slot, dynamics, &mut mld.B5, &mut mld.x_rows);
-        let outputs = [&mut mld.C, &mut mld.D1, &mut mld.D2, &mut mld.D3];
-        self.place_rows(&y_def, &ys, &slot, outputs, &mut mld.D5, &mut mld.y_rows);
-        // inequalities: E2 d + E3 z <= E1 u + E4 x + E5 from f <= 0
+    }
+
+    /// The inequalities `E2 d + E3 z <= E1 u + E4 x + E5` from the pending rows `f <= 0`.
+    fn place_inequalities(&mut self, mld: &mut Mld, slot: &[Option<Slot>]) {
         let ne = self.rows.len();
         mld.ne = ne;
         mld.E1 = Mat::zeros(ne, mld.nu);
@@ -619,7 +751,6 @@ impl<'m> Ctx<'m> {
             mld.E5[r] = -row.f.constant;
         }
         mld.rows = rows.into_iter().map(|r| r.src).collect();
-        mld
     }
 
     /// The state-update (or output) rows: for each variable of `vars` defined in `defs`, its
