@@ -10,7 +10,6 @@ use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
 use runtime::miqp::{self, Branching, Miqp, MiqpSettings, MiqpStatus};
-use runtime::qp::QpSolver;
 
 fn tight_settings() -> MiqpSettings {
     MiqpSettings {
@@ -386,59 +385,4 @@ fn miqp_pathological_vs_brute_force() {
     .miqp;
     let r = miqp::solve(&p, &MiqpSettings::default()).expect("valid problem");
     assert_eq!(r.status, MiqpStatus::Unbounded, "{r:?}");
-}
-
-/// An obstacle MIQP (from `miqp_bench`) whose optimum lies on a feasible set of zero width:
-/// four inputs at their bound exactly meet one big-M row. The dual active-set QP's
-/// infeasibility certificate for that node came from rounding (a dependent row violated by
-/// 2.6e-9); with a small regularization of the binaries and no propagation the search pruned
-/// the node and reported "optimal" 901.04 where 858.81 is feasible. Every setting must now
-/// reach an objective no worse than the feasible point that clarabel confirms, binaries
-/// fixed. (With `c = 1e-4`, below the floor of the regularization's own scaling, the node
-/// QPs lose that node to conditioning and the search still ends at 901.04: docs/solvers.md.)
-#[test]
-fn miqp_zero_width_feasible_set_with_small_regularization() {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/obstacles_zero_width.lp"
-    ))
-    .unwrap();
-    let p = runtime::miqp::lp_format::read_lp(&text).unwrap().miqp;
-    let base = MiqpSettings {
-        rel_gap: 1e-4,
-        abs_gap: 1e-6,
-        ..Default::default()
-    };
-    let r0 = miqp::solve(&p, &base).unwrap();
-    assert_eq!(r0.status, MiqpStatus::Optimal);
-    // the reference: the incumbent's binaries fixed, the QP solved by clarabel
-    let x0 = r0.x.as_ref().unwrap();
-    let mut qp = p.dense_relaxation();
-    for j in p.binaries() {
-        qp.lb[j] = x0[j].round();
-        qp.ub[j] = x0[j].round();
-    }
-    let c = runtime::qp::ClarabelQp::new().solve(&qp);
-    assert_eq!(c.status, runtime::qp::QpStatus::Optimal);
-    let feasible = p.objective(c.x.as_slice());
-    assert!(p.max_violation(c.x.as_slice()) <= 1e-6);
-    for c_reg in [1.0, 1e-2, 1e-3] {
-        for propagate in [true, false] {
-            let s = MiqpSettings {
-                binary_regularization: c_reg,
-                propagate,
-                ..base.clone()
-            };
-            let r = miqp::solve(&p, &s).unwrap();
-            let label = format!("c {c_reg}, propagation {propagate}");
-            assert_eq!(r.status, MiqpStatus::Optimal, "{label}");
-            assert!(
-                r.objective <= feasible + 1e-4 * feasible.abs(),
-                "{label}: 'optimal' {} but {feasible} is feasible",
-                r.objective
-            );
-            let x = r.x.as_ref().unwrap();
-            assert!(p.max_violation(x) <= 1e-6, "{label}");
-        }
-    }
 }

@@ -356,14 +356,13 @@ impl ActiveSetSolver {
             for t in c.x0 as usize..c.x1 as usize {
                 axs += gr.xxs[t] * x[gr.xent.idx[t]];
             }
-            let allow = self.work.allow[r];
-            let vh = axs - c.shi - allow;
+            let vh = axs - c.shi;
             if vh > best {
                 best = vh;
                 br = r;
                 bup = true;
             }
-            let vl = c.slo - axs - allow;
+            let vl = c.slo - axs;
             if vl > best {
                 best = vl;
                 br = r;

@@ -212,20 +212,16 @@ impl ActiveSetSolver {
                 continue;
             }
             let mu = self.mdot(r, &self.sc.u);
-            let allow = self.work.allow[r];
-            if mu - dh - allow > best {
-                best = mu - dh - allow;
+            if mu - dh > best {
+                best = mu - dh;
                 br = r;
                 bup = true;
             }
-            if dl - mu - allow > best {
-                best = dl - mu - allow;
+            if dl - mu > best {
+                best = dl - mu;
                 br = r;
                 bup = false;
             }
-        }
-        if br != usize::MAX {
-            self.sc.violation = best + self.work.allow[br];
         }
         (br != usize::MAX).then_some((br, bup))
     }
@@ -293,14 +289,6 @@ impl ActiveSetSolver {
             }
         }
         if jb == usize::MAX {
-            // a dependent row with no blocking multiplier: infeasible, unless its violation
-            // is within `infeasible_tol` (a feasible set of zero width, e.g. inputs at their
-            // bounds exactly meeting a big-M row: a certificate from rounding noise)
-            if self.sc.violation <= self.settings.infeasible_tol && self.work.allow[br] == 0.0 {
-                self.work.allow[br] = self.settings.infeasible_tol;
-                self.work.allowed.push(br);
-                return Ok(());
-            }
             return Err(LdpStatus::Infeasible);
         }
         let t = tmin.max(0.0);
@@ -357,14 +345,13 @@ impl ActiveSetSolver {
                 s
             };
             let axs = ax * self.fac.inv_norm[r];
-            let allow = self.work.allow[r];
-            let vh = axs - self.sc.shi[r] - allow;
+            let vh = axs - self.sc.shi[r];
             if vh > best {
                 best = vh;
                 br = r;
                 bup = true;
             }
-            let vl = self.sc.slo[r] - axs - allow;
+            let vl = self.sc.slo[r] - axs;
             if vl > best {
                 best = vl;
                 br = r;

@@ -139,12 +139,6 @@ struct WorkingSet {
     y_valid: usize,
     /// Times each row was added during the current solve (cycling guard).
     adds: Vec<u32>,
-    /// Per row, the violation (LDP units) tolerated in the current solve: a row found
-    /// dependent on the working set with no blocking multiplier, violated by at most
-    /// `infeasible_tol`, counts as met within that tolerance instead of proving infeasibility.
-    allow: Vec<f64>,
-    /// The rows with a nonzero `allow`.
-    allowed: Vec<usize>,
     /// Iteration count at the last refactorization of L D.
     last_refactor: usize,
 }
@@ -187,8 +181,6 @@ struct Scratch {
     x: Vec<f64>,
     xprev: Vec<f64>,
     iterations: usize,
-    /// The violation (LDP units) of the row the last pricing picked.
-    violation: f64,
     /// Cached M_r . v per row, valid for `fk_cached`.
     mv: Vec<f64>,
     fk_cached: Vec<f64>,

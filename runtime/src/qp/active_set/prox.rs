@@ -17,9 +17,6 @@ impl ActiveSetSolver {
         }
         let mut budget = self.settings.max_iter;
         self.work.adds.iter_mut().for_each(|a| *a = 0);
-        for r in self.work.allowed.drain(..) {
-            self.work.allow[r] = 0.0;
-        }
         self.work.last_refactor = 0;
         if self.update_mask_lazy() {
             // the factors were built for another set of substituted variables

@@ -13,10 +13,6 @@ pub struct ActiveSetSettings {
     pub dual_tol: f64,
     /// A new row is linearly dependent on the working set when its pivot is below `sing_tol`.
     pub sing_tol: f64,
-    /// A dependent row with no blocking multiplier proves the QP infeasible only when it is
-    /// violated by more than `infeasible_tol`; below, it counts as met within that tolerance
-    /// (a feasible set of zero width, where rounding decides the side). At least `primal_tol`.
-    pub infeasible_tol: f64,
     /// Relative proximal regularization for a semidefinite `H`: `eps = prox_eps * max(1, max H_ii)`.
     pub prox_eps: f64,
     /// Maximum proximal outer iterations.
@@ -71,7 +67,6 @@ impl Default for ActiveSetSettings {
             primal_tol: 1e-9,
             dual_tol: 1e-12,
             sing_tol: 1e-9,
-            infeasible_tol: 1e-7,
             prox_eps: 1e-6,
             prox_max_outer: 2_000,
             prox_tol: 1e-9,
@@ -88,7 +83,6 @@ impl ActiveSetSettings {
             ("primal_tol", self.primal_tol),
             ("dual_tol", self.dual_tol),
             ("sing_tol", self.sing_tol),
-            ("infeasible_tol", self.infeasible_tol),
             ("prox_eps", self.prox_eps),
             ("prox_tol", self.prox_tol),
         ];
@@ -110,7 +104,7 @@ pub enum ActiveSetSettingsError {
     /// A tolerance that is not finite and positive.
     #[error("{name} must be finite and positive, got {value}")]
     NotPositive {
-        /// The field (`primal_tol`, `dual_tol`, `sing_tol`, `infeasible_tol`, `prox_eps`, `prox_tol`).
+        /// The field (`primal_tol`, `dual_tol`, `sing_tol`, `prox_eps`, `prox_tol`).
         name: &'static str,
         /// Its value.
         value: f64,
