@@ -84,6 +84,16 @@ fn quad_cli_errors_have_exit_codes() {
     let err = String::from_utf8(out.stderr).unwrap();
     assert!(err.contains("bad.toml:2:"), "{err}");
     assert!(!err.contains("panicked"));
+    // an error without a line (a check of the values) is `FILE: message`
+    let far = dir.join("far.toml");
+    std::fs::write(&far, "[mission]\ntarget = [500.0, 1.0, 2.0]\n").unwrap();
+    let out = hysc().arg("identify").arg(&far).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        err.contains("far.toml: mission.target = [500, 1, 2]"),
+        "{err}"
+    );
     let out = hysc()
         .arg("identify")
         .arg(dir.join("missing.toml"))

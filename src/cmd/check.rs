@@ -37,7 +37,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         ..Default::default()
     };
     let report = compiler::check::check(&c.model, &c.mld, &opts);
-    print!(
+    out!(
         "{}: nx={} nu={} ny={} nd={} nz={} ne={}\n{}",
         args.file.display(),
         c.mld.nx,
@@ -47,7 +47,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         c.mld.nz,
         c.mld.ne,
         report.to_text()
-    );
+    )?;
     if report.passed() {
         Ok(())
     } else {

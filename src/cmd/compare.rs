@@ -57,7 +57,7 @@ pub fn run(a: Args) -> Result<(), Failure> {
         let mut obs = CliObserver::new(&label, None);
         let r = run_mission(&sc, &a.scenario, &opts, &mut obs)?;
         write_run(&a.out.join(&label), &sc, &r)?;
-        print_summary(&r);
+        print_summary(&r)?;
         runs.push(r);
     }
     let main: Vec<&_> = runs[..3].iter().collect();
@@ -92,11 +92,11 @@ pub fn run(a: Args) -> Result<(), Failure> {
         on.contacts.collisions
     ));
     write_atomic(&a.out.join("table.txt"), text.as_bytes())?;
-    println!();
-    print!("{text}");
-    println!(
+    outln!()?;
+    out!("{text}")?;
+    outln!(
         "wrote {}/{{compare.json, between_samples.json, table.txt}} and one folder per run",
         a.out.display()
-    );
+    )?;
     Ok(())
 }

@@ -146,18 +146,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let text = export(&c.mld, format);
     match &args.output {
         Some(path) => write_atomic(path, text.as_bytes()),
-        None => {
-            use std::io::Write;
-            let mut out = std::io::stdout().lock();
-            out.write_all(text.as_bytes())
-                .and_then(|_| {
-                    if text.ends_with('\n') {
-                        Ok(())
-                    } else {
-                        out.write_all(b"\n")
-                    }
-                })
-                .map_err(|e| Failure::user(format!("cannot write to standard output: {e}")))
-        }
+        None if text.ends_with('\n') => out!("{text}"),
+        None => outln!("{text}"),
     }
 }

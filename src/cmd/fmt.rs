@@ -44,7 +44,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
             write_atomic(&args.file, formatted.as_bytes())?;
         }
     } else {
-        print!("{formatted}");
+        out!("{formatted}")?;
     }
     Ok(())
 }

@@ -26,8 +26,10 @@ pub fn load_scenario(path: &Path) -> Result<(Scenario, String), Failure> {
     let bytes = read_file(path)?;
     let text = String::from_utf8(bytes)
         .map_err(|_| Failure::user(format!("{}: not UTF-8 text", path.display())))?;
-    let sc = Scenario::from_toml(&text)
-        .map_err(|e| Failure::user(format!("{}:{}", path.display(), e.located(&text))))?;
+    let sc = Scenario::from_toml(&text).map_err(|e| match e.line_col(&text) {
+        Some((line, col)) => Failure::in_file(format_args!("{}:{line}:{col}", path.display()), e),
+        None => Failure::in_file(path.display(), e),
+    })?;
     Ok((sc, text))
 }
 
@@ -36,9 +38,9 @@ pub fn run(a: Args) -> Result<(), Failure> {
     let (sc, text) = load_scenario(&a.scenario)?;
     let (r, _trace) = identify(&sc).map_err(|e| Failure::in_file(a.scenario.display(), e))?;
     if a.json {
-        println!("{}", r.to_json());
+        outln!("{}", r.to_json())?;
     } else {
-        print!("{}", r.to_text(&sc));
+        out!("{}", r.to_text(&sc))?;
     }
     if a.write {
         let out = write_identified(&text, &r.fit)

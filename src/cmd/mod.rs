@@ -1,5 +1,23 @@
 //! One module per subcommand.
 
+/// `print!` to standard output, as `Result<(), Failure>`: a closed pipe (`hysc solve F | head`)
+/// ends the command quietly instead of panicking (see [`write_stdout`]).
+macro_rules! out {
+    ($($arg:tt)*) => {
+        $crate::cmd::write_stdout(format_args!($($arg)*))
+    };
+}
+
+/// `println!` to standard output, as `Result<(), Failure>` (see [`out!`]).
+macro_rules! outln {
+    () => {
+        $crate::cmd::write_stdout(format_args!("\n"))
+    };
+    ($($arg:tt)*) => {
+        $crate::cmd::write_stdout(format_args!("{}\n", format_args!($($arg)*)))
+    };
+}
+
 pub mod check;
 pub mod compare;
 pub mod compile;
@@ -19,10 +37,11 @@ pub mod sweep;
 #[cfg(feature = "bus")]
 pub mod world;
 
+use std::io::Write;
 use std::path::Path;
 use std::process::ExitCode;
 
-/// Why a command failed; the message has already been printed when `printed` is true.
+/// Why a command failed: its message is printed already (a closed pipe has none).
 pub struct Failure {
     /// Process exit code (1 user error, 2 bad arguments).
     pub code: u8,
@@ -48,10 +67,27 @@ impl Failure {
         eprint!("{text}");
         Failure { code: 1 }
     }
+    /// Standard output was closed by its reader (`| head`): nothing more to say, exit 141 as a
+    /// process stopped by `SIGPIPE` would.
+    pub fn closed_pipe() -> Self {
+        Failure { code: 141 }
+    }
     /// The process exit code.
     pub fn exit_code(&self) -> ExitCode {
         ExitCode::from(self.code)
     }
+}
+
+/// Write to standard output (every command's output goes through here): a closed pipe is
+/// [`Failure::closed_pipe`], any other write error a user error.
+pub fn write_stdout(args: std::fmt::Arguments) -> Result<(), Failure> {
+    std::io::stdout()
+        .lock()
+        .write_fmt(args)
+        .map_err(|e| match e.kind() {
+            std::io::ErrorKind::BrokenPipe => Failure::closed_pipe(),
+            _ => Failure::user(format!("cannot write to standard output: {e}")),
+        })
 }
 
 /// Write `contents` to `path` whole or not at all: write a temporary file beside it, then rename.

@@ -37,7 +37,7 @@ pub fn run(a: Args) -> Result<(), Failure> {
     let mut run = cfg
         .prepare(&mld)
         .map_err(|e| Failure::in_file(&cfg_path, e))?;
-    println!("{}", run.header());
+    outln!("{}", run.header())?;
     let res = run.run().map_err(|e| Failure::in_file(&cfg_path, e))?;
     let csv_path = a.out.as_ref().map(|dir| dir.join("trajectory.csv"));
     if let (Some(dir), Some(path)) = (&a.out, &csv_path) {
@@ -45,9 +45,9 @@ pub fn run(a: Args) -> Result<(), Failure> {
             .map_err(|e| Failure::user(format!("cannot create {}: {e}", dir.display())))?;
         write_atomic(path, trajectory_csv(&mld.names, &res).as_bytes())?;
     }
-    print!("{}", closed_loop_summary(&mld.names, &res));
+    out!("{}", closed_loop_summary(&mld.names, &res))?;
     if let Some(path) = csv_path {
-        println!("wrote {}", path.display());
+        outln!("wrote {}", path.display())?;
     }
     Ok(())
 }

@@ -59,9 +59,9 @@ pub fn run(args: Args) -> Result<(), Failure> {
         Some(Format::Json) => {
             let json = serde_json::to_string_pretty(&ast)
                 .map_err(|e| Failure::user(format!("cannot write JSON: {e}")))?;
-            println!("{json}");
+            outln!("{json}")?;
         }
-        None => print!("{}", ast.summary()),
+        None => out!("{}", ast.summary())?,
     }
     Ok(())
 }

@@ -77,7 +77,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
     };
     match &args.output {
         Some(path) => write_atomic(path, text.as_bytes())?,
-        None => print!("{text}"),
+        None => out!("{text}")?,
     }
     if let Some((path, svg, note)) = plot {
         write_atomic(path, svg.as_bytes())?;

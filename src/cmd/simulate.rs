@@ -190,11 +190,11 @@ pub fn write_run(dir: &Path, sc: &Scenario, r: &MissionResult) -> Result<(), Fai
 }
 
 /// One line per figure of merit.
-pub fn print_summary(r: &MissionResult) {
+pub fn print_summary(r: &MissionResult) -> Result<(), Failure> {
     let m = &r.metrics;
     let c = &r.contacts;
     let min_obs = c.nearest_obstacle();
-    println!(
+    outln!(
         "{}: {:.0} s simulated in {:.1} s wall{}",
         r.planner,
         r.duration_s,
@@ -207,15 +207,19 @@ pub fn print_summary(r: &MissionResult) {
         } else {
             String::new()
         }
-    );
-    println!(
+    )?;
+    outln!(
         "  J_tt {:.1}  J_fpt {:.1}  J_u {:.2}  (samples {}..{})",
-        m.j_tt, m.j_fpt, m.j_u, m.samples.0, m.samples.1
-    );
-    println!(
+        m.j_tt,
+        m.j_fpt,
+        m.j_u,
+        m.samples.0,
+        m.samples.1
+    )?;
+    outln!(
         "  collisions {}  max penetration {:.3} m  min distance to obstacles {:.3} m, between vehicles {:.3} m",
         c.collisions, c.max_penetration, min_obs, c.min_vehicle_distance
-    );
+    )?;
     let ttt = m
         .time_to_target
         .map_or("never".into(), |t| format!("{t:.1} s"));
@@ -224,13 +228,13 @@ pub fn print_summary(r: &MissionResult) {
         .iter()
         .map(|e| format!("{e:.3}"))
         .collect();
-    println!(
+    outln!(
         "  leader final error {:.3} m, within tolerance at {ttt}; formation error at the end [{}] m",
         m.leader_final_error,
         fe.join(", ")
-    );
+    )?;
     if r.planner.is_hybrid() {
-        println!(
+        outln!(
             "  hybrid: {} solves, {} fallbacks; solve ms median {:.2}, p95 {:.2}, max {:.2}; nodes median {:.0}, max {:.0}",
             m.hybrid_solves,
             m.hybrid_fallbacks,
@@ -239,12 +243,15 @@ pub fn print_summary(r: &MissionResult) {
             m.hybrid_solve_ms.max,
             m.hybrid_nodes.median,
             m.hybrid_nodes.max
-        );
+        )?;
     }
-    println!(
+    outln!(
         "  linear MPC: us median {:.1}, p95 {:.1}, max {:.1}; {} QP fallbacks",
-        m.lmpc_solve_us.median, m.lmpc_solve_us.p95, m.lmpc_solve_us.max, r.lmpc_fallbacks
-    );
+        m.lmpc_solve_us.median,
+        m.lmpc_solve_us.p95,
+        m.lmpc_solve_us.max,
+        r.lmpc_fallbacks
+    )
 }
 
 /// Run `hysc simulate`.
@@ -267,17 +274,17 @@ pub fn run(a: Args) -> Result<(), Failure> {
         return Err(Failure::user(e));
     }
     write_run(&a.out, &sc, &r)?;
-    print_summary(&r);
+    print_summary(&r)?;
     for (t, v, what) in &r.contacts.events {
-        println!("  contact at {t:.2} s: vehicle {} {what}", v + 1);
+        outln!("  contact at {t:.2} s: vehicle {} {what}", v + 1)?;
     }
     if obs.dumped > 0 {
-        println!(
+        outln!(
             "  wrote {} MIQPs to {}",
             obs.dumped,
             a.dump_miqp.as_deref().unwrap_or(Path::new(".")).display()
-        );
+        )?;
     }
-    println!("  wrote {}/{{summary.json, trajectories.csv, trajectories_3d.svg, top_view.svg, positions.svg, voltages.svg}}", a.out.display());
+    outln!("  wrote {}/{{summary.json, trajectories.csv, trajectories_3d.svg, top_view.svg, positions.svg, voltages.svg}}", a.out.display())?;
     Ok(())
 }

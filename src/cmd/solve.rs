@@ -49,7 +49,7 @@ pub fn run(a: Args) -> Result<(), Failure> {
     let bound = lp.file_objective(r.best_bound);
     if a.json {
         // keys in the order of the contract (serde_json maps would sort them)
-        println!(
+        outln!(
             "{{\"status\":{},\"objective\":{},\"gap\":{},\"nodes\":{},\"qp_solves\":{},\"solve_time_s\":{}}}",
             serde_json::Value::from(r.status.as_str()),
             jnum(objective),
@@ -57,29 +57,29 @@ pub fn run(a: Args) -> Result<(), Failure> {
             r.nodes,
             r.qp_solves,
             jnum(r.solve_time_s)
-        );
+        )?;
     } else {
         let p = &lp.miqp;
-        println!(
+        outln!(
             "{}: {} variables ({} binary), {} rows",
             a.file.display(),
             p.n(),
             p.binaries().len(),
             p.m()
-        );
-        println!("status:     {}", r.status.as_str());
+        )?;
+        outln!("status:     {}", r.status.as_str())?;
         if r.x.is_some() {
-            println!("objective:  {objective:.10e}");
+            outln!("objective:  {objective:.10e}")?;
         }
         if !matches!(r.status, MiqpStatus::Infeasible) {
-            println!("best bound: {bound:.10e}");
-            println!("gap:        {:.3e}", r.gap);
+            outln!("best bound: {bound:.10e}")?;
+            outln!("gap:        {:.3e}", r.gap)?;
         }
-        println!("nodes:      {}", r.nodes);
-        println!("qp solves:  {}", r.qp_solves);
-        println!("qp iters:   {}", r.qp_iterations);
-        println!("propagated: {} fixings", r.propagated_fixings);
-        println!("time:       {:.6} s", r.solve_time_s);
+        outln!("nodes:      {}", r.nodes)?;
+        outln!("qp solves:  {}", r.qp_solves)?;
+        outln!("qp iters:   {}", r.qp_iterations)?;
+        outln!("propagated: {} fixings", r.propagated_fixings)?;
+        outln!("time:       {:.6} s", r.solve_time_s)?;
     }
     Ok(())
 }

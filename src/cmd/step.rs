@@ -61,7 +61,7 @@ pub fn run(a: Args) -> Result<(), Failure> {
     let csv_path = a.out.join(format!("step_{}.csv", run.axis));
     write_atomic(&svg_path, run.svg.as_bytes())?;
     write_atomic(&csv_path, run.csv.as_bytes())?;
-    println!("{}", run.summary);
-    println!("wrote {} and {}", svg_path.display(), csv_path.display());
+    outln!("{}", run.summary)?;
+    outln!("wrote {} and {}", svg_path.display(), csv_path.display())?;
     Ok(())
 }

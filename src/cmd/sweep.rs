@@ -81,12 +81,11 @@ pub fn run(a: Args) -> Result<(), Failure> {
         let text = serde_json::to_string_pretty(&r.json()).unwrap_or_default();
         write_atomic(&dir.join("sweep.json"), text.as_bytes())?;
     }
-    print_report(&a, &r);
-    Ok(())
+    print_report(&a, &r)
 }
 
-fn print_report(a: &Args, r: &SweepReport) {
-    println!(
+fn print_report(a: &Args, r: &SweepReport) -> Result<(), Failure> {
+    outln!(
         "sweep: {} missions of {:.0} s ({}, seeds {}..={}), {} jobs, {:.1} s wall",
         r.cases.len(),
         r.duration_s,
@@ -95,11 +94,11 @@ fn print_report(a: &Args, r: &SweepReport) {
         a.seed + r.cases.len() as u64 - 1,
         r.jobs,
         r.wall_time_s
-    );
-    print!("{}{}", SweepReport::table_header(), r.table_row());
+    )?;
+    out!("{}{}", SweepReport::table_header(), r.table_row())?;
     let worst = r.worst(5);
     if !worst.is_empty() {
-        println!("worst cases (replay one with the command beside it):");
+        outln!("worst cases (replay one with the command beside it):")?;
     }
     let mut extra = String::new();
     if let Some(d) = a.duration {
@@ -116,7 +115,7 @@ fn print_report(a: &Args, r: &SweepReport) {
         let ttt = c
             .time_to_target_s
             .map_or("never".into(), |t| format!("{t:.1} s"));
-        println!(
+        outln!(
             "  seed {}: {} collisions ({} explained), {} no safe plan, {} fallbacks, target at \
              {ttt}, max penetration {:.3} m   hysc sweep {} --count 1 --seed {}{extra}",
             c.seed,
@@ -127,9 +126,10 @@ fn print_report(a: &Args, r: &SweepReport) {
             c.max_penetration_m,
             a.scenario.display(),
             c.seed
-        );
+        )?;
     }
     if let Some(dir) = &a.out {
-        println!("  wrote {}", dir.join("sweep.json").display());
+        outln!("  wrote {}", dir.join("sweep.json").display())?;
     }
+    Ok(())
 }

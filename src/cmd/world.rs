@@ -86,10 +86,10 @@ pub fn run(a: Args) -> Result<(), Failure> {
     let _ = world.finish();
     let r = run.map_err(|e| mission_failure(&a.scenario, e))?;
     write_run(&a.out, &sc, &r)?;
-    print_summary(&r);
+    print_summary(&r)?;
     if let Some(s) = &r.links.stats {
         let ms = |k: &str, q: &str| s[k][q].as_f64().unwrap_or(f64::NAN);
-        println!(
+        outln!(
             "  bus ({}): command latency ms median {:.3}, p99 {:.3}; round trip ms median {:.2}, p99 {:.2}; {} deadline misses",
             a.bus.clock.as_str(),
             ms("command_latency_ms", "median"),
@@ -97,15 +97,15 @@ pub fn run(a: Args) -> Result<(), Failure> {
             ms("round_trip_ms", "median"),
             ms("round_trip_ms", "p99"),
             s["deadline_misses"].as_u64().unwrap_or(0),
-        );
+        )?;
     }
     for (t, v, what) in &r.links.events {
         let who = v.map_or("world".to_string(), |v| format!("vehicle {}", v + 1));
-        println!("  bus at {t:.2} s: {who} {what}");
+        outln!("  bus at {t:.2} s: {who} {what}")?;
     }
     for (t, v, what) in &r.contacts.events {
-        println!("  contact at {t:.2} s: vehicle {} {what}", v + 1);
+        outln!("  contact at {t:.2} s: vehicle {} {what}", v + 1)?;
     }
-    println!("  wrote {}/{{summary.json, trajectories.csv, trajectories_3d.svg, top_view.svg, positions.svg, voltages.svg}}", a.out.display());
+    outln!("  wrote {}/{{summary.json, trajectories.csv, trajectories_3d.svg, top_view.svg, positions.svg, voltages.svg}}", a.out.display())?;
     Ok(())
 }

@@ -241,8 +241,8 @@ pub enum ScenarioError {
 }
 
 impl ScenarioError {
-    /// The message with `line:column` prefixed when the span is known in `source`.
-    pub fn located(&self, source: &str) -> String {
+    /// The `(line, column)` of the error in `source` (from 1) when its span is known.
+    pub fn line_col(&self, source: &str) -> Option<(usize, usize)> {
         match self {
             ScenarioError::Parse {
                 span: Some(span), ..
@@ -250,9 +250,17 @@ impl ScenarioError {
                 let upto = &source[..span.start.min(source.len())];
                 let line = upto.matches('\n').count() + 1;
                 let col = upto.len() - upto.rfind('\n').map(|i| i + 1).unwrap_or(0) + 1;
-                format!("{line}:{col}: {self}")
+                Some((line, col))
             }
-            _ => self.to_string(),
+            _ => None,
+        }
+    }
+
+    /// The message with `line:column` prefixed when the span is known in `source`.
+    pub fn located(&self, source: &str) -> String {
+        match self.line_col(source) {
+            Some((line, col)) => format!("{line}:{col}: {self}"),
+            None => self.to_string(),
         }
     }
 }
