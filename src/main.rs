@@ -2,7 +2,8 @@
 //!
 //! Each subcommand lives in `src/cmd/<name>.rs`: it parses its arguments, calls one library entry
 //! point and prints. Exit codes: 0 success, 1 user error (bad model, bad scenario, ...), 2 bad
-//! arguments (clap's own exit code).
+//! arguments (clap's own exit code), 141 standard output closed by its reader (`| head`; quietly,
+//! as a process stopped by `SIGPIPE`).
 
 #[cfg(feature = "bus")]
 mod bus;
