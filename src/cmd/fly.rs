@@ -2,8 +2,8 @@
 //! vehicle's controller (its hybrid MPC from the `.hys` model and its linear MPC) as a process,
 //! until the world ends the run.
 
-use super::identify::load_scenario;
-use super::simulate::mission_failure;
+use super::mission::load_scenario;
+use super::mission::mission_failure;
 use super::world::BusArgs;
 use super::Failure;
 use crate::bus::fly::{fly, FlyError, FlyFaults};

@@ -2,7 +2,7 @@
 //! [--out DIR]`: start the world and one `hysc fly` per vehicle on a free loopback port, wait
 //! for them; the world prints the summary.
 
-use super::identify::load_scenario;
+use super::mission::load_scenario;
 use super::world::BusArg;
 use super::Failure;
 use crate::bus::schema::{Control, Keys};
@@ -75,7 +75,7 @@ fn parse_kill(s: &str, nv: usize) -> Result<Kill, Failure> {
 
 /// Run `hysc formation`.
 pub fn run(a: Args) -> Result<(), Failure> {
-    super::simulate::check_duration(a.duration)?;
+    super::mission::check_duration(a.duration)?;
     let (sc, _) = load_scenario(&a.scenario)?;
     let nv = sc.starts().len();
     let kill = a

@@ -1,11 +1,11 @@
 //! `hysc identify SCENARIO.toml [--json] [--write]`: fit the hybrid abstraction's alpha, beta per
 //! axis on the closed loop of linear MPC and nonlinear plant.
 
-use super::{read_file, write_atomic, Failure};
+use super::mission::load_scenario;
+use super::{write_atomic, Failure};
 use runtime::identify::identify;
 use runtime::mission::scenario::write_identified;
-use runtime::mission::Scenario;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// Arguments of `hysc identify`.
 #[derive(clap::Args)]
@@ -19,18 +19,6 @@ pub struct Args {
     /// is kept as it is; the file is replaced whole or not at all).
     #[arg(long)]
     write: bool,
-}
-
-/// Read and validate a scenario file; errors name the file and, for syntax, the line.
-pub fn load_scenario(path: &Path) -> Result<(Scenario, String), Failure> {
-    let bytes = read_file(path)?;
-    let text = String::from_utf8(bytes)
-        .map_err(|_| Failure::user(format!("{}: not UTF-8 text", path.display())))?;
-    let sc = Scenario::from_toml(&text).map_err(|e| match e.line_col(&text) {
-        Some((line, col)) => Failure::in_file(format_args!("{}:{line}:{col}", path.display()), e),
-        None => Failure::in_file(path.display(), e),
-    })?;
-    Ok((sc, text))
 }
 
 /// Run `hysc identify`.

@@ -27,6 +27,7 @@ pub mod fmt;
 #[cfg(feature = "bus")]
 pub mod formation;
 pub mod identify;
+pub mod mission;
 pub mod mpc;
 pub mod parse;
 pub mod pwa;

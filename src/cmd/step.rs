@@ -1,7 +1,7 @@
 //! `hysc step SCENARIO.toml [--axis x|y|z] [--size M] [--duration S] [--start X,Y,Z] --out DIR`:
 //! a setpoint step of one vehicle (linear MPC + nonlinear plant), as an SVG figure and a CSV.
 
-use super::identify::load_scenario;
+use super::mission::load_scenario;
 use super::{write_atomic, Failure};
 use runtime::report::step_run::{check_step_args, step_run, StepRunError};
 use std::path::PathBuf;

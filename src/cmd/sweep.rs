@@ -2,8 +2,8 @@
 //! derived from the scenario, flown in parallel (`runtime::mission::sweep`); a table of their
 //! outcomes, the worst seeds with the command that replays each, and `DIR/sweep.json`.
 
-use super::identify::load_scenario;
-use super::simulate::{check_duration, make_dir, PlannerArg};
+use super::mission::load_scenario;
+use super::mission::{check_duration, make_dir, PlannerArg};
 use super::{write_atomic, Failure};
 use runtime::mission::sweep::{run_sweep, SweepReport, SweepSettings};
 use std::io::{IsTerminal, Write};

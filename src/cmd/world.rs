@@ -2,13 +2,14 @@
 //! [--duration S] [--out DIR]`: the plants and obstacles of the mission as a process; the
 //! vehicles' controllers are `hysc fly` processes on the bus. Writes what `simulate` writes.
 
-use super::identify::load_scenario;
-use super::simulate::{check_duration, mission_failure, print_summary, write_run, CliObserver};
+use super::mission::load_scenario;
+use super::mission::{check_duration, mission_failure, write_run, CliObserver};
 use super::Failure;
 use crate::bus::schema::Keys;
 use crate::bus::transport::{Bus, Role};
 use crate::bus::world::{BusWorld, Waits};
 use crate::bus::Clock;
+use runtime::mission::report::summary_text;
 use runtime::mission::simulate::effective_scenario;
 use runtime::mission::{run_mission, MissionError, SimOptions};
 use std::path::PathBuf;
@@ -86,7 +87,7 @@ pub fn run(a: Args) -> Result<(), Failure> {
     let _ = world.finish();
     let r = run.map_err(|e| mission_failure(&a.scenario, e))?;
     write_run(&a.out, &sc, &r)?;
-    print_summary(&r)?;
+    out!("{}", summary_text(&r))?;
     if let Some(s) = &r.links.stats {
         let ms = |k: &str, q: &str| s[k][q].as_f64().unwrap_or(f64::NAN);
         outln!(

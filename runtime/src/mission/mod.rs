@@ -1,6 +1,7 @@
 //! The reference mission: the scenario file, the closed-loop simulation, its figures of merit
 //! and its outputs (summary, trajectories, figures, the comparison table).
 
+pub mod compare;
 pub mod faults;
 pub mod geometry;
 pub mod measure;

@@ -1,10 +1,14 @@
 //! The outputs of a mission: `summary.json` (keys of ../shared/spec/cli.md), `trajectories.csv`,
 //! the figures' data, and the comparison table of `hysc compare` (paper Table 3).
 
+use super::scenario::Scenario;
 use super::simulate::MissionResult;
 use crate::planner::PlannerKind;
 use crate::plant::quadcopter::NX;
-use crate::report::mission::{MissionPlot, VehicleSeries};
+use crate::report::mission::{
+    positions_svg, top_view_svg, trajectories_3d_svg, voltages_svg, MissionPlot, VehicleSeries,
+};
+use crate::report::PlotError;
 use serde_json::{json, Value};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -174,6 +178,108 @@ pub fn trajectories_csv(r: &MissionResult) -> String {
         out.push('\n');
     }
     out
+}
+
+/// A mission figure that could not be drawn.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("figure {name}: {error}")]
+pub struct FigureError {
+    /// The figure's file name.
+    pub name: &'static str,
+    /// Why it could not be drawn.
+    pub error: PlotError,
+}
+
+/// The files of a run, named as `hysc simulate` writes them: `summary.json`,
+/// `trajectories.csv` and the four SVG figures, in that order.
+pub fn run_files(
+    sc: &Scenario,
+    r: &MissionResult,
+) -> Result<Vec<(&'static str, String)>, FigureError> {
+    let summary = serde_json::to_string_pretty(&summary_json(r)).unwrap_or_default();
+    let mut files = vec![
+        ("summary.json", summary),
+        ("trajectories.csv", trajectories_csv(r)),
+    ];
+    let plot = plot_data(r, sc.mission.target, (sc.lower.v_min, sc.lower.v_max));
+    type Figure = fn(&MissionPlot) -> Result<String, PlotError>;
+    let figures: [(&str, Figure); 4] = [
+        ("trajectories_3d.svg", trajectories_3d_svg),
+        ("top_view.svg", top_view_svg),
+        ("positions.svg", positions_svg),
+        ("voltages.svg", voltages_svg),
+    ];
+    for (name, draw) in figures {
+        let svg = draw(&plot).map_err(|error| FigureError { name, error })?;
+        files.push((name, svg));
+    }
+    Ok(files)
+}
+
+/// A run's figures of merit, one line each (the text `hysc simulate` and `hysc compare` print).
+pub fn summary_text(r: &MissionResult) -> String {
+    let m = &r.metrics;
+    let c = &r.contacts;
+    let mut s = String::new();
+    let between = if r.planner.is_hybrid() {
+        let on = if r.between_samples { "on" } else { "off" };
+        format!(", between-samples condition {on}")
+    } else {
+        String::new()
+    };
+    let _ = writeln!(
+        s,
+        "{}: {:.0} s simulated in {:.1} s wall{between}",
+        r.planner, r.duration_s, r.wall_time_s
+    );
+    let _ = writeln!(
+        s,
+        "  J_tt {:.1}  J_fpt {:.1}  J_u {:.2}  (samples {}..{})",
+        m.j_tt, m.j_fpt, m.j_u, m.samples.0, m.samples.1
+    );
+    let _ = writeln!(
+        s,
+        "  collisions {}  max penetration {:.3} m  min distance to obstacles {:.3} m, between \
+         vehicles {:.3} m",
+        c.collisions,
+        c.max_penetration,
+        c.nearest_obstacle(),
+        c.min_vehicle_distance
+    );
+    let ttt = m
+        .time_to_target
+        .map_or("never".into(), |t| format!("{t:.1} s"));
+    let fe: Vec<String> = m
+        .formation_final_error
+        .iter()
+        .map(|e| format!("{e:.3}"))
+        .collect();
+    let _ = writeln!(
+        s,
+        "  leader final error {:.3} m, within tolerance at {ttt}; formation error at the end [{}] m",
+        m.leader_final_error,
+        fe.join(", ")
+    );
+    if r.planner.is_hybrid() {
+        let _ = writeln!(
+            s,
+            "  hybrid: {} solves, {} fallbacks; solve ms median {:.2}, p95 {:.2}, max {:.2}; \
+             nodes median {:.0}, max {:.0}",
+            m.hybrid_solves,
+            m.hybrid_fallbacks,
+            m.hybrid_solve_ms.median,
+            m.hybrid_solve_ms.p95,
+            m.hybrid_solve_ms.max,
+            m.hybrid_nodes.median,
+            m.hybrid_nodes.max
+        );
+    }
+    let _ = writeln!(
+        s,
+        "  linear MPC: us median {:.1}, p95 {:.1}, max {:.1}; {} QP fallbacks",
+        m.lmpc_solve_us.median, m.lmpc_solve_us.p95, m.lmpc_solve_us.max, r.lmpc_fallbacks
+    );
+    s
 }
 
 /// The data of the mission figures.
