@@ -6,7 +6,7 @@ use super::scenario::{Scenario, Vec3};
 use super::simulate::{lower_settings, MissionError};
 use crate::mpc::linear::LinearMpc;
 use crate::planner::decentralized::vehicle_target;
-use crate::planner::model::{ModelSource, BUILTIN_VEHICLE_MODEL};
+use crate::planner::model::ModelSource;
 use crate::planner::{PlanInput, PlannerKind, SolveReport, VehiclePlanner};
 use crate::plant::quadcopter::{QuadInput, QuadState};
 use std::path::Path;
@@ -133,12 +133,7 @@ impl VehicleController {
                 vehicles: nv,
             });
         }
-        let src = ModelSource::resolve(
-            sc.hybrid.vehicle_model.as_deref(),
-            base,
-            "uav_vehicle.hys",
-            BUILTIN_VEHICLE_MODEL,
-        )?;
+        let src = ModelSource::vehicle(sc, base)?;
         let planner = VehiclePlanner::new(sc, &src, me, nv, start)?;
         Ok(VehicleController {
             me,

@@ -14,7 +14,7 @@ use super::onboard::LowerLayer;
 use super::scenario::{Polytope, Scenario, ScenarioError, Vec3};
 use crate::miqp::Miqp;
 use crate::mpc::linear::{LmpcError, LmpcSettings};
-use crate::planner::model::{ModelSource, BUILTIN_FORMATION_MODEL, BUILTIN_VEHICLE_MODEL};
+use crate::planner::model::ModelSource;
 use crate::planner::{
     Centralized, Decentralized, PlanInput, Planner, PlannerError, PlannerKind, PotentialFields,
     SolveReport,
@@ -552,22 +552,10 @@ pub fn build_planner(
 ) -> Result<Box<dyn Planner>, MissionError> {
     Ok(match kind {
         PlannerKind::Decentralized => {
-            let src = ModelSource::resolve(
-                sc.hybrid.vehicle_model.as_deref(),
-                base,
-                "uav_vehicle.hys",
-                BUILTIN_VEHICLE_MODEL,
-            )?;
-            Box::new(Decentralized::new(sc, &src)?)
+            Box::new(Decentralized::new(sc, &ModelSource::vehicle(sc, base)?)?)
         }
         PlannerKind::Centralized => {
-            let src = ModelSource::resolve(
-                sc.hybrid.formation_model.as_deref(),
-                base,
-                "uav_formation.hys",
-                BUILTIN_FORMATION_MODEL,
-            )?;
-            Box::new(Centralized::new(sc, &src)?)
+            Box::new(Centralized::new(sc, &ModelSource::formation(sc, base)?)?)
         }
         PlannerKind::Potential => Box::new(PotentialFields::new(sc)),
     })

@@ -61,6 +61,19 @@ impl ModelSource {
             }
         }
     }
+
+    /// The scenario's vehicle model (`hybrid.vehicle_model`, or the built-in `uav_vehicle.hys`).
+    pub fn vehicle(sc: &Scenario, base: Option<&Path>) -> Result<ModelSource, PlannerError> {
+        let named = sc.hybrid.vehicle_model.as_deref();
+        ModelSource::resolve(named, base, "uav_vehicle.hys", BUILTIN_VEHICLE_MODEL)
+    }
+
+    /// The scenario's formation model (`hybrid.formation_model`, or the built-in
+    /// `uav_formation.hys`).
+    pub fn formation(sc: &Scenario, base: Option<&Path>) -> Result<ModelSource, PlannerError> {
+        let named = sc.hybrid.formation_model.as_deref();
+        ModelSource::resolve(named, base, "uav_formation.hys", BUILTIN_FORMATION_MODEL)
+    }
 }
 
 /// Compile a model with the given parameter values (the model's own values are overridden
