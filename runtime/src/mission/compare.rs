@@ -2,9 +2,10 @@
 //! decentralized scheme with the between-samples condition off and on (the scenario's setting
 //! and its flip).
 
+use super::error::MissionError;
 use super::report::{compare_table, summary_json};
 use super::scenario::Scenario;
-use super::simulate::{simulate, MissionError, MissionResult, Observer, SimOptions};
+use super::simulate::{simulate, MissionResult, Observer, SimOptions};
 use crate::planner::PlannerKind;
 use serde_json::Value;
 use std::path::PathBuf;

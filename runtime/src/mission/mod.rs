@@ -2,6 +2,7 @@
 //! and its outputs (summary, trajectories, figures, the comparison table).
 
 pub mod compare;
+pub mod error;
 pub mod faults;
 pub mod geometry;
 pub mod measure;
@@ -12,9 +13,10 @@ pub mod scenario;
 pub mod simulate;
 pub mod sweep;
 
+pub use error::MissionError;
 pub use onboard::{LowerLayer, VehicleCommand, VehicleController, VehicleView};
 pub use scenario::{Scenario, ScenarioError};
 pub use simulate::{
-    run_mission, simulate, Commands, Formation, InProcess, LinkLog, Measurement, MissionError,
-    MissionResult, Observer, SimOptions,
+    run_mission, simulate, Commands, Formation, InProcess, LinkLog, Measurement, MissionResult,
+    Observer, SimOptions,
 };

@@ -2,15 +2,25 @@
 //! its hybrid planner ([`VehicleController`]). The in-process [`super::simulate()`] and a
 //! vehicle's own process (`hysc fly`) call the same pieces, so both fly the same numbers.
 
+use super::error::MissionError;
 use super::scenario::{Scenario, Vec3};
-use super::simulate::{lower_settings, MissionError};
-use crate::mpc::linear::LinearMpc;
+use crate::mpc::linear::{LinearMpc, LmpcSettings};
 use crate::planner::decentralized::vehicle_target;
 use crate::planner::model::ModelSource;
 use crate::planner::{PlanInput, PlannerKind, SolveReport, VehiclePlanner};
 use crate::plant::quadcopter::{QuadInput, QuadState};
 use std::path::Path;
 use std::time::Instant;
+
+/// The lower layer's settings for the scheme `kind` (the potential-field scheme adds its
+/// altitude limit).
+fn lower_settings(sc: &Scenario, kind: PlannerKind) -> LmpcSettings {
+    let mut l = sc.lower.clone();
+    if kind == PlannerKind::Potential {
+        l.z_max = Some(sc.potential.z_max);
+    }
+    l
+}
 
 /// One vehicle's linear MPC and the voltages it holds.
 pub struct LowerLayer {

@@ -6,18 +6,17 @@
 //! segments between them); the controllers only see measurements ([`PlanInput`], the plant
 //! state) and return voltages. [`simulate`] wires them together in one process.
 
+use super::error::MissionError;
 use super::faults::{FaultCounts, FaultInjector, Measured, WorldChanges};
 use super::geometry::PolytopeGeometry;
 use super::measure::Estimator;
 use super::metrics::{self, Metrics};
 use super::onboard::LowerLayer;
-use super::scenario::{Polytope, Scenario, ScenarioError, Vec3};
+use super::scenario::{Polytope, Scenario, Vec3};
 use crate::miqp::Miqp;
-use crate::mpc::linear::{LmpcError, LmpcSettings};
 use crate::planner::model::ModelSource;
 use crate::planner::{
-    Centralized, Decentralized, PlanInput, Planner, PlannerError, PlannerKind, PotentialFields,
-    SolveReport,
+    Centralized, Decentralized, PlanInput, Planner, PlannerKind, PotentialFields, SolveReport,
 };
 use crate::plant::quadcopter::{idx, rk4, QuadInput, QuadState};
 use std::path::PathBuf;
@@ -159,37 +158,6 @@ impl MissionResult {
             })
             .count()
     }
-}
-
-/// Why a mission could not run (a bad scenario or model; never a solver outcome).
-#[derive(Debug, Clone, thiserror::Error)]
-pub enum MissionError {
-    /// The scenario is inconsistent.
-    #[error(transparent)]
-    Scenario(#[from] ScenarioError),
-    /// An obstacle without a shape (its index).
-    #[error("obstacles[{0}]: no shape")]
-    NoShape(usize),
-    /// An obstacle whose shape is empty or unbounded (its index).
-    #[error("obstacles[{0}]: the shape is empty or unbounded")]
-    EmptyShape(usize),
-    /// The lower layer's linear MPC refused the vehicle or its settings.
-    #[error(transparent)]
-    Lower(#[from] LmpcError),
-    /// A planner could not be built.
-    #[error(transparent)]
-    Planner(#[from] PlannerError),
-    /// A vehicle past the scenario's vehicles.
-    #[error("vehicle {} does not exist: the scenario has {vehicles}", .vehicle + 1)]
-    NoVehicle {
-        /// The vehicle asked for (0 = leader).
-        vehicle: usize,
-        /// How many the scenario has.
-        vehicles: usize,
-    },
-    /// The link to a controller in another process failed (a bus error, a lockstep time-out).
-    #[error("{0}")]
-    Link(String),
 }
 
 /// Minimum distances and penetrations along the flown paths.
@@ -573,14 +541,6 @@ pub fn effective_scenario(sc: &Scenario, opts: &SimOptions) -> Result<Scenario, 
     }
     sc.validate()?;
     Ok(sc)
-}
-
-pub(crate) fn lower_settings(sc: &Scenario, kind: PlannerKind) -> LmpcSettings {
-    let mut l = sc.lower.clone();
-    if kind == PlannerKind::Potential {
-        l.z_max = Some(sc.potential.z_max);
-    }
-    l
 }
 
 /// Fly the mission: `duration / Ts` samples of the nonlinear plants under their linear MPCs,

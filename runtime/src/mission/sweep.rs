@@ -13,10 +13,11 @@
 //! least [`OBSTACLE_SPACING_M`] apart. All cases compile to one model, so each worker thread
 //! compiles the planner once and [`fly`]s its cases with it.
 
+use super::error::MissionError;
 use super::geometry::PolytopeGeometry;
 use super::metrics::Stats;
 use super::scenario::{Scenario, Vec3};
-use super::simulate::{build_planner, effective_scenario, fly, MissionError, Quiet, SimOptions};
+use super::simulate::{build_planner, effective_scenario, fly, Quiet, SimOptions};
 use crate::planner::PlannerKind;
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
