@@ -4,9 +4,9 @@
 //! each held for `Thyb`; sampled every `Thyb`, each axis is fitted by least squares to
 //! `a(k+1) = alpha a(k) + beta a_d(k)` (`a_d(k)` the setpoint held over `[k, k+1)`).
 
-use crate::mission::scenario::{AxisFit, Identified, Scenario, ScenarioError};
 use crate::mpc::linear::{run_closed_loop, ClosedLoop, LmpcError, Trace};
 use crate::plant::quadcopter::idx;
+use crate::scenario::{AxisFit, Identified, Scenario, ScenarioError};
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
 use serde::Serialize;

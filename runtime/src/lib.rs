@@ -10,4 +10,5 @@ pub mod planner;
 pub mod plant;
 pub mod qp;
 pub mod report;
+pub mod scenario;
 pub mod sparse;

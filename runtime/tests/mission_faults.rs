@@ -146,10 +146,7 @@ fn mission_faults_obstacle_jumps_into_the_safety_area() {
 
 /// The safety area of obstacle 0 given its polytope (its reference point recovered from the
 /// first three faces of `k A p <= b + k A q`).
-fn safety_of(
-    sc: &Scenario,
-    ob: &runtime::mission::scenario::Polytope,
-) -> runtime::mission::scenario::Polytope {
+fn safety_of(sc: &Scenario, ob: &runtime::scenario::Polytope) -> runtime::scenario::Polytope {
     let k = sc.obstacles[0].scale;
     let t = &sc.tetrahedron;
     let m = nalgebra::Matrix3::from_fn(|i, j| k * t.a[i][j]);

@@ -4,7 +4,7 @@
 
 use rayon::prelude::*;
 use runtime::mission::geometry::{distance, penetration, segment_penetration, PolytopeGeometry};
-use runtime::mission::scenario::{Polytope, Vec3};
+use runtime::scenario::{Polytope, Vec3};
 
 /// xorshift64*: a small deterministic generator (no dependency on a rand version).
 struct Rng(u64);

@@ -1,7 +1,7 @@
 //! The reference scenario file against the spec's defaults.
 
-use runtime::mission::scenario::{key_path_at, write_identified, AxisFit, Identified};
 use runtime::mission::{Scenario, ScenarioError};
+use runtime::scenario::{key_path_at, write_identified, AxisFit, Identified};
 
 fn reference_text() -> String {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/formation.toml");

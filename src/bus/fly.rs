@@ -4,9 +4,9 @@
 use super::schema::{now_ns, Beacon, Command, Control, Keys, Measured, Solve, VERSION};
 use super::transport::{Bus, BusError};
 use super::Clock;
-use runtime::mission::scenario::Vec3;
 use runtime::mission::{MissionError, Scenario, VehicleController, VehicleView};
 use runtime::plant::quadcopter::{idx, QuadState};
+use runtime::scenario::Vec3;
 use std::path::Path;
 use std::time::{Duration, Instant};
 

@@ -4,7 +4,7 @@
 use super::mission::load_scenario;
 use super::{write_atomic, Failure};
 use runtime::identify::identify;
-use runtime::mission::scenario::write_identified;
+use runtime::scenario::write_identified;
 use std::path::PathBuf;
 
 /// Arguments of `hysc identify`.

@@ -4,9 +4,9 @@
 
 use super::error::MissionError;
 use super::report::{compare_table, summary_json};
-use super::scenario::Scenario;
 use super::simulate::{simulate, MissionResult, Observer, SimOptions};
 use crate::planner::PlannerKind;
+use crate::scenario::Scenario;
 use serde_json::Value;
 use std::path::PathBuf;
 

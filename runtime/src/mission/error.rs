@@ -1,8 +1,8 @@
 //! Why a mission could not run.
 
-use super::scenario::ScenarioError;
 use crate::mpc::linear::LmpcError;
 use crate::planner::PlannerError;
+use crate::scenario::ScenarioError;
 
 /// Why a mission could not run (a bad scenario or model; never a solver outcome).
 #[derive(Debug, Clone, thiserror::Error)]

@@ -21,7 +21,7 @@
 //!   polygon (the convex hull of the vertices on it), computed triangle by triangle.
 #![warn(missing_docs)]
 
-use crate::mission::scenario::{Polytope, Vec3};
+use crate::scenario::{Polytope, Vec3};
 
 fn dot(a: &Vec3, b: &Vec3) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]

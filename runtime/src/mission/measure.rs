@@ -9,8 +9,8 @@
 //! measurement keeps the last finite one. Each substitution is counted.
 
 use super::faults::{count, FaultCounts, Measured};
-use super::scenario::Vec3;
 use crate::plant::quadcopter::{idx, QuadState};
+use crate::scenario::Vec3;
 
 /// What one vehicle last received of another: position, velocity, time (s).
 #[derive(Debug, Clone, Copy)]

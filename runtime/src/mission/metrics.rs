@@ -2,9 +2,9 @@
 //! scenario's `[metrics]`), distances, and solve-time statistics.
 #![allow(clippy::needless_range_loop)] // per-axis and per-vehicle index loops read as the maths
 
-use super::scenario::{Scenario, Vec3};
 use crate::planner::SolveReport;
 use crate::plant::quadcopter::{idx, QuadInput, QuadState};
+use crate::scenario::{Scenario, Vec3};
 use serde::Serialize;
 
 /// Median, 95th percentile and maximum of a sample (0 for an empty one).

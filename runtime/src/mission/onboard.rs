@@ -3,12 +3,12 @@
 //! vehicle's own process (`hysc fly`) call the same pieces, so both fly the same numbers.
 
 use super::error::MissionError;
-use super::scenario::{Scenario, Vec3};
 use crate::mpc::linear::{LinearMpc, LmpcSettings};
 use crate::planner::decentralized::vehicle_target;
 use crate::planner::model::ModelSource;
 use crate::planner::{PlanInput, PlannerKind, SolveReport, VehiclePlanner};
 use crate::plant::quadcopter::{QuadInput, QuadState};
+use crate::scenario::{Scenario, Vec3};
 use std::path::Path;
 use std::time::Instant;
 

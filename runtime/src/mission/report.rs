@@ -1,7 +1,6 @@
 //! The outputs of a mission: `summary.json` (keys of ../shared/spec/cli.md), `trajectories.csv`,
 //! the figures' data, and the comparison table of `hysc compare` (paper Table 3).
 
-use super::scenario::Scenario;
 use super::simulate::MissionResult;
 use crate::planner::PlannerKind;
 use crate::plant::quadcopter::NX;
@@ -9,6 +8,7 @@ use crate::report::mission::{
     positions_svg, top_view_svg, trajectories_3d_svg, voltages_svg, MissionPlot, VehicleSeries,
 };
 use crate::report::PlotError;
+use crate::scenario::Scenario;
 use serde_json::{json, Value};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;

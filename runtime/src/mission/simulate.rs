@@ -12,13 +12,13 @@ use super::geometry::PolytopeGeometry;
 use super::measure::Estimator;
 use super::metrics::{self, Metrics};
 use super::onboard::LowerLayer;
-use super::scenario::{Polytope, Scenario, Vec3};
 use crate::miqp::Miqp;
 use crate::planner::model::ModelSource;
 use crate::planner::{
     Centralized, Decentralized, PlanInput, Planner, PlannerKind, PotentialFields, SolveReport,
 };
 use crate::plant::quadcopter::{idx, rk4, QuadInput, QuadState};
+use crate::scenario::{Polytope, Scenario, Vec3};
 use std::path::PathBuf;
 use std::time::Instant;
 

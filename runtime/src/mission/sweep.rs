@@ -16,9 +16,9 @@
 use super::error::MissionError;
 use super::geometry::PolytopeGeometry;
 use super::metrics::Stats;
-use super::scenario::{Scenario, Vec3};
 use super::simulate::{build_planner, effective_scenario, fly, Quiet, SimOptions};
 use crate::planner::PlannerKind;
+use crate::scenario::{Scenario, Vec3};
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
 use serde_json::{json, Value};

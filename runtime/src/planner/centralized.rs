@@ -6,8 +6,8 @@
 use super::decentralized::{hybrid_config, vehicle_target};
 use super::model::{self, compile_model, ModelSource};
 use super::{outcome, MiqpSink, Plan, PlanInput, Planner, PlannerError, PlannerKind};
-use crate::mission::scenario::{Scenario, Vec3};
 use crate::mpc::hybrid::{HybridMpc, Reference, References};
+use crate::scenario::{Scenario, Vec3};
 use compiler::mld::Mld;
 
 /// Where the planner's quantities sit in the formation MLD (found by name).

@@ -5,8 +5,8 @@
 
 use super::model::{self, compile_model, ModelSource};
 use super::{outcome, MiqpSink, Plan, PlanInput, Planner, PlannerError, PlannerKind, SolveReport};
-use crate::mission::scenario::{Scenario, Vec3};
 use crate::mpc::hybrid::{HybridConfig, HybridMpc, Reference, References, Weight, Weights};
+use crate::scenario::{Scenario, Vec3};
 use compiler::mld::Mld;
 
 /// Where the planner's quantities sit in the per-vehicle MLD (found by name).

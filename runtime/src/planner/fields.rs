@@ -4,7 +4,7 @@
 use super::decentralized::vehicle_target;
 use super::potential::{potential_setpoint, FieldObstacle};
 use super::{MiqpSink, Plan, PlanInput, Planner, PlannerKind, SolveReport};
-use crate::mission::scenario::{PotentialSettings, Scenario, Vec3};
+use crate::scenario::{PotentialSettings, Scenario, Vec3};
 
 /// The potential-field planner of the paper (section 3, Table 2).
 #[derive(Debug, Clone)]

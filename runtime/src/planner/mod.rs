@@ -24,8 +24,8 @@ pub mod model;
 pub mod potential;
 
 use crate::miqp::Miqp;
-use crate::mission::scenario::{Scenario, ScenarioError, Vec3};
 use crate::mpc::hybrid::{HybridError, HybridSolution};
+use crate::scenario::{Scenario, ScenarioError, Vec3};
 use compiler::params::ParamError;
 use std::fmt;
 use std::sync::Arc;

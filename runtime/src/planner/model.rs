@@ -9,7 +9,7 @@
 //! obstacle right-hand sides `C` over the mission area, which the big-M constants need).
 
 use super::PlannerError;
-use crate::mission::scenario::{Scenario, Vec3};
+use crate::scenario::{Scenario, Vec3};
 use compiler::mld::Mld;
 use compiler::params::ParamValue;
 use std::collections::BTreeMap;

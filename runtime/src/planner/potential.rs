@@ -9,7 +9,7 @@
 //!
 //! Pure functions; [`potential_setpoint`] does not allocate.
 
-use crate::mission::scenario::{PotentialSettings, Scenario, Vec3};
+use crate::scenario::{PotentialSettings, Scenario, Vec3};
 
 /// Below this distance (m) the repulsion keeps the magnitude it has at this distance, so that it
 /// stays bounded (at most `K (1/MIN_DISTANCE - 1/r_sav)`); at exactly zero distance it pushes

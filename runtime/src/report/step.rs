@@ -189,7 +189,7 @@ pub enum StepError {
     Range,
     /// The scenario is invalid.
     #[error(transparent)]
-    Scenario(#[from] crate::mission::scenario::ScenarioError),
+    Scenario(#[from] crate::scenario::ScenarioError),
     /// The controller could not be built.
     #[error(transparent)]
     Controller(#[from] crate::mpc::linear::LmpcError),
@@ -198,7 +198,7 @@ pub enum StepError {
 /// The step experiment of `hysc step`: hover at `start`, then the setpoint moves by `size` m on
 /// `axis` (0 = x, 1 = y, 2 = z) at t = 0 and is held for `seconds`.
 pub fn step_experiment(
-    sc: &crate::mission::Scenario,
+    sc: &crate::scenario::Scenario,
     start: [f64; 3],
     axis: usize,
     size: f64,
@@ -221,7 +221,7 @@ pub fn step_experiment(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mission::Scenario;
+    use crate::scenario::Scenario;
 
     #[test]
     fn step_figure_has_labelled_panels_and_all_series() {

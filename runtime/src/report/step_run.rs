@@ -4,9 +4,9 @@
 
 use super::step::{step_experiment, step_response_svg, StepError, StepPlotLimits};
 use super::PlotError;
-use crate::mission::Scenario;
 use crate::mpc::linear::Trace;
 use crate::plant::quadcopter::idx;
+use crate::scenario::Scenario;
 use std::fmt::Write as _;
 
 /// Arguments of `hysc step` out of range.

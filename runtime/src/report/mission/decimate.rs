@@ -3,7 +3,7 @@
 
 use super::geometry::finite3;
 use super::MAX_POINTS;
-use crate::mission::scenario::Vec3;
+use crate::scenario::Vec3;
 
 /// Every k-th point and the last, at most `max` points.
 pub(super) fn decimate_stride<T: Copy>(pts: &[T], max: usize) -> Vec<T> {

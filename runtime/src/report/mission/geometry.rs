@@ -2,7 +2,7 @@
 //! convex hulls, and the bounds of the scene.
 
 use super::MissionPlot;
-use crate::mission::scenario::{Polytope, Vec3};
+use crate::scenario::{Polytope, Vec3};
 
 pub(super) fn finite3(p: &Vec3) -> bool {
     p.iter().all(|v| v.is_finite())
@@ -190,7 +190,7 @@ pub(super) fn scene_bounds(p: &MissionPlot, solids: &[Solid]) -> Option<[(f64, f
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mission::Scenario;
+    use crate::scenario::Scenario;
 
     #[test]
     fn solids_have_the_faces_and_edges_of_their_polytope() {

@@ -16,8 +16,8 @@ pub(crate) mod ticks;
 mod top;
 mod view3d;
 
-use crate::mission::scenario::{Polytope, Vec3};
 use crate::report::PlotError;
+use crate::scenario::{Polytope, Vec3};
 use geometry::finite3;
 
 pub use series::{positions_svg, voltages_svg};
@@ -75,7 +75,7 @@ fn has_positions(p: &MissionPlot) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mission::Scenario;
+    use crate::scenario::Scenario;
 
     /// Catmull-Rom through `wp` at parameter `s` in [0, 1].
     fn spline(wp: &[Vec3], s: f64) -> Vec3 {

@@ -10,8 +10,8 @@ use super::style::{
 };
 use super::ticks::{fmt_tick, nice_step, ticks};
 use super::{check_ts, has_positions, MissionPlot};
-use crate::mission::scenario::Vec3;
 use crate::report::PlotError;
+use crate::scenario::Vec3;
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;

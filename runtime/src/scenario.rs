@@ -3,13 +3,14 @@
 //! the value of `../shared/spec/scenario.md` (the reference mission), so an empty file is the
 //! reference mission. Unknown fields are errors (a typo must not silently fall back to a default).
 
-use super::faults::Faults;
 use crate::mpc::hybrid::Formulation;
 use crate::mpc::linear::LmpcSettings;
 use crate::plant::QuadParams;
+use faults::Faults;
 use serde::{Deserialize, Serialize};
 
 mod error;
+pub mod faults;
 mod validate;
 
 pub use error::ScenarioError;

@@ -48,7 +48,7 @@ pub enum ScenarioError {
     Lower(#[from] LmpcError),
     /// A `[faults]` entry out of range.
     #[error(transparent)]
-    Fault(#[from] crate::mission::faults::FaultError),
+    Fault(#[from] super::faults::FaultError),
     /// A point or vector with a NaN or infinite entry.
     #[error("{field} must be finite")]
     NotFinite {
