@@ -42,124 +42,166 @@ const PUNCT2: [&str; 10] = ["<=", ">=", "==", "->", "<-", "&&", "||", ".*", "./"
 const PUNCT1: &[u8] = b"+-*/^<>=~!&|()[]{},;:";
 
 pub(crate) fn lex(src: &str) -> Lexed {
-    let b = src.as_bytes();
-    let n = b.len();
-    let mut toks = Vec::new();
-    let mut comments = Vec::new();
-    let mut diags = Vec::new();
-    let mut fatal = false;
-    let mut depth: Vec<usize> = Vec::new();
-    let mut i = 0;
-    while i < n {
-        let c = b[i];
+    let mut lx = Lexer {
+        src,
+        b: src.as_bytes(),
+        i: 0,
+        depth: Vec::new(),
+        out: Lexed {
+            toks: Vec::new(),
+            comments: Vec::new(),
+            diags: Vec::new(),
+            fatal: false,
+        },
+    };
+    // a fatal error stops the scan where it is found
+    while lx.i < lx.b.len() && !lx.out.fatal {
+        lx.step();
+    }
+    lx.out
+}
+
+/// The scan's state: the position, the open brackets' starts, and what was found so far.
+struct Lexer<'a> {
+    src: &'a str,
+    b: &'a [u8],
+    i: usize,
+    depth: Vec<usize>,
+    out: Lexed,
+}
+
+impl Lexer<'_> {
+    /// The byte `k` places ahead of the position.
+    fn peek(&self, k: usize) -> Option<u8> {
+        self.b.get(self.i + k).copied()
+    }
+
+    /// A token of `kind` from `start` to the position.
+    fn push(&mut self, kind: TokKind, start: usize) {
+        self.out.toks.push(Tok {
+            kind,
+            span: Span::new(start, self.i),
+        });
+    }
+
+    /// Read what starts at the position: white space, a comment or one token.
+    fn step(&mut self) {
+        let c = self.b[self.i];
         if c.is_ascii_whitespace() || c == 0x0b {
-            i += 1;
-            continue;
+            self.i += 1;
+            return;
         }
         // A byte-order mark (files saved by some Windows editors) counts as white space.
-        if src[i..].starts_with('\u{feff}') {
-            i += 3;
-            continue;
+        if self.src[self.i..].starts_with('\u{feff}') {
+            self.i += 3;
+            return;
         }
-        if c == b'/' && i + 1 < n && b[i + 1] == b'*' {
-            match src[i + 2..].find("*/") {
-                Some(k) => {
-                    let end = i + 2 + k + 2;
-                    comments.push(Comment {
-                        text: src[i..end].to_string(),
-                        kind: CommentKind::Block,
-                        span: Span::new(i, end),
-                    });
-                    i = end;
-                }
-                None => {
-                    diags.push(
-                        Diagnostic::error("unterminated comment", Span::new(i, i + 2))
-                            .with_label("this `/*` is never closed by `*/`")
-                            .with_note("comments do not nest; close it with `*/`"),
-                    );
-                    fatal = true;
-                    break;
-                }
-            }
-            continue;
+        match (c, self.peek(1)) {
+            (b'/', Some(b'*')) => return self.block_comment(),
+            (b'/', Some(b'/')) => return self.line_comment(),
+            _ => {}
         }
-        if c == b'/' && i + 1 < n && b[i + 1] == b'/' {
-            let end = src[i..].find('\n').map_or(n, |k| i + k);
-            // Trailing blanks (and a CR) are not part of the comment.
-            let end = i + src[i..end].trim_end().len();
-            comments.push(Comment {
-                text: src[i..end].to_string(),
-                kind: CommentKind::Line,
-                span: Span::new(i, end),
-            });
-            i = end;
-            continue;
-        }
-        let start = i;
+        let start = self.i;
         if c.is_ascii_alphabetic() {
-            while i < n && (b[i].is_ascii_alphanumeric() || b[i] == b'_') {
-                i += 1;
+            while self
+                .peek(0)
+                .is_some_and(|d| d.is_ascii_alphanumeric() || d == b'_')
+            {
+                self.i += 1;
             }
-            toks.push(Tok {
-                kind: TokKind::Word,
-                span: Span::new(start, i),
-            });
-            continue;
+            return self.push(TokKind::Word, start);
         }
-        if c.is_ascii_digit() || (c == b'.' && i + 1 < n && b[i + 1].is_ascii_digit()) {
-            i = number_end(b, i);
-            toks.push(Tok {
-                kind: TokKind::Number,
-                span: Span::new(start, i),
-            });
-            continue;
+        if c.is_ascii_digit() || (c == b'.' && self.peek(1).is_some_and(|d| d.is_ascii_digit())) {
+            self.i = number_end(self.b, self.i);
+            return self.push(TokKind::Number, start);
         }
-        let rest = &src[i..];
+        let rest = &self.src[self.i..];
         if let Some(p) = PUNCT3
             .iter()
             .chain(PUNCT2.iter())
             .find(|p| rest.starts_with(**p))
         {
-            i += p.len();
-            toks.push(Tok {
-                kind: TokKind::Punct,
-                span: Span::new(start, i),
-            });
-            continue;
+            self.i += p.len();
+            return self.push(TokKind::Punct, start);
         }
         if PUNCT1.contains(&c) {
-            i += 1;
-            match c {
-                b'(' | b'[' | b'{' => {
-                    depth.push(start);
-                    if depth.len() > MAX_NESTING && !fatal {
-                        diags.push(
-                            Diagnostic::error(
-                                format!("brackets nested more than {MAX_NESTING} deep"),
-                                Span::new(start, i),
-                            )
-                            .with_label("nesting limit exceeded here")
-                            .with_note("split the expression with intermediate parameters or AUX variables"),
-                        );
-                        fatal = true;
-                    }
-                }
-                b')' | b']' | b'}' => {
-                    depth.pop();
-                }
-                _ => {}
-            }
-            toks.push(Tok {
-                kind: TokKind::Punct,
-                span: Span::new(start, i),
-            });
-            if fatal {
-                break;
-            }
-            continue;
+            return self.punct(c);
         }
-        // A run of characters the language does not use.
+        self.invalid_run();
+    }
+
+    /// A `/* ... */` comment; unterminated, it is fatal.
+    fn block_comment(&mut self) {
+        let i = self.i;
+        match self.src[i + 2..].find("*/") {
+            Some(k) => {
+                let end = i + 2 + k + 2;
+                self.out.comments.push(Comment {
+                    text: self.src[i..end].to_string(),
+                    kind: CommentKind::Block,
+                    span: Span::new(i, end),
+                });
+                self.i = end;
+            }
+            None => {
+                self.out.diags.push(
+                    Diagnostic::error("unterminated comment", Span::new(i, i + 2))
+                        .with_label("this `/*` is never closed by `*/`")
+                        .with_note("comments do not nest; close it with `*/`"),
+                );
+                self.out.fatal = true;
+            }
+        }
+    }
+
+    /// A `//` comment to the end of the line.
+    fn line_comment(&mut self) {
+        let (src, i) = (self.src, self.i);
+        let end = src[i..].find('\n').map_or(src.len(), |k| i + k);
+        // Trailing blanks (and a CR) are not part of the comment.
+        let end = i + src[i..end].trim_end().len();
+        self.out.comments.push(Comment {
+            text: src[i..end].to_string(),
+            kind: CommentKind::Line,
+            span: Span::new(i, end),
+        });
+        self.i = end;
+    }
+
+    /// A one-character operator or bracket `c`; brackets nested too deep are fatal.
+    fn punct(&mut self, c: u8) {
+        let start = self.i;
+        self.i += 1;
+        match c {
+            b'(' | b'[' | b'{' => {
+                self.depth.push(start);
+                if self.depth.len() > MAX_NESTING {
+                    self.out.diags.push(
+                        Diagnostic::error(
+                            format!("brackets nested more than {MAX_NESTING} deep"),
+                            Span::new(start, self.i),
+                        )
+                        .with_label("nesting limit exceeded here")
+                        .with_note(
+                            "split the expression with intermediate parameters or AUX variables",
+                        ),
+                    );
+                    self.out.fatal = true;
+                }
+            }
+            b')' | b']' | b'}' => {
+                self.depth.pop();
+            }
+            _ => {}
+        }
+        self.push(TokKind::Punct, start);
+    }
+
+    /// A run of characters the language does not use: one error and one invalid token.
+    fn invalid_run(&mut self) {
+        let (src, b, n) = (self.src, self.b, self.b.len());
+        let start = self.i;
+        let mut i = start;
         while i < n {
             let ch = src[i..].chars().next().map_or(1, char::len_utf8);
             i += ch;
@@ -175,8 +217,9 @@ pub(crate) fn lex(src: &str) -> Lexed {
                 break;
             }
         }
+        self.i = i;
         let text = &src[start..i];
-        diags.push(
+        self.out.diags.push(
             Diagnostic::error(
                 format!(
                     "unexpected character{} `{text}`",
@@ -186,16 +229,7 @@ pub(crate) fn lex(src: &str) -> Lexed {
             )
             .with_label("not part of the language"),
         );
-        toks.push(Tok {
-            kind: TokKind::Invalid,
-            span: Span::new(start, i),
-        });
-    }
-    Lexed {
-        toks,
-        comments,
-        diags,
-        fatal,
+        self.push(TokKind::Invalid, start);
     }
 }
 
