@@ -335,46 +335,33 @@ impl std::fmt::Debug for LinearMpc {
     }
 }
 
-impl LinearMpc {
-    /// Build the controller with the solver chosen in the settings. Fails on invalid settings.
-    pub fn new(vehicle: &QuadParams, settings: &LmpcSettings) -> Result<Self, LmpcError> {
-        let backend = match settings.solver {
-            LmpcSolver::ActiveSet => Backend::ActiveSet(Box::default()),
-            LmpcSolver::Clarabel => Backend::Other(Box::new(ClarabelQp::new())),
-        };
-        Self::build(vehicle, settings, backend)
-    }
+/// The condensed prediction over the horizon: `xi(j) = Pp p + G dU` for `j = 1..NL` (rows
+/// `(j-1)*13 .. j*13`), `p = [xi0 (13); u(-1) (4); xd, yd, zd]`.
+struct Prediction {
+    /// Columns `[Phi | S | R3]`, where `R3` maps `(xd, yd, zd)`: only `zd` enters, through `W`.
+    Pp: DMatrix<f64>,
+    /// The moves' effect.
+    G: DMatrix<f64>,
+    nl: usize,
+    nlu: usize,
+}
 
-    /// Build the controller around any QP solver behind the trait (allocates per solve; the
-    /// settings' `solver` field is ignored).
-    pub fn with_solver(
-        vehicle: &QuadParams,
-        settings: &LmpcSettings,
-        solver: Box<dyn QpSolver + Send>,
-    ) -> Result<Self, LmpcError> {
-        Self::build(vehicle, settings, Backend::Other(solver))
-    }
+/// The constraint rows: the voltage rows (two-sided) then the soft rows `A_soft z <= cb - Yp p`
+/// (one-sided, upper).
+struct Rows {
+    A: DMatrix<f64>,
+    Yp: DMatrix<f64>,
+    cb: DVector<f64>,
+}
 
-    fn build(
-        vehicle: &QuadParams,
-        settings: &LmpcSettings,
-        backend: Backend,
-    ) -> Result<Self, LmpcError> {
-        vehicle.validate()?;
-        settings.validate(vehicle)?;
-        let model = discretize_zoh(&linearize_hover(vehicle), settings.ts);
-        let nl = settings.horizon;
-        let nlu = settings.control_horizon;
-        let nd = NU * nlu; // moves
-        let nv = nd + 1; // + slack
+impl Prediction {
+    fn new(model: &LinearModel, nl: usize, nlu: usize) -> Prediction {
+        let nd = NU * nlu;
         let np = NXL + NU + 3;
         let ntot = nl * NXL;
         let A = DMatrix::from_column_slice(NXL, NXL, model.A.as_slice());
         let B = DMatrix::from_column_slice(NXL, NU, model.B.as_slice());
         let E = DMatrix::from_column_slice(NXL, 1, model.E.as_slice());
-
-        // Prediction xi(j) for j = 1..NL: rows (j-1)*13 .. j*13.
-        // Pp: columns [Phi | S | R3] where R3 maps (xd, yd, zd): only zd enters, through W.
         let mut Pp = DMatrix::<f64>::zeros(ntot, np);
         let mut G = DMatrix::<f64>::zeros(ntot, nd);
         // running sums: Apow = A^j, SB(j) = sum_{i<j} A^{j-1-i} B, SE(j) similarly for E
@@ -409,8 +396,17 @@ impl LinearMpc {
                 G.view_mut((r0, b * NU), (NXL, NU)).copy_from(&Gb);
             }
         }
+        Prediction { Pp, G, nl, nlu }
+    }
+
+    /// The Hessian `H` (the moves and the slack) and `Fp` with `f(0..nd) = Fp p`.
+    fn cost(&self, settings: &LmpcSettings) -> (DMatrix<f64>, DMatrix<f64>) {
+        let (G, nl) = (&self.G, self.nl);
+        let nd = NU * self.nlu;
+        let nv = nd + 1;
+        let ntot = nl * NXL;
         // reference: xi_ref(j) has x, y, z = xd, yd, zd -> subtract from the x, y, z rows
-        let mut Pr = Pp.clone();
+        let mut Pr = self.Pp.clone();
         for j in 0..nl {
             for a in 0..3 {
                 Pr[(j * NXL + idx::X + a, NXL + NU + a)] -= 1.0;
@@ -425,15 +421,22 @@ impl LinearMpc {
             GtQ.column_mut(c).scale_mut(q);
         }
         let mut H = DMatrix::<f64>::zeros(nv, nv);
-        let Hd = (&GtQ * &G) * 2.0 + DMatrix::<f64>::identity(nd, nd) * (2.0 * wdu);
+        let Hd = (&GtQ * G) * 2.0 + DMatrix::<f64>::identity(nd, nd) * (2.0 * wdu);
         H.view_mut((0, 0), (nd, nd)).copy_from(&Hd);
         H[(nd, nd)] = 2.0 * settings.slack_quadratic;
         // symmetrize exactly
         let Ht = H.transpose();
         let H = (H + Ht) * 0.5;
         let Fp = (&GtQ * &Pr) * 2.0;
+        (H, Fp)
+    }
 
-        // Rows: voltage rows (two-sided) then soft rows (one-sided, upper).
+    /// The voltage rows on the blocked inputs, then one soft row per limit and step.
+    fn rows(&self, settings: &LmpcSettings) -> Rows {
+        let (Pp, G, nl, nlu) = (&self.Pp, &self.G, self.nl, self.nlu);
+        let nd = NU * nlu;
+        let nv = nd + 1;
+        let np = NXL + NU + 3;
         let n_volt_rows = nd;
         let amax = settings.angle_max - settings.angle_margin;
         // soft row list: (state index, sign, bound) with sign*xi(j)[index] - eps <= bound
@@ -473,18 +476,58 @@ impl LinearMpc {
                 cb[r] = bound;
             }
         }
+        Rows { A: Aq, Yp, cb }
+    }
+}
+
+impl LinearMpc {
+    /// Build the controller with the solver chosen in the settings. Fails on invalid settings.
+    pub fn new(vehicle: &QuadParams, settings: &LmpcSettings) -> Result<Self, LmpcError> {
+        let backend = match settings.solver {
+            LmpcSolver::ActiveSet => Backend::ActiveSet(Box::default()),
+            LmpcSolver::Clarabel => Backend::Other(Box::new(ClarabelQp::new())),
+        };
+        Self::build(vehicle, settings, backend)
+    }
+
+    /// Build the controller around any QP solver behind the trait (allocates per solve; the
+    /// settings' `solver` field is ignored).
+    pub fn with_solver(
+        vehicle: &QuadParams,
+        settings: &LmpcSettings,
+        solver: Box<dyn QpSolver + Send>,
+    ) -> Result<Self, LmpcError> {
+        Self::build(vehicle, settings, Backend::Other(solver))
+    }
+
+    fn build(
+        vehicle: &QuadParams,
+        settings: &LmpcSettings,
+        backend: Backend,
+    ) -> Result<Self, LmpcError> {
+        vehicle.validate()?;
+        settings.validate(vehicle)?;
+        let model = discretize_zoh(&linearize_hover(vehicle), settings.ts);
+        let (nl, nlu) = (settings.horizon, settings.control_horizon);
+        let nd = NU * nlu; // moves
+        let nv = nd + 1; // + slack
+        let np = NXL + NU + 3;
+        let pred = Prediction::new(&model, nl, nlu);
+        let (H, Fp) = pred.cost(settings);
+        let rows = pred.rows(settings);
+        let ns = rows.Yp.nrows();
+        let m = rows.A.nrows();
         let mut lb = DVector::from_element(nv, f64::NEG_INFINITY);
         lb[nd] = 0.0;
-        let qp = DenseQp {
+        let mut qp = DenseQp {
             H,
             f: DVector::zeros(nv),
-            A: Aq,
+            A: rows.A,
             bl: DVector::from_element(m, f64::NEG_INFINITY),
             bu: DVector::from_element(m, f64::INFINITY),
             lb,
             ub: DVector::from_element(nv, f64::INFINITY),
         };
-        let mut qp = qp;
         qp.f[nd] = settings.slack_linear;
         Ok(LinearMpc {
             settings: settings.clone(),
@@ -492,9 +535,9 @@ impl LinearMpc {
             model,
             nv,
             Fp,
-            Yp,
-            cb,
-            n_volt_rows,
+            Yp: rows.Yp,
+            cb: rows.cb,
+            n_volt_rows: nd,
             qp,
             backend,
             xsol: vec![0.0; nv],
