@@ -2,7 +2,7 @@
 //! and its neighbours' beacons, answering every sample with a command.
 
 use super::schema::{now_ns, Beacon, Command, Control, Keys, Measured, Solve, VERSION};
-use super::transport::{Bus, BusError};
+use super::transport::{Bus, BusError, Pub, Sub};
 use super::Clock;
 use runtime::mission::{MissionError, Scenario, VehicleController, VehicleView};
 use runtime::plant::quadcopter::{idx, QuadState};
@@ -92,65 +92,46 @@ pub fn fly(
 ) -> Result<FlyReport, FlyError> {
     let starts = sc.starts();
     let nv = starts.len();
-    let mut ctl = VehicleController::new(sc, me, starts[me], base)?;
-    let measured = bus.subscriber(keys.measured(me + 1))?;
-    let beacons = bus.subscriber(keys.beacons())?;
-    let control = bus.subscriber(keys.control())?;
-    let beacon = bus.publisher(keys.beacon(me + 1))?;
-    let command = bus.publisher(keys.command(me + 1))?;
-    let ts = sc.lower.ts;
-    let mut positions = starts.clone();
-    let mut velocities = vec![[0.0; 3]; nv];
-    let mut active = vec![false; nv];
-    let mut heard: Vec<Option<usize>> = vec![None; nv];
-    let mut report = FlyReport::default();
-    let mut draw = Draw(faults.seed ^ (me as u64 + 1).wrapping_mul(0x2545_F491_4F6C_DD1D));
+    let mut f = Flyer {
+        me,
+        ts: sc.lower.ts,
+        clock,
+        faults,
+        ctl: VehicleController::new(sc, me, starts[me], base)?,
+        measured: bus.subscriber(keys.measured(me + 1))?,
+        beacons: bus.subscriber(keys.beacons())?,
+        control: bus.subscriber(keys.control())?,
+        beacon: bus.publisher(keys.beacon(me + 1))?,
+        command: bus.publisher(keys.command(me + 1))?,
+        positions: starts.clone(),
+        velocities: vec![[0.0; 3]; nv],
+        active: vec![false; nv],
+        heard: vec![None; nv],
+        report: FlyReport::default(),
+        draw: Draw(faults.seed ^ (me as u64 + 1).wrapping_mul(0x2545_F491_4F6C_DD1D)),
+        last_heard: Instant::now(),
+    };
     let mut first = true;
-    let world_silence = Duration::from_secs(300);
-    let mut last_heard = Instant::now();
     let mut last_hello = None::<Instant>;
     loop {
         // the run's end, or (before the first sample) a hello every 100 ms
-        if let Some(c) = control.try_recv::<Control>()? {
-            if c.event == "end" {
-                return Ok(report);
-            }
+        if f.ended()? {
+            return Ok(f.report);
         }
         if first && last_hello.is_none_or(|t| t.elapsed() > Duration::from_millis(100)) {
-            beacon.send(&Beacon {
-                v: VERSION,
-                vehicle: me + 1,
-                sample: None,
-                position: positions[me],
-                velocity: velocities[me],
-                active: false,
-                sent_ns: now_ns(),
-            })?;
+            f.send_beacon(None, false)?;
             last_hello = Some(Instant::now());
         }
-        let Some(mut m) = measured.recv::<Measured>(Duration::from_millis(50))? else {
-            if last_heard.elapsed() > world_silence {
-                return Err(FlyError::WorldSilent(world_silence.as_secs_f64()));
-            }
+        let Some(m) = f.next_measurement()? else {
             continue;
         };
-        // in real time, answer the newest measurement (older ones are past their deadline)
-        if clock == Clock::Realtime {
-            while let Some(n) = measured.try_recv::<Measured>()? {
-                m = n;
-            }
-        }
         let latency = now_ns().saturating_sub(m.sent_ns) as f64 * 1e-9;
-        last_heard = Instant::now();
         let state = QuadState::from_column_slice(&m.state);
-        positions[me] = pos(&state);
-        velocities[me] = vel(&state);
-        active[me] = m.active;
-        heard[me] = Some(m.sample);
+        f.take(&m, &state);
         if first {
             if m.sample > 0 && m.active {
                 // a restart in flight: resume from the measured state
-                ctl.resume(positions[me]);
+                f.ctl.resume(f.positions[f.me]);
             }
             first = false;
         }
@@ -158,87 +139,168 @@ pub fn fly(
             .silent
             .is_some_and(|(a, d)| m.time_s >= a && m.time_s < a + d);
         if !silent {
-            beacon.send(&Beacon {
-                v: VERSION,
-                vehicle: me + 1,
-                sample: Some(m.sample),
-                position: positions[me],
-                velocity: velocities[me],
-                active: m.active,
-                sent_ns: now_ns(),
-            })?;
+            f.send_beacon(Some(m.sample), m.active)?;
         }
-        // the neighbours' beacons of this sample: all of them in lockstep, in real time what
-        // arrives within the window (the others at their last known positions)
-        let window = Instant::now() + Duration::from_secs_f64(BEACON_WINDOW * ts);
-        loop {
-            let fresh = (0..nv).all(|v| heard[v] == Some(m.sample));
-            if fresh {
-                break;
+        if f.gather_beacons(m.sample)? {
+            return Ok(f.report);
+        }
+        f.answer(&m, &state, latency)?;
+    }
+}
+
+/// A vehicle process between samples: its controller, its links, and what it knows of the
+/// formation (every vehicle's last heard position and the sample it was heard at).
+struct Flyer<'a> {
+    me: usize,
+    ts: f64,
+    clock: Clock,
+    faults: &'a FlyFaults,
+    ctl: VehicleController,
+    measured: Sub,
+    beacons: Sub,
+    control: Sub,
+    beacon: Pub,
+    command: Pub,
+    positions: Vec<Vec3>,
+    velocities: Vec<Vec3>,
+    active: Vec<bool>,
+    heard: Vec<Option<usize>>,
+    report: FlyReport,
+    draw: Draw,
+    last_heard: Instant,
+}
+
+/// How long a vehicle waits for the world before it gives up.
+const WORLD_SILENCE: Duration = Duration::from_secs(300);
+
+impl Flyer<'_> {
+    /// Whether the world has ended the run.
+    fn ended(&self) -> Result<bool, FlyError> {
+        Ok(self
+            .control
+            .try_recv::<Control>()?
+            .is_some_and(|c| c.event == "end"))
+    }
+
+    /// An error once the world has been silent too long.
+    fn check_world(&self) -> Result<(), FlyError> {
+        if self.last_heard.elapsed() > WORLD_SILENCE {
+            return Err(FlyError::WorldSilent(WORLD_SILENCE.as_secs_f64()));
+        }
+        Ok(())
+    }
+
+    /// This vehicle's position to its neighbours (`sample` `None`: a hello before the first).
+    fn send_beacon(&self, sample: Option<usize>, active: bool) -> Result<(), FlyError> {
+        self.beacon.send(&Beacon {
+            v: VERSION,
+            vehicle: self.me + 1,
+            sample,
+            position: self.positions[self.me],
+            velocity: self.velocities[self.me],
+            active,
+            sent_ns: now_ns(),
+        })?;
+        Ok(())
+    }
+
+    /// The next measurement from the world (in real time the newest: older ones are past
+    /// their deadline), `None` when none came within 50 ms.
+    fn next_measurement(&mut self) -> Result<Option<Measured>, FlyError> {
+        let Some(mut m) = self.measured.recv::<Measured>(Duration::from_millis(50))? else {
+            self.check_world()?;
+            return Ok(None);
+        };
+        if self.clock == Clock::Realtime {
+            while let Some(n) = self.measured.try_recv::<Measured>()? {
+                m = n;
             }
-            let wait = match clock {
+        }
+        self.last_heard = Instant::now();
+        Ok(Some(m))
+    }
+
+    /// The vehicle's own measured state.
+    fn take(&mut self, m: &Measured, state: &QuadState) {
+        let me = self.me;
+        self.positions[me] = pos(state);
+        self.velocities[me] = vel(state);
+        self.active[me] = m.active;
+        self.heard[me] = Some(m.sample);
+    }
+
+    /// The neighbours' beacons of `sample`: all of them in lockstep, in real time what arrives
+    /// within the window (the others at their last known positions). True when the world ended
+    /// the run meanwhile.
+    fn gather_beacons(&mut self, sample: usize) -> Result<bool, FlyError> {
+        let nv = self.heard.len();
+        let window = Instant::now() + Duration::from_secs_f64(BEACON_WINDOW * self.ts);
+        while !self.heard.iter().all(|h| *h == Some(sample)) {
+            let wait = match self.clock {
                 Clock::Lockstep => Duration::from_millis(200),
                 Clock::Realtime => window.saturating_duration_since(Instant::now()),
             };
             if wait.is_zero() {
                 break;
             }
-            match beacons.recv::<Beacon>(wait)? {
+            match self.beacons.recv::<Beacon>(wait)? {
                 Some(b) => {
                     let (Some(k), true) = (b.sample, (1..=nv).contains(&b.vehicle)) else {
                         continue;
                     };
                     let v = b.vehicle - 1;
-                    if v != me && heard[v].is_none_or(|h| k >= h) {
-                        positions[v] = b.position;
-                        velocities[v] = b.velocity;
-                        active[v] = b.active;
-                        heard[v] = Some(k);
+                    if v != self.me && self.heard[v].is_none_or(|h| k >= h) {
+                        self.positions[v] = b.position;
+                        self.velocities[v] = b.velocity;
+                        self.active[v] = b.active;
+                        self.heard[v] = Some(k);
                     }
                 }
-                None if clock == Clock::Lockstep => {
-                    if let Some(c) = control.try_recv::<Control>()? {
-                        if c.event == "end" {
-                            return Ok(report);
-                        }
+                None if self.clock == Clock::Lockstep => {
+                    if self.ended()? {
+                        return Ok(true);
                     }
-                    if last_heard.elapsed() > world_silence {
-                        return Err(FlyError::WorldSilent(world_silence.as_secs_f64()));
-                    }
+                    self.check_world()?;
                 }
                 None => {}
             }
         }
-        let stale: Vec<usize> = (0..nv)
-            .filter(|v| heard[*v] != Some(m.sample))
+        Ok(false)
+    }
+
+    /// Step the controller on the measurement (`latency` s on the way) and send its command
+    /// (unless the drop hook drops it).
+    fn answer(&mut self, m: &Measured, state: &QuadState, latency: f64) -> Result<(), FlyError> {
+        let stale: Vec<usize> = (0..self.heard.len())
+            .filter(|v| self.heard[*v] != Some(m.sample))
             .map(|v| v + 1)
             .collect();
         if !stale.is_empty() {
-            report.stale_samples += 1;
+            self.report.stale_samples += 1;
         }
         let view = VehicleView {
             sample: m.sample,
             time_s: m.time_s,
             hybrid_step: m.hybrid_step,
-            state: &state,
-            positions: &positions,
-            velocities: &velocities,
-            active: &active,
+            state,
+            positions: &self.positions,
+            velocities: &self.velocities,
+            active: &self.active,
             obstacles: &m.obstacles,
         };
-        let c = ctl.step(&view);
-        if !faults.delay.is_zero() {
-            std::thread::sleep(faults.delay);
+        let c = self.ctl.step(&view);
+        if !self.faults.delay.is_zero() {
+            std::thread::sleep(self.faults.delay);
         }
-        if faults.drop_commands > 0.0 && draw.next() < faults.drop_commands {
-            report.dropped += 1;
-            continue;
+        if self.faults.drop_commands > 0.0 && self.draw.next() < self.faults.drop_commands {
+            self.report.dropped += 1;
+            return Ok(());
         }
         let mut voltages = [0.0; 4];
         voltages.copy_from_slice(c.voltages.as_slice());
-        command.send(&Command {
+        self.command.send(&Command {
             v: VERSION,
-            vehicle: me + 1,
+            vehicle: self.me + 1,
             sample: m.sample,
             voltages,
             setpoint: c.setpoint,
@@ -255,6 +317,7 @@ pub fn fly(
             measured_latency_s: latency,
             sent_ns: now_ns(),
         })?;
-        report.answered += 1;
+        self.report.answered += 1;
+        Ok(())
     }
 }
