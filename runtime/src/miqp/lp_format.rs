@@ -735,6 +735,22 @@ impl Parser {
         }
     }
 
+    /// A run of `+` and `-` before a term: its sign, and whether there was any.
+    fn signs(&mut self) -> (f64, bool) {
+        let mut sign = 1.0;
+        let mut had_sign = false;
+        while let Some(Tok::Op(o)) = self.peek() {
+            match *o {
+                "+" => {}
+                "-" => sign = -sign,
+                _ => break,
+            }
+            had_sign = true;
+            self.pos += 1;
+        }
+        (sign, had_sign)
+    }
+
     /// A linear (+ bracketed quadratic in the objective) expression, stopping before a
     /// relation, a section or (for rows) the next row label.
     fn expr(&mut self, allow_quad: bool) -> Result<Expr, LpError> {
@@ -757,17 +773,7 @@ impl Parser {
             {
                 break;
             }
-            let mut sign = 1.0;
-            let mut had_sign = false;
-            while let Some(Tok::Op(o)) = self.peek() {
-                match *o {
-                    "+" => {}
-                    "-" => sign = -sign,
-                    _ => break,
-                }
-                had_sign = true;
-                self.pos += 1;
-            }
+            let (sign, had_sign) = self.signs();
             if !first && !had_sign {
                 return Err(self.expected("'+', '-' or a relation"));
             }
@@ -842,17 +848,7 @@ impl Parser {
             if self.peek().is_none() || self.at_section() {
                 return Err(self.expected("']' closing the quadratic part"));
             }
-            let mut sign = 1.0;
-            let mut had_sign = false;
-            while let Some(Tok::Op(o)) = self.peek() {
-                match *o {
-                    "+" => {}
-                    "-" => sign = -sign,
-                    _ => break,
-                }
-                had_sign = true;
-                self.pos += 1;
-            }
+            let (sign, had_sign) = self.signs();
             if !first && !had_sign {
                 return Err(self.expected("'+', '-' or ']'"));
             }
