@@ -78,6 +78,23 @@ fn compile_text_and_matlab_formats() {
 }
 
 #[test]
+fn closed_stdout_ends_quietly() {
+    // the reader goes away before the command writes (`hysc compile F | head -0`)
+    let mut child = hysc()
+        .args(["compile", "--format", "text"])
+        .arg(model("uav_vehicle.hys"))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(141), "{err}");
+    assert!(err.is_empty(), "{err}");
+}
+
+#[test]
 fn compile_errors_exit_1_and_leave_no_file() {
     let dir = tmpdir("bad");
     let src = dir.join("bad.hys");
@@ -378,21 +395,4 @@ fn m_layouts() {
     );
     let (code, _, _) = run(hysc().arg("compile").arg(&m).args(["--m-layout", "b6"]));
     assert_eq!(code, 2);
-}
-
-#[test]
-fn closed_stdout_ends_quietly() {
-    // the reader goes away before the command writes (`hysc compile F | head -0`)
-    let mut child = hysc()
-        .args(["compile", "--format", "text"])
-        .arg(model("uav_vehicle.hys"))
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    drop(child.stdout.take());
-    let out = child.wait_with_output().unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(141), "{err}");
-    assert!(err.is_empty(), "{err}");
 }
