@@ -431,20 +431,7 @@ impl HybridMpc {
 /// The MLD's shapes, and no NaN or infinite entry in its matrices (NaN-free bounds).
 fn validate_mld(mld: &Mld) -> Result<(), HybridError> {
     mld.check_shapes().map_err(MldError::from)?;
-    for (name, m) in [
-        ("A", &mld.A),
-        ("B1", &mld.B1),
-        ("B2", &mld.B2),
-        ("B3", &mld.B3),
-        ("C", &mld.C),
-        ("D1", &mld.D1),
-        ("D2", &mld.D2),
-        ("D3", &mld.D3),
-        ("E1", &mld.E1),
-        ("E2", &mld.E2),
-        ("E3", &mld.E3),
-        ("E4", &mld.E4),
-    ] {
+    for (name, m) in mld.named_matrices() {
         if mat_nonfinite(m) {
             return Err(MldError::NonFinite { name }.into());
         }
@@ -533,4 +520,30 @@ fn validate_config(mld: &Mld, cfg: &HybridConfig) -> Result<CostWeights, HybridE
     }
 
     Ok(Q)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn validate_mld_names_the_first_nonfinite_matrix() {
+        let src = "SYSTEM s { INTERFACE { STATE { REAL x [-1, 1]; } INPUT { REAL u [-1, 1]; } } \
+                   IMPLEMENTATION { CONTINUOUS { x = 0.5*x + u; } } }";
+        let mut mld = compiler::compile_source(src, "s.hys", &Default::default())
+            .unwrap()
+            .mld;
+        assert!(validate_mld(&mld).is_ok());
+        let named = |e: HybridError| e.to_string();
+        mld.B1.data[0] = f64::INFINITY;
+        assert_eq!(
+            named(validate_mld(&mld).unwrap_err()),
+            "invalid MLD: B1 has a NaN or infinite entry"
+        );
+        mld.A.data[0] = f64::NAN;
+        assert_eq!(
+            named(validate_mld(&mld).unwrap_err()),
+            "invalid MLD: A has a NaN or infinite entry"
+        );
+    }
 }
