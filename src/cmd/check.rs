@@ -53,14 +53,14 @@ pub fn run(args: Args) -> Result<(), Failure> {
     };
     let report = compiler::check::check(&c.model, &c.mld, &opts);
     if let Format::Json = args.format {
-        print!("{}", report.to_json());
+        out!("{}", report.to_json())?;
         return if report.passed() {
             Ok(())
         } else {
             Err(Failure::reported())
         };
     }
-    print!(
+    out!(
         "{}: nx={} nu={} ny={} nd={} nz={} ne={}\n{}",
         args.file.display(),
         c.mld.nx,
@@ -70,7 +70,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         c.mld.nz,
         c.mld.ne,
         report.to_text()
-    );
+    )?;
     if report.passed() {
         Ok(())
     } else {

@@ -1,11 +1,11 @@
 //! `hysc identify SCENARIO.toml [--json] [--write]`: fit the hybrid abstraction's alpha, beta per
 //! axis on the closed loop of linear MPC and nonlinear plant.
 
-use super::{read_file, write_atomic, Failure};
+use super::mission::load_scenario;
+use super::{write_atomic, Failure};
 use runtime::identify::identify;
-use runtime::mission::scenario::write_identified;
-use runtime::mission::Scenario;
-use std::path::{Path, PathBuf};
+use runtime::scenario::write_identified;
+use std::path::PathBuf;
 
 /// Arguments of `hysc identify`.
 #[derive(clap::Args)]
@@ -21,24 +21,14 @@ pub struct Args {
     write: bool,
 }
 
-/// Read and validate a scenario file; errors name the file and, for syntax, the line.
-pub fn load_scenario(path: &Path) -> Result<(Scenario, String), Failure> {
-    let bytes = read_file(path)?;
-    let text = String::from_utf8(bytes)
-        .map_err(|_| Failure::user(format!("{}: not UTF-8 text", path.display())))?;
-    let sc = Scenario::from_toml(&text)
-        .map_err(|e| Failure::user(format!("{}:{}", path.display(), e.located(&text))))?;
-    Ok((sc, text))
-}
-
 /// Run `hysc identify`.
 pub fn run(a: Args) -> Result<(), Failure> {
     let (sc, text) = load_scenario(&a.scenario)?;
     let (r, _trace) = identify(&sc).map_err(|e| Failure::in_file(a.scenario.display(), e))?;
     if a.json {
-        println!("{}", r.to_json());
+        outln!("{}", r.to_json())?;
     } else {
-        print!("{}", r.to_text(&sc));
+        out!("{}", r.to_text(&sc))?;
     }
     if a.write {
         let out = write_identified(&text, &r.fit)

@@ -1,7 +1,7 @@
 //! `hysc step SCENARIO.toml [--axis x|y|z] [--size M] [--duration S] [--start X,Y,Z] --out DIR`:
 //! a setpoint step of one vehicle (linear MPC + nonlinear plant), as an SVG figure and a CSV.
 
-use super::identify::load_scenario;
+use super::mission::load_scenario;
 use super::{write_atomic, Failure};
 use runtime::report::step_run::{check_step_args, step_run, StepRunError};
 use std::path::PathBuf;
@@ -61,7 +61,7 @@ pub fn run(a: Args) -> Result<(), Failure> {
     let csv_path = a.out.join(format!("step_{}.csv", run.axis));
     write_atomic(&svg_path, run.svg.as_bytes())?;
     write_atomic(&csv_path, run.csv.as_bytes())?;
-    println!("{}", run.summary);
-    println!("wrote {} and {}", svg_path.display(), csv_path.display());
+    outln!("{}", run.summary)?;
+    outln!("wrote {} and {}", svg_path.display(), csv_path.display())?;
     Ok(())
 }

@@ -9,7 +9,7 @@
 //! obstacle right-hand sides `C` over the mission area, which the big-M constants need).
 
 use super::PlannerError;
-use crate::mission::scenario::{Scenario, Vec3};
+use crate::scenario::{Scenario, Vec3};
 use compiler::mld::Mld;
 use compiler::params::ParamValue;
 use std::collections::BTreeMap;
@@ -60,6 +60,19 @@ impl ModelSource {
                 })
             }
         }
+    }
+
+    /// The scenario's vehicle model (`hybrid.vehicle_model`, or the built-in `uav_vehicle.hys`).
+    pub fn vehicle(sc: &Scenario, base: Option<&Path>) -> Result<ModelSource, PlannerError> {
+        let named = sc.hybrid.vehicle_model.as_deref();
+        ModelSource::resolve(named, base, "uav_vehicle.hys", BUILTIN_VEHICLE_MODEL)
+    }
+
+    /// The scenario's formation model (`hybrid.formation_model`, or the built-in
+    /// `uav_formation.hys`).
+    pub fn formation(sc: &Scenario, base: Option<&Path>) -> Result<ModelSource, PlannerError> {
+        let named = sc.hybrid.formation_model.as_deref();
+        ModelSource::resolve(named, base, "uav_formation.hys", BUILTIN_FORMATION_MODEL)
     }
 }
 
