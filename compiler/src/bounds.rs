@@ -548,11 +548,11 @@ pub fn not_tight_warnings(model: &Model, b: &mut Bounds) -> Vec<Diagnostic> {
             let mut d = Diagnostic::warning(
                 format!(
                     "bound not tight: the declared bounds [{}, {}] of `{}` cut the range [{}, {}] of its definition",
-                    crate::export::num(var.lo),
-                    crate::export::num(var.hi),
+                    crate::print::listing_num(var.lo),
+                    crate::print::listing_num(var.hi),
                     var.name,
-                    crate::export::num(der.lo),
-                    crate::export::num(der.hi)
+                    crate::print::listing_num(der.lo),
+                    crate::print::listing_num(der.hi)
                 ),
                 var.span,
             )

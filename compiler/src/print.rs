@@ -157,6 +157,12 @@ pub fn affine(f: &Affine, name: &dyn Fn(usize) -> String, style: Style) -> Strin
     s
 }
 
+/// [`num`] in the listing style: `2`, `0.1`, `Inf` (the exports', the tightening report's and
+/// the lowering's messages' numbers).
+pub fn listing_num(v: f64) -> String {
+    num(v, Style::Listing)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

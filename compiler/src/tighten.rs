@@ -73,10 +73,10 @@ impl Report {
                 e.line,
                 e.text,
                 e.what,
-                crate::export::num(e.before.lo),
-                crate::export::num(e.before.hi),
-                crate::export::num(e.after.lo),
-                crate::export::num(e.after.hi)
+                crate::print::listing_num(e.before.lo),
+                crate::print::listing_num(e.before.hi),
+                crate::print::listing_num(e.after.lo),
+                crate::print::listing_num(e.after.hi)
             ));
         }
         s

@@ -101,7 +101,7 @@ pub fn to_json(m: &Mld) -> String {
         .map(|r| {
             format!(
                 "    {{\"section\": {}, \"line\": {}, \"text\": {}, \"equality\": {}}}",
-                string(crate::lower::section_name(r.section)),
+                string(r.section.keyword()),
                 r.line,
                 string(&r.text),
                 r.equality

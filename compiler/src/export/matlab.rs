@@ -184,7 +184,7 @@ pub fn to_matlab_layout(m: &Mld, layout: Layout) -> String {
     let sections: Vec<String> = m
         .rows
         .iter()
-        .map(|r| crate::lower::section_name(r.section).to_string())
+        .map(|r| r.section.keyword().to_string())
         .collect();
     let texts: Vec<String> = m.rows.iter().map(|r| r.text.clone()).collect();
     s.push_str(&format!("S.rows.section = {};\n", cells(&sections)));

@@ -14,7 +14,7 @@ use crate::print::{self, Style};
 /// digits (scientific notation for very small or large magnitudes), `Inf` / `-Inf` / `NaN`
 /// ([`crate::print`], listing style).
 pub fn num(v: f64) -> String {
-    print::num(v, Style::Listing)
+    print::listing_num(v)
 }
 
 pub use crate::print::exact;

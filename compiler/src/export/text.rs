@@ -48,12 +48,7 @@ fn add_row(f: &mut Affine, mat: &Mat, r: usize, offset: usize, sign: f64) {
 }
 
 fn source_text(r: &RowSource) -> String {
-    let mut s = format!(
-        "{} line {}: {}",
-        crate::lower::section_name(r.section),
-        r.line,
-        r.text
-    );
+    let mut s = format!("{} line {}: {}", r.section.keyword(), r.line, r.text);
     if !r.part.is_empty() {
         s.push_str(&format!("  [{}]", r.part));
     }
@@ -68,13 +63,7 @@ fn origin_text(m: &Mld, o: &ColumnOrigin) -> String {
                 .rows
                 .iter()
                 .find(|r| r.item == Some(*item))
-                .map(|r| {
-                    format!(
-                        " for {} line {}",
-                        crate::lower::section_name(r.section),
-                        r.line
-                    )
-                })
+                .map(|r| format!(" for {} line {}", r.section.keyword(), r.line))
                 .unwrap_or_default();
             format!("added{at}: {meaning}")
         }

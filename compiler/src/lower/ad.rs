@@ -17,10 +17,10 @@ impl Ctx<'_> {
                 Diagnostic::warning(
                     format!(
                         "the given bounds [{}, {}] are reversed; using [{}, {}]",
-                        crate::export::num(g.min),
-                        crate::export::num(g.max),
-                        crate::export::num(g.max),
-                        crate::export::num(g.min)
+                        crate::print::listing_num(g.min),
+                        crate::print::listing_num(g.max),
+                        crate::print::listing_num(g.max),
+                        crate::print::listing_num(g.min)
                     ),
                     it.source.span,
                 )
@@ -61,9 +61,15 @@ impl Ctx<'_> {
         if big_m <= 0.0 || m > 0.0 {
             let it = self.item();
             let (val, why) = if big_m <= 0.0 {
-                (1, format!("{htext} <= {} <= 0", crate::export::num(big_m)))
+                (
+                    1,
+                    format!("{htext} <= {} <= 0", crate::print::listing_num(big_m)),
+                )
             } else {
-                (0, format!("{htext} >= {} > 0", crate::export::num(m)))
+                (
+                    0,
+                    format!("{htext} >= {} > 0", crate::print::listing_num(m)),
+                )
             };
             self.diags.push(
                 Diagnostic::warning(
@@ -83,7 +89,7 @@ impl Ctx<'_> {
             r1,
             format!(
                 "{label}{dn} = 1 -> {htext} <= 0 (M = {})",
-                crate::export::num(big_m)
+                crate::print::listing_num(big_m)
             ),
         );
         // -h + (m - eps) d + eps <= 0
@@ -93,8 +99,8 @@ impl Ctx<'_> {
             r2,
             format!(
                 "{label}{dn} = 0 -> {htext} >= {} (m = {})",
-                crate::export::num(eps),
-                crate::export::num(m)
+                crate::print::listing_num(eps),
+                crate::print::listing_num(m)
             ),
         );
     }

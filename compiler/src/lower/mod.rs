@@ -264,7 +264,7 @@ impl<'m> Ctx<'m> {
 
     /// An affine form over columns as text.
     pub(crate) fn affine_text(&self, f: &Affine) -> String {
-        crate::export::affine_text(f, &|c| self.name(c))
+        crate::print::affine(f, &|c| self.name(c), crate::print::Style::Listing)
     }
 
     /// A new binary column standing for `meaning`.
