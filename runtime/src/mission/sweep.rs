@@ -70,9 +70,17 @@ impl Default for SweepSettings {
 /// Why a sweep could not run (bad settings, a scenario or planner that cannot be built).
 #[derive(Debug, Clone, thiserror::Error)]
 pub enum SweepError {
-    /// A setting out of range (the message names it).
-    #[error("{0}")]
-    Settings(String),
+    /// A setting out of range.
+    #[error(transparent)]
+    Settings(#[from] SweepSettingsError),
+    /// The worker threads could not be started.
+    #[error("cannot start {jobs} threads: {reason}")]
+    Threads {
+        /// `jobs`.
+        jobs: usize,
+        /// The system's reason.
+        reason: String,
+    },
     /// No valid scenario was found for a seed within the attempts (the scenario's area is
     /// too small for its vehicles and obstacles).
     #[error(
@@ -85,6 +93,23 @@ pub enum SweepError {
     Mission(Box<MissionError>),
 }
 
+/// A sweep setting out of range (each message names it).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SweepSettingsError {
+    /// `count` outside 1..=100000.
+    #[error("count = {0} must be in 1..=100000")]
+    Count(usize),
+    /// `jobs` outside 1..=256.
+    #[error("jobs = {0} must be in 1..=256")]
+    Jobs(usize),
+    /// `seed + count - 1` does not fit in a u64.
+    #[error("seed = {0} + count overflows a 64-bit seed")]
+    SeedOverflow(u64),
+    /// A duration that is not a positive number.
+    #[error("duration = {0} must be a positive number of seconds")]
+    Duration(f64),
+}
+
 impl From<MissionError> for SweepError {
     fn from(e: MissionError) -> Self {
         SweepError::Mission(Box::new(e))
@@ -95,28 +120,17 @@ impl SweepSettings {
     /// Check the ranges.
     pub fn validate(&self) -> Result<(), SweepError> {
         if !(1..=100_000).contains(&self.count) {
-            return Err(SweepError::Settings(format!(
-                "count = {} must be in 1..=100000",
-                self.count
-            )));
+            return Err(SweepSettingsError::Count(self.count).into());
         }
         if !(1..=256).contains(&self.jobs) {
-            return Err(SweepError::Settings(format!(
-                "jobs = {} must be in 1..=256",
-                self.jobs
-            )));
+            return Err(SweepSettingsError::Jobs(self.jobs).into());
         }
         if self.seed.checked_add(self.count as u64 - 1).is_none() {
-            return Err(SweepError::Settings(format!(
-                "seed = {} + count overflows a 64-bit seed",
-                self.seed
-            )));
+            return Err(SweepSettingsError::SeedOverflow(self.seed).into());
         }
         if let Some(d) = self.duration_s {
             if !(d.is_finite() && d > 0.0) {
-                return Err(SweepError::Settings(format!(
-                    "duration = {d} must be a positive number of seconds"
-                )));
+                return Err(SweepSettingsError::Duration(d).into());
             }
         }
         Ok(())
@@ -362,7 +376,10 @@ pub fn run_sweep(
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(set.jobs)
         .build()
-        .map_err(|e| SweepError::Settings(format!("cannot start {} threads: {e}", set.jobs)))?;
+        .map_err(|e| SweepError::Threads {
+            jobs: set.jobs,
+            reason: e.to_string(),
+        })?;
     let done = AtomicUsize::new(0);
     let total = cases.len();
     let first = cases[0].1.clone();
