@@ -579,17 +579,21 @@ impl SampleRun<'_> {
                     !must_ok || (0..nd).any(|j| declared[j] && (leaf.d[j] - prefer[j]).abs() > 0.5);
                 // z as the leaf has it (pinned only to 1e-7) or as the model defines it: the
                 // smaller violation beyond rounding, none when either holds exactly
+                // Beyond EXACT_TOL first; then beyond float rounding alone (ROUNDING_TOL),
+                // where a row's terms (a big-M of 1e6 against eps = 1e-6) are too large for
+                // EXACT_TOL to resolve the contradiction either way.
                 let inexact = if d_claim {
                     let model_z = &prefer[nd..];
-                    match (
-                        worst_violation(mld, x, u, &leaf.d, &leaf.z),
-                        worst_violation(mld, x, u, &leaf.d, model_z),
+                    let both = |tol: f64| match (
+                        violation_beyond(mld, x, u, &leaf.d, &leaf.z, tol),
+                        violation_beyond(mld, x, u, &leaf.d, model_z, tol),
                     ) {
                         (Some(a), Some(b)) => {
                             Some(if a.relative() <= b.relative() { a } else { b })
                         }
                         _ => None,
-                    }
+                    };
+                    both(EXACT_TOL).or_else(|| both(ROUNDING_TOL))
                 } else {
                     None
                 };
@@ -706,6 +710,11 @@ fn slots_of(mld: &Mld, vec: VecKind) -> Vec<VarId> {
 /// Relative tolerance of [`worst_violation`]: rounding only.
 const EXACT_TOL: f64 = 1e-11;
 
+/// Relative violation that floating-point rounding of a row's terms cannot produce (about 50
+/// units of the last place): a contradicting (d, z) that violates a row by more than this, but
+/// by less than [`EXACT_TOL`], is decided by the tolerance, not by the MLD.
+const ROUNDING_TOL: f64 = 1e-14;
+
 /// How many completions of the added binaries step 1 looks at for one that satisfies the
 /// rows up to rounding, once the first does only within the tolerance.
 const INEXACT_LEAVES: usize = 8;
@@ -744,6 +753,18 @@ fn row_slack(mld: &Mld, i: usize, x: &[f64], u: &[f64], d: &[f64], z: &[f64]) ->
 /// absolute activity, [`EXACT_TOL`]), or `None` when every row holds up to rounding, not only
 /// within the search's tolerance.
 fn worst_violation(mld: &Mld, x: &[f64], u: &[f64], d: &[f64], z: &[f64]) -> Option<Violation> {
+    violation_beyond(mld, x, u, d, z, EXACT_TOL)
+}
+
+/// [`worst_violation`] with the relative tolerance `tol`.
+fn violation_beyond(
+    mld: &Mld,
+    x: &[f64],
+    u: &[f64],
+    d: &[f64],
+    z: &[f64],
+    tol: f64,
+) -> Option<Violation> {
     let slacks = mld.slacks(x, u, d, z);
     let mut worst: Option<Violation> = None;
     for (i, &slack) in slacks.iter().enumerate() {
@@ -751,7 +772,7 @@ fn worst_violation(mld: &Mld, x: &[f64], u: &[f64], d: &[f64], z: &[f64]) -> Opt
             continue;
         }
         let (_, scale) = row_slack(mld, i, x, u, d, z);
-        if slack < -EXACT_TOL * scale && worst.is_none_or(|w| -slack / scale > w.relative()) {
+        if slack < -tol * scale && worst.is_none_or(|w| -slack / scale > w.relative()) {
             worst = Some(Violation {
                 row: i,
                 violation: -slack,
