@@ -509,7 +509,9 @@ impl SampleRun<'_> {
             ));
         }
         if !found {
-            let near = conflict.and_then(|r| within_tolerance(mld, r, x, u, prefer, declared));
+            let near = conflict
+                .and_then(|r| within_tolerance(mld, r, x, u, prefer, declared))
+                .or_else(|| completed_within_tolerance(mld, x, u, prefer, declared));
             if let Some(w) = near {
                 // the search's bounds on the variables are stricter than its row tolerance
                 return Some(undecided(
@@ -824,6 +826,48 @@ fn within_tolerance(
         }
     }
     best.filter(|b| b.violation > EXACT_TOL * b.scale && b.violation <= FEAS_TOL * b.scale)
+}
+
+/// The model's own point, its added binaries completed in every way (at most
+/// [`WITHIN_TOLERANCE_BINARIES`] of them): its least worst-row violation when that is within
+/// the search's row tolerance ([`FEAS_TOL`]). The search's conflict row is where its
+/// propagation noticed the conflict, which a chain of equality rows can carry away from the
+/// row the point rests on (an AD threshold reached through LINEAR definitions); this looks at
+/// every row.
+fn completed_within_tolerance(
+    mld: &Mld,
+    x: &[f64],
+    u: &[f64],
+    prefer: &[f64],
+    declared: &[bool],
+) -> Option<Violation> {
+    let nd = mld.nd;
+    let free: Vec<usize> = (0..nd).filter(|&j| !declared[j]).collect();
+    if free.len() > WITHIN_TOLERANCE_BINARIES {
+        return None;
+    }
+    let z = &prefer[nd..];
+    let mut best: Option<Violation> = None;
+    for mask in 0..(1usize << free.len()) {
+        let mut d = prefer[..nd].to_vec();
+        for (k, &j) in free.iter().enumerate() {
+            d[j] = f64::from(u8::from((mask >> k) & 1 == 1));
+        }
+        let worst = (0..mld.rows.len())
+            .map(|i| {
+                let (slack, scale) = row_slack(mld, i, x, u, &d, z);
+                Violation {
+                    row: i,
+                    violation: (-slack).max(0.0),
+                    scale,
+                }
+            })
+            .max_by(|a, b| a.relative().total_cmp(&b.relative()))?;
+        if best.is_none_or(|b| worst.relative() < b.relative()) {
+            best = Some(worst);
+        }
+    }
+    best.filter(|b| b.violation <= FEAS_TOL * b.scale)
 }
 
 /// Compare a feasible leaf with the evaluation: `Some((what, item))` on a difference.
