@@ -114,11 +114,15 @@ fn lp_index(mld: &Mld, c: usize) -> Option<usize> {
     }
 }
 
-/// The LP relaxation `A v <= b` of an MLD over `v = [x; u; d; z]`.
+/// The LP relaxation `A v <= b` of an MLD over `v = [x; u; d; z]`, with the box `lo <= v <=
+/// hi` (declared bounds of x and u, [0, 1] for d, the interval bounds of z, which every point
+/// of the model meets) among its rows.
 struct Relaxation {
     n: usize,
     a: CscMatrix<f64>,
     b: Vec<f64>,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
 }
 
 fn relaxation(mld: &Mld) -> Relaxation {
@@ -156,7 +160,10 @@ fn relaxation(mld: &Mld) -> Relaxation {
         rows.push(row);
         b.push(mld.E5[r]);
     }
+    let (mut vlo, mut vhi) = (vec![f64::NEG_INFINITY; n], vec![f64::INFINITY; n]);
     let mut bound = |j: usize, lo: f64, hi: f64| {
+        vlo[j] = lo;
+        vhi[j] = hi;
         if hi.is_finite() {
             rows.push(vec![(j, 1.0)]);
             b.push(hi);
@@ -175,12 +182,47 @@ fn relaxation(mld: &Mld) -> Relaxation {
     for j in 0..nd {
         bound(nx + nu + j, 0.0, 1.0);
     }
+    for j in 0..nz {
+        bound(nx + nu + nd + j, mld.zl[j], mld.zu[j]);
+    }
     let m = rows.len();
     Relaxation {
         n,
         a: crate::lp::csc_from_rows(m, n, &rows),
         b,
+        lo: vlo,
+        hi: vhi,
     }
+}
+
+/// A lower bound on `min q'v + c` over the relaxation that holds whatever the accuracy of the
+/// dual `y` (Neumaier and Shcherbina's safe bound): with `y+ = max(y, 0)` and `r = q + A'y+`,
+/// every feasible `v` has `q'v >= r'v - b'y+ >= sum_j min(r_j lo_j, r_j hi_j) - b'y+`. An
+/// interior-point solver on badly scaled rows (coefficients of 1e6 beside 1e-3) can stop
+/// "solved" at a point far from the optimum; this bound is valid anyway. `None` when a
+/// residual meets an infinite bound.
+fn safe_lower_bound(rel: &Relaxation, q: &[f64], c: f64, y: &[f64]) -> Option<f64> {
+    let a = &rel.a;
+    let yp: Vec<f64> = y.iter().map(|v| v.max(0.0)).collect();
+    let mut bound = c - rel.b.iter().zip(&yp).map(|(b, y)| b * y).sum::<f64>();
+    for j in 0..rel.n {
+        let mut r = q[j];
+        for k in a.colptr[j]..a.colptr[j + 1] {
+            r += a.nzval[k] * yp[a.rowval[k]];
+        }
+        let term = if r > 0.0 {
+            r * rel.lo[j]
+        } else if r < 0.0 {
+            r * rel.hi[j]
+        } else {
+            0.0
+        };
+        if !term.is_finite() {
+            return None;
+        }
+        bound += term;
+    }
+    bound.is_finite().then_some(bound)
 }
 
 enum LpResult {
@@ -208,12 +250,10 @@ fn minimize(rel: &Relaxation, q: &[f64], c: f64) -> LpResult {
     solver.solve();
     let sol = &solver.solution;
     match sol.status {
-        SolverStatus::Solved => {
-            let v: f64 = q.iter().zip(&sol.x).map(|(a, b)| a * b).sum::<f64>() + c;
-            // The primal objective can lie slightly below the optimum; use the dual bound too.
-            let lower = sol.obj_val_dual + c;
-            LpResult::Value(v.min(lower))
-        }
+        SolverStatus::Solved => match safe_lower_bound(rel, q, c, &sol.z) {
+            Some(v) => LpResult::Value(v),
+            None => LpResult::Failed,
+        },
         SolverStatus::PrimalInfeasible => LpResult::Infeasible,
         _ => LpResult::Failed,
     }
