@@ -251,6 +251,29 @@ fn lp_writer_sanitizes_names() {
     assert!((r.objective - 1.0).abs() < 1e-9);
 }
 
+/// Variables and rows named like a section keyword (the ones the reader refuses, such as `sos1`,
+/// too) are renamed on writing, so that a bound line never reads as a section (fuzz lp finding).
+#[test]
+fn lp_writer_renames_every_section_keyword() {
+    let words = [
+        "sos1", "sos2", "sos", "pwl", "lazy", "user", "semi", "semis", "end", "free", "bounds",
+        "bound", "binaries", "bin", "generals", "integers", "st", "subject", "such", "minimize",
+        "max",
+    ];
+    let mut p = Miqp::new("keywords");
+    let vars: Vec<usize> = words.iter().map(|w| p.add_var(*w, 0.0, 2.0)).collect();
+    p.q = vec![1.0; words.len()];
+    for (i, w) in words.iter().enumerate() {
+        p.add_row(*w, vec![(vars[i], 1.0)], 1.0, INF);
+    }
+    let text = write_lp(&p);
+    let back = read_lp(&text).unwrap_or_else(|e| panic!("{e}\n{text}"));
+    assert_eq!(back.miqp.n(), words.len());
+    assert_eq!(back.miqp.m(), words.len());
+    let r = miqp::solve(&back.miqp, &settings()).unwrap();
+    assert!((r.objective - words.len() as f64).abs() < 1e-9);
+}
+
 /// Every error carries the byte span of its token, on the line it names; at the end of the file
 /// the span is empty at the end of the last line.
 #[test]

@@ -120,6 +120,12 @@ const KEYWORDS: &[&str] = &[
     "semis",
     "semi-continuous",
     "sos",
+    // sections the reader refuses by name (see `section_keyword`)
+    "sos1",
+    "sos2",
+    "pwl",
+    "lazy",
+    "user",
 ];
 
 /// A name every LP reader accepts, unique among `used`.
