@@ -34,6 +34,12 @@ pub struct IdentifyReport {
     pub max_tilt: f64,
     /// Lowest and highest motor voltage over the run (V).
     pub voltage_range: [f64; 2],
+    /// Largest distance (m) of the flown path within a hybrid step from the abstraction's
+    /// predicted segment `p(k) -> alpha p(k) + beta a_d(k)`: with the fit, then with the
+    /// scenario's alpha, beta. The hybrid models keep that segment outside every body
+    /// enlarged by `hybrid.margin`; a margin of at least this keeps the flown path of this
+    /// experiment outside the bodies themselves.
+    pub path_deviation: [f64; 2],
 }
 
 impl IdentifyReport {
@@ -86,6 +92,12 @@ impl IdentifyReport {
             "closed loop: {} QP fallbacks, max |pitch|,|roll| {:.4} rad, voltages in [{:.3}, \
              {:.3}] V",
             self.fallbacks, self.max_tilt, self.voltage_range[0], self.voltage_range[1]
+        );
+        let _ = writeln!(
+            out,
+            "flown path off the predicted segment: at most {:.3} m with the fit, {:.3} m with \
+             the scenario's alpha/beta (hybrid.margin covers it)",
+            self.path_deviation[0], self.path_deviation[1]
         );
         out
     }
@@ -201,6 +213,14 @@ pub fn identify(sc: &Scenario) -> Result<(IdentifyReport, Trace), IdentifyError>
         .iter()
         .map(|s| s[idx::THETA].abs().max(s[idx::PHI].abs()))
         .fold(0.0, f64::max);
+    let positions: Vec<[f64; 3]> = tr
+        .states
+        .iter()
+        .map(|s| [s[idx::X], s[idx::Y], s[idx::Z]])
+        .collect();
+    let fitted = [0, 1, 2].map(|a| [fits[a].alpha, fits[a].beta]);
+    let own = [0, 1, 2].map(|a| [sc.hybrid.alpha[a], sc.hybrid.beta[a]]);
+    let path_deviation = [fitted, own].map(|ab| path_deviation(&positions, &setpoints, spk, &ab));
     let report = IdentifyReport {
         fit: Identified {
             x: fits[0],
@@ -215,8 +235,48 @@ pub fn identify(sc: &Scenario) -> Result<(IdentifyReport, Trace), IdentifyError>
         fallbacks: tr.fallbacks(),
         max_tilt,
         voltage_range: vr,
+        path_deviation,
     };
     Ok((report, tr))
+}
+
+/// The largest distance of `positions[s]` (one per lower-layer sample, `spk` per hybrid step)
+/// from the segment from the step's first position `p` to the abstraction's prediction
+/// `alpha p + beta a_d` (`ab[axis] = [alpha, beta]`, `a_d = setpoints[step]`).
+pub fn path_deviation(
+    positions: &[[f64; 3]],
+    setpoints: &[[f64; 3]],
+    spk: usize,
+    ab: &[[f64; 2]; 3],
+) -> f64 {
+    let mut worst: f64 = 0.0;
+    for (k, sp) in setpoints.iter().enumerate() {
+        let Some(steps) = positions.get(k * spk..=(k + 1) * spk) else {
+            break;
+        };
+        let p = steps[0];
+        let pred = [0, 1, 2].map(|a| ab[a][0] * p[a] + ab[a][1] * sp[a]);
+        for q in steps {
+            worst = worst.max(segment_distance(q, &p, &pred));
+        }
+    }
+    worst
+}
+
+/// Distance from `q` to the segment `a -> b`.
+fn segment_distance(q: &[f64; 3], a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    let ab = [0, 1, 2].map(|c| b[c] - a[c]);
+    let aq = [0, 1, 2].map(|c| q[c] - a[c]);
+    let l2: f64 = ab.iter().map(|v| v * v).sum();
+    let t = if l2 > 0.0 {
+        ((0..3).map(|c| aq[c] * ab[c]).sum::<f64>() / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (0..3)
+        .map(|c| (aq[c] - t * ab[c]).powi(2))
+        .sum::<f64>()
+        .sqrt()
 }
 
 #[cfg(test)]
@@ -244,6 +304,7 @@ mod tests {
             fallbacks: 0,
             max_tilt: 0.1,
             voltage_range: [5.0, 6.0],
+            path_deviation: [0.25, 1.5],
         };
         assert_eq!(
             r.to_json(),
@@ -251,7 +312,7 @@ mod tests {
         );
         let text = r.to_text(&Scenario::default());
         let lines: Vec<&str> = text.lines().collect();
-        assert_eq!(lines.len(), 7);
+        assert_eq!(lines.len(), 8);
         assert!(lines[0].starts_with("identify: 40 setpoint steps held "));
         assert_eq!(
             lines[3],
@@ -261,5 +322,22 @@ mod tests {
             lines[6],
             "closed loop: 0 QP fallbacks, max |pitch|,|roll| 0.1000 rad, voltages in [5.000, 6.000] V"
         );
+        assert_eq!(
+            lines[7],
+            "flown path off the predicted segment: at most 0.250 m with the fit, 1.500 m with the \
+             scenario's alpha/beta (hybrid.margin covers it)"
+        );
+    }
+
+    #[test]
+    fn path_deviation_of_a_path_off_its_segment() {
+        // one step of 2 samples: predicted segment (0,0,0) -> (0.5,0,0) for a_d = (1,0,0);
+        // the path bulges 0.3 m off it in y, then ends 0.2 m beyond its end in x
+        let ab = [[0.5, 0.5]; 3];
+        let path = [[0.0, 0.0, 0.0], [0.25, 0.3, 0.0], [0.7, 0.0, 0.0]];
+        let d = path_deviation(&path, &[[1.0, 0.0, 0.0]], 2, &ab);
+        assert!((d - 0.3).abs() < 1e-12, "{d}");
+        let d = path_deviation(&path[..2], &[[1.0, 0.0, 0.0]], 2, &ab);
+        assert_eq!(d, 0.0, "an incomplete step is left out");
     }
 }

@@ -112,6 +112,13 @@ pub struct HybridSettings {
     pub vehicle_scale: f64,
     /// Safety areas: `ks = k / (1 + safety_factor k)`.
     pub safety_factor: f64,
+    /// Margin (m, 0 or more) by which the hybrid models enlarge the bodies they avoid: each
+    /// face of a real obstacle moves out by this distance, `k a_j p <= C_j + margin k |a_j|`,
+    /// and each face of a neighbour in the per-vehicle model by twice it (both vehicles' paths
+    /// stray). It covers the distance between the path a vehicle flies and the abstraction's
+    /// predicted segment, which `hysc identify` measures. The centralized model's vehicle
+    /// pairs get none (their rows are in the model). 0 (the default) reproduces the paper.
+    pub margin: f64,
     /// The per-vehicle hybrid model (`.hys`), a path relative to the scenario file's folder;
     /// `None`: the built-in copy of `models/uav_vehicle.hys`.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -146,6 +153,7 @@ impl Default for HybridSettings {
             between_samples: true,
             vehicle_scale: 0.5,
             safety_factor: 15.0 / 20.0,
+            margin: 0.0,
             vehicle_model: None,
             formation_model: None,
             time_limit: None,

@@ -235,3 +235,32 @@ fn mission_sim_bad_models_are_errors_not_panics() {
         .unwrap();
     assert!(e.to_string().contains("no state `p(1)`"), "{e}");
 }
+
+/// `hybrid.margin`: on two random missions of `hysc sweep` where the identified abstraction alone
+/// lets the flown path cut an obstacle's edge (the hybrid layer keeps only the predicted segment
+/// outside), the margin of models/formation_robust.toml keeps the vehicles outside.
+#[test]
+fn mission_sim_margin_keeps_the_flown_path_outside_the_obstacles() {
+    let text = std::fs::read_to_string(models_dir().join("formation_robust.toml")).unwrap();
+    let mut robust = Scenario::from_toml(&text).unwrap();
+    robust.hybrid.time_limit = Some(600.0);
+    assert!(robust.hybrid.margin > 0.0);
+    let mut bare = robust.clone();
+    bare.hybrid.margin = 0.0;
+    let runs: Vec<_> = [(2u64, &bare), (2, &robust), (197, &bare), (197, &robust)]
+        .par_iter()
+        .map(|(seed, base)| {
+            let sc = runtime::mission::sweep::random_scenario(base, *seed).unwrap();
+            let r = simulate(&sc, &opts(PlannerKind::Decentralized, 5.0), &mut Quiet).unwrap();
+            (*seed, base.hybrid.margin, r.contacts)
+        })
+        .collect();
+    for (seed, margin, c) in runs {
+        if margin == 0.0 {
+            assert!(c.max_penetration > 0.0, "seed {seed}: {:?}", c.events);
+        } else {
+            assert_eq!(c.collisions, 0, "seed {seed}: {:?}", c.events);
+            assert!(c.nearest_obstacle() > 0.0, "seed {seed}");
+        }
+    }
+}

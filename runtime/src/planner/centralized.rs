@@ -155,7 +155,8 @@ impl Centralized {
                 for o in 1..nv {
                     let w = (v + o) % nv;
                     let q = [0, 1, 2].map(|a| input.positions[w][a] - g0[a] / kv);
-                    let c = model::rhs(sc, kv, &q);
+                    // the model's pair rows have no margin (B_obs - A_obs g0 on their right)
+                    let c = model::rhs_with_margin(sc, kv, &q, 0.0);
                     let f = model::faces_of(sc, kv, &c, &input.positions[v]);
                     for (j, fj) in f.into_iter().enumerate() {
                         self.x0[ep[v * (nv - 1) + o - 1][j]] = fj;

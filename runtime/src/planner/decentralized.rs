@@ -165,8 +165,11 @@ impl VehiclePlanner {
                 bodies.push((kv, [0, 1, 2].map(|a| pos[a] - g0[a] / kv)));
             }
         }
+        let real = sc.obstacles.len();
         for (i, (k, q)) in bodies.iter().enumerate() {
-            let c = model::rhs(sc, *k, q);
+            // a neighbour's path deviates from its own predicted segment too: twice the margin
+            let margin = if i < real { 1.0 } else { 2.0 } * sc.hybrid.margin;
+            let c = model::rhs_with_margin(sc, *k, q, margin);
             for (j, cj) in c.iter().enumerate() {
                 self.x0[self.lay.c[i][j]] = *cj;
             }

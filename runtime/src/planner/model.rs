@@ -114,25 +114,31 @@ fn row_range(a: &Vec3, lo: &Vec3, hi: &Vec3) -> (f64, f64) {
 
 /// The range `[Cmin, Cmax]` of every right-hand side `C_ij = b_j + k_i a_j q_i` for bodies
 /// whose reference points `q_i` lie in their boxes: the real obstacles' reference points in the
-/// mission area, a neighbour's `q = pos - g0 / kv` for a position in the mission area. Widened
-/// by 1 % and 0.1 so that a body on the area's edge is strictly inside.
+/// mission area, a neighbour's `q = pos - g0 / kv` for a position in the mission area, with
+/// the faces moved out by `hybrid.margin` (twice that for a neighbour, see
+/// `Decentralized`). Widened by 1 % and 0.1 so that a body on
+/// the area's edge is strictly inside.
 fn c_range(sc: &Scenario, with_vehicles: bool) -> (f64, f64) {
     let (lo, hi) = mission_area(sc);
     let t = &sc.tetrahedron;
     let g0 = sc.reference_centroid();
-    let mut bodies: Vec<(f64, Vec3, Vec3)> =
-        sc.obstacles.iter().map(|o| (o.scale, lo, hi)).collect();
+    let margin = sc.hybrid.margin;
+    let mut bodies: Vec<(f64, Vec3, Vec3, f64)> = sc
+        .obstacles
+        .iter()
+        .map(|o| (o.scale, lo, hi, margin))
+        .collect();
     if with_vehicles {
         let kv = sc.hybrid.vehicle_scale;
         let sh = |p: &Vec3| [0, 1, 2].map(|a| p[a] - g0[a] / kv);
-        bodies.push((kv, sh(&lo), sh(&hi)));
+        bodies.push((kv, sh(&lo), sh(&hi), 2.0 * margin));
     }
     let (mut cmin, mut cmax) = (f64::INFINITY, f64::NEG_INFINITY);
-    for (k, blo, bhi) in &bodies {
+    for (k, blo, bhi, m) in &bodies {
         for (a, b) in t.a.iter().zip(&t.b) {
             let (mn, mx) = row_range(a, blo, bhi);
             cmin = cmin.min(b + k * mn);
-            cmax = cmax.max(b + k * mx);
+            cmax = cmax.max(b + k * mx + margin_term(*m, *k, a));
         }
     }
     if !cmin.is_finite() {
@@ -279,13 +285,24 @@ pub(crate) fn find(
         })
 }
 
-/// `C_i = b + k a q`: the right-hand sides of the body `q + T0 / k`.
+/// `C_i = b + k a q + margin k |a|`: the right-hand sides of the body `q + T0 / k`, each face
+/// moved out by `hybrid.margin`.
 pub(crate) fn rhs(sc: &Scenario, k: f64, q: &Vec3) -> Vec<f64> {
+    rhs_with_margin(sc, k, q, sc.hybrid.margin)
+}
+
+/// [`rhs`] with the faces moved out by `margin` (m) instead of `hybrid.margin`.
+pub(crate) fn rhs_with_margin(sc: &Scenario, k: f64, q: &Vec3, margin: f64) -> Vec<f64> {
     let t = &sc.tetrahedron;
     t.a.iter()
         .zip(&t.b)
-        .map(|(a, b)| b + k * (a[0] * q[0] + a[1] * q[1] + a[2] * q[2]))
+        .map(|(a, b)| b + k * (a[0] * q[0] + a[1] * q[1] + a[2] * q[2]) + margin_term(margin, k, a))
         .collect()
+}
+
+/// How far a margin (m) moves the face `k a p <= C` out, in units of `C`.
+fn margin_term(margin: f64, k: f64, a: &Vec3) -> f64 {
+    margin * k * (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
 }
 
 /// Face indicators `[k a_j p <= C_j]` of a position against one body's right-hand sides; all
@@ -331,8 +348,35 @@ mod tests {
     }
 
     #[test]
+    fn the_margin_moves_every_face_out_by_its_distance() {
+        let mut sc = Scenario::default();
+        let (k, q) = (sc.obstacles[1].scale, sc.obstacles[1].position);
+        let plain = rhs(&sc, k, &q);
+        sc.hybrid.margin = 0.4;
+        let wide = rhs(&sc, k, &q);
+        for (j, a) in sc.tetrahedron.a.iter().enumerate() {
+            // a point on face j, moved out along the face's unit normal by the margin, is on
+            // the enlarged face
+            let n = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+            let on = [0, 1, 2].map(|c| a[c] * plain[j] / (k * n * n));
+            let out = [0, 1, 2].map(|c| on[c] + 0.4 * a[c] / n);
+            let f = |p: &Vec3| k * (a[0] * p[0] + a[1] * p[1] + a[2] * p[2]);
+            assert!((f(&on) - plain[j]).abs() < 1e-9);
+            assert!((f(&out) - wide[j]).abs() < 1e-9, "face {j}");
+        }
+        // still inside the range the big-M constants assume
+        let (cmin, cmax) = c_range(&sc, true);
+        assert!(wide.iter().all(|c| (cmin..=cmax).contains(c)));
+        // a position 0.3 m below the floor face is outside the body, inside the enlarged one
+        let below = [q[0] + 1.0, q[1] + 1.0, q[2] - 0.3];
+        assert_eq!(faces_of(&sc, k, &plain, &below), vec![0.0, 1.0, 1.0, 1.0]);
+        assert_eq!(faces_of(&sc, k, &wide, &below), vec![0.0; 4]);
+    }
+
+    #[test]
     fn c_range_covers_every_body_in_the_area() {
-        let sc = Scenario::default();
+        let mut sc = Scenario::default();
+        sc.hybrid.margin = 1.0;
         let (cmin, cmax) = c_range(&sc, true);
         let (lo, hi) = mission_area(&sc);
         let g0 = sc.reference_centroid();

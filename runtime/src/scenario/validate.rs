@@ -236,6 +236,7 @@ impl Scenario {
         }
         pos("hybrid.vehicle_scale", h.vehicle_scale)?;
         nonneg("hybrid.safety_factor", h.safety_factor)?;
+        nonneg("hybrid.margin", h.margin)?;
         if let Some(t) = h.time_limit {
             pos("hybrid.time_limit", t)?;
         }
@@ -463,5 +464,9 @@ mod tests {
         assert!(e.to_string().contains("identified"));
         let e = Scenario::from_toml("[mission]\ntakeoff_delays = [1.0]\n").unwrap_err();
         assert!(e.to_string().contains("takeoff_delays"));
+        let e = Scenario::from_toml("[hybrid]\nmargin = -0.1\n").unwrap_err();
+        assert!(e.to_string().contains("hybrid.margin"), "{e}");
+        let sc = Scenario::from_toml("[hybrid]\nmargin = 0.5\n").unwrap();
+        assert_eq!(sc.hybrid.margin, 0.5);
     }
 }
