@@ -205,8 +205,8 @@ fn safe_lower_bound(rel: &Relaxation, q: &[f64], c: f64, y: &[f64]) -> Option<f6
     let a = &rel.a;
     let yp: Vec<f64> = y.iter().map(|v| v.max(0.0)).collect();
     let mut bound = c - rel.b.iter().zip(&yp).map(|(b, y)| b * y).sum::<f64>();
-    for j in 0..rel.n {
-        let mut r = q[j];
+    for (j, qj) in q.iter().enumerate().take(rel.n) {
+        let mut r = *qj;
         for k in a.colptr[j]..a.colptr[j + 1] {
             r += a.nzval[k] * yp[a.rowval[k]];
         }
