@@ -251,6 +251,27 @@ fn lp_writer_sanitizes_names() {
     assert!((r.objective - 1.0).abs() < 1e-9);
 }
 
+/// Rows of constants only, in a problem without variables, are written as `name: 0 = rhs` and
+/// read back: an infeasible one stays infeasible (fuzz lp finding: the writer left the row's
+/// name alone on its line, glued to `Bounds`).
+#[test]
+fn lp_rows_of_constants_only_round_trip() {
+    let p = read_lp("min\nst 6833 = 0.\n").unwrap().miqp;
+    assert_eq!((p.n(), p.m()), (0, 1));
+    let text = write_lp(&p);
+    let back = read_lp(&text).unwrap_or_else(|e| panic!("{e}\n{text}"));
+    assert_eq!((back.miqp.n(), back.miqp.m()), (0, 1), "{text}");
+    let r = miqp::solve(&back.miqp, &settings()).unwrap();
+    assert_eq!(r.status, miqp::MiqpStatus::Infeasible, "{text}");
+    let ok = read_lp("min\nst c: 1 <= 2\n").unwrap().miqp;
+    let back = read_lp(&write_lp(&ok)).unwrap().miqp;
+    assert_eq!(back.m(), 1);
+    assert_eq!(
+        miqp::solve(&back, &settings()).unwrap().status,
+        miqp::MiqpStatus::Optimal
+    );
+}
+
 /// Variables and rows named like a section keyword (the ones the reader refuses, such as `sos1`,
 /// too) are renamed on writing, so that a bound line never reads as a section (fuzz lp finding).
 #[test]

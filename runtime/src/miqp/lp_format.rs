@@ -305,10 +305,16 @@ pub fn write_lp(p: &Miqp) -> String {
                 len: name.len() + 2,
                 first: true,
             };
+            if merged.is_empty() && vnames.is_empty() {
+                // a row of constants only in a problem without variables: the reader takes a
+                // nonzero constant on the left (`c: 6833 = 0`, exactly `0 = -6833`); skipping
+                // the row dropped an infeasible one and left its name glued to `Bounds`
+                let (lhs, right) = if rhs == 0.0 { (1.0, 1.0) } else { (-rhs, 0.0) };
+                line.raw(&format!("{} {rel} {}", num(lhs), num(right)));
+                out.push('\n');
+                continue;
+            }
             if merged.is_empty() {
-                if p.n() == 0 {
-                    continue;
-                }
                 line.raw(&format!("0 {}", vnames[0]));
             }
             for (&j, &v) in &merged {
