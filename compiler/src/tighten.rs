@@ -205,10 +205,24 @@ fn safe_lower_bound(rel: &Relaxation, q: &[f64], c: f64, y: &[f64]) -> Option<f6
     let a = &rel.a;
     let yp: Vec<f64> = y.iter().map(|v| v.max(0.0)).collect();
     let mut bound = c - rel.b.iter().zip(&yp).map(|(b, y)| b * y).sum::<f64>();
+    // The floating-point sums are off by at most `(terms + 2) EPSILON` times their absolute
+    // terms; a solver that stops "solved" with a diverging dual (1e13 on badly scaled rows)
+    // makes that error large, and the bound then says so instead of cutting the range.
+    let gamma = (rel.b.len() + rel.n + 2) as f64 * f64::EPSILON;
+    let mut slack = rel
+        .b
+        .iter()
+        .zip(&yp)
+        .map(|(b, y)| (b * y).abs())
+        .sum::<f64>()
+        + c.abs();
     for (j, qj) in q.iter().enumerate().take(rel.n) {
         let mut r = *qj;
+        let mut mag = qj.abs();
         for k in a.colptr[j]..a.colptr[j + 1] {
-            r += a.nzval[k] * yp[a.rowval[k]];
+            let t = a.nzval[k] * yp[a.rowval[k]];
+            r += t;
+            mag += t.abs();
         }
         let term = if r > 0.0 {
             r * rel.lo[j]
@@ -221,7 +235,14 @@ fn safe_lower_bound(rel: &Relaxation, q: &[f64], c: f64, y: &[f64]) -> Option<f6
             return None;
         }
         bound += term;
+        if mag > 0.0 {
+            let reach = rel.lo[j].abs().max(rel.hi[j].abs());
+            if reach.is_finite() {
+                slack += (mag + r.abs()) * reach;
+            }
+        }
     }
+    let bound = bound - gamma * slack;
     bound.is_finite().then_some(bound)
 }
 
