@@ -801,31 +801,11 @@ fn within_tolerance(
     prefer: &[f64],
     declared: &[bool],
 ) -> Option<Violation> {
-    let nd = mld.nd;
-    let free: Vec<usize> = (0..nd)
+    let free: Vec<usize> = (0..mld.nd)
         .filter(|&j| !declared[j] && mld.E2.get(i, j) != 0.0)
         .collect();
-    if free.len() > WITHIN_TOLERANCE_BINARIES {
-        return None;
-    }
-    let z = &prefer[nd..];
-    let mut best: Option<Violation> = None;
-    for mask in 0..(1usize << free.len()) {
-        let mut d = prefer[..nd].to_vec();
-        for (k, &j) in free.iter().enumerate() {
-            d[j] = f64::from(u8::from((mask >> k) & 1 == 1));
-        }
-        let (slack, scale) = row_slack(mld, i, x, u, &d, z);
-        let v = Violation {
-            row: i,
-            violation: (-slack).max(0.0),
-            scale,
-        };
-        if best.is_none_or(|b| v.relative() < b.relative()) {
-            best = Some(v);
-        }
-    }
-    best.filter(|b| b.violation > EXACT_TOL * b.scale && b.violation <= FEAS_TOL * b.scale)
+    least_over_completions(mld, x, u, prefer, &free, &[i])
+        .filter(|b| b.violation > EXACT_TOL * b.scale && b.violation <= FEAS_TOL * b.scale)
 }
 
 /// The model's own point, its added binaries completed in every way (at most
@@ -841,11 +821,27 @@ fn completed_within_tolerance(
     prefer: &[f64],
     declared: &[bool],
 ) -> Option<Violation> {
-    let nd = mld.nd;
-    let free: Vec<usize> = (0..nd).filter(|&j| !declared[j]).collect();
+    let free: Vec<usize> = (0..mld.nd).filter(|&j| !declared[j]).collect();
+    let rows: Vec<usize> = (0..mld.rows.len()).collect();
+    least_over_completions(mld, x, u, prefer, &free, &rows)
+        .filter(|b| b.violation <= FEAS_TOL * b.scale)
+}
+
+/// Over every 0/1 assignment of the binaries `free` (the rest of `d` and `z` from `prefer`):
+/// the least, over assignments, of the worst relative violation among `rows`. `None` with more
+/// than [`WITHIN_TOLERANCE_BINARIES`] binaries or no rows.
+fn least_over_completions(
+    mld: &Mld,
+    x: &[f64],
+    u: &[f64],
+    prefer: &[f64],
+    free: &[usize],
+    rows: &[usize],
+) -> Option<Violation> {
     if free.len() > WITHIN_TOLERANCE_BINARIES {
         return None;
     }
+    let nd = mld.nd;
     let z = &prefer[nd..];
     let mut best: Option<Violation> = None;
     for mask in 0..(1usize << free.len()) {
@@ -853,8 +849,9 @@ fn completed_within_tolerance(
         for (k, &j) in free.iter().enumerate() {
             d[j] = f64::from(u8::from((mask >> k) & 1 == 1));
         }
-        let worst = (0..mld.rows.len())
-            .map(|i| {
+        let worst = rows
+            .iter()
+            .map(|&i| {
                 let (slack, scale) = row_slack(mld, i, x, u, &d, z);
                 Violation {
                     row: i,
@@ -867,7 +864,7 @@ fn completed_within_tolerance(
             best = Some(worst);
         }
     }
-    best.filter(|b| b.violation <= FEAS_TOL * b.scale)
+    best
 }
 
 /// Compare a feasible leaf with the evaluation: `Some((what, item))` on a difference.
