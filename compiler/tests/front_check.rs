@@ -439,3 +439,49 @@ fn threshold_sample_through_a_linear_chain_cannot_decide() {
     assert!(t.item.contains("d5 = 0 ->"), "{}", t.item);
     assert!(t.margin <= t.band && t.margin > 0.5e-6, "{t:?}");
 }
+
+/// Formerly open fuzz findings (fuzz/corpus/compile/regression_check_z_width_through_linear,
+/// and regression_check_no_leaf_through_linear): through chains of LINEAR definitions
+/// (`z3 = 30 z2 + 0.5`, `z4 = 30 z3 + 0.5`) the z-range LP's own inaccuracy, amplified along
+/// the chain, gave a unique z a width ("z is not unique"), or called a feasible leaf
+/// infeasible ("MUST holds here but the MLD admits no (d, z)"). The leaf's equalities are now
+/// solved by substitution, without an LP; a z they leave free is still found.
+#[test]
+fn linear_chains_are_solved_exactly() {
+    let width = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/check_cases/z_width_through_linear.hys"
+    ))
+    .unwrap();
+    let no_leaf = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/check_cases/no_leaf_through_linear.hys"
+    ))
+    .unwrap();
+    for src in [&width, &no_leaf] {
+        let c = compile_src(src);
+        let r = check(&c.model, &c.mld, &CheckOptions::default());
+        assert!(r.passed(), "{}", r.to_text());
+        assert_eq!(r.lps, 0, "{}", r.summary());
+    }
+    let c = compile_src(&width);
+    // z4's rows: `z4 - 30 z3 <= 0.5` and its negation.
+    let z4 = c.mld.names.z.iter().position(|n| n == "z4").unwrap();
+    let upper = (0..c.mld.ne).find(|&i| c.mld.E3.get(i, z4) > 0.0).unwrap();
+    // Widened by 1e3, z4 ranges over an interval.
+    let mut m = c.mld.clone();
+    m.E5[upper] += 1e3;
+    let r = check_of(&c, &m);
+    assert!(r.lps > 0, "{}", r.summary());
+    let f = r.failure.expect("a z4 of width 1e3 must be found");
+    assert!(f.what.contains("z is not unique: z4"), "{}", f.what);
+    // Shifted by 1e3 both ways, z4 is unique but not the model's: the model's own point
+    // violates the shifted rows.
+    let lower = (0..c.mld.ne).find(|&i| c.mld.E3.get(i, z4) < 0.0).unwrap();
+    let mut m = c.mld.clone();
+    m.E5[upper] += 1e3;
+    m.E5[lower] -= 1e3;
+    let r = check_of(&c, &m);
+    let f = r.failure.expect("z4 + 1e3 must be found");
+    assert!(f.what.contains("the model's own (d, z) violate"), "{}", f.what);
+}

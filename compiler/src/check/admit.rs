@@ -190,61 +190,136 @@ impl<'a> Problem<'a> {
         None
     }
 
-    /// LP over z with d fixed by the box: min and max of every z not yet pinned.
-    /// `Err(())` infeasible; `Ok(None)` inconclusive; `Ok(Some((lo, hi)))` ranges.
+    /// The z range at a leaf (every binary fixed by the box): min and max of every z not yet
+    /// pinned. `Err(())` infeasible; `Ok(None)` inconclusive; `Ok(Some((lo, hi)))` ranges.
+    ///
+    /// The z that the leaf's equalities determine (pairs of rows `a z <= b`, `-a z <= -b` as
+    /// the lowering writes them) are solved exactly by substitution, and the rows over them
+    /// alone are checked at the solution; an LP (clarabel) bounds only the rest. An LP over a
+    /// chain of LINEAR definitions (`z3 = 30 z2`, `z4 = 30 z3`) would amplify its own
+    /// inaccuracy along the chain into a false width, or a false infeasibility.
     #[allow(clippy::type_complexity)]
     pub(super) fn z_ranges(
         &mut self,
         lo: &[f64],
         hi: &[f64],
     ) -> Result<Option<(Vec<f64>, Vec<f64>)>, ()> {
+        let (nd, nz) = (self.nd, self.nz);
+        // Rows over z: a z <= b - a_d d.
+        let mut zrows: Vec<ZRow> = Vec::with_capacity(self.rows.len());
+        for r in &self.rows {
+            let mut b = r.b;
+            let mut base = 1.0 + r.b.abs();
+            let mut terms = Vec::new();
+            for &(j, a) in &r.terms {
+                if j < nd {
+                    b -= a * lo[j];
+                    base += (a * lo[j]).abs();
+                } else {
+                    terms.push((j - nd, a));
+                }
+            }
+            if !terms.is_empty() {
+                zrows.push(ZRow { terms, b, base });
+            } else if b < -FEAS_TOL * base {
+                return Err(());
+            }
+        }
+        let mut known: Vec<Option<f64>> = (0..nz)
+            .map(|k| (lo[nd + k] == hi[nd + k]).then_some(lo[nd + k]))
+            .collect();
+        solve_equalities(&zrows, &mut known);
+        // Rows over determined z only hold at the solution, within the search's tolerance.
+        for r in &zrows {
+            let mut act = 0.0;
+            let mut mag = 0.0;
+            let mut all = true;
+            for &(k, a) in &r.terms {
+                match known[k] {
+                    Some(z) => {
+                        act += a * z;
+                        mag += (a * z).abs();
+                    }
+                    None => {
+                        all = false;
+                        break;
+                    }
+                }
+            }
+            if all && act > r.b + FEAS_TOL * (r.base + mag) {
+                return Err(());
+            }
+        }
+        let mut zlo = lo[nd..].to_vec();
+        let mut zhi = hi[nd..].to_vec();
+        for k in 0..nz {
+            if let Some(z) = known[k] {
+                zlo[k] = z;
+                zhi[k] = z;
+            }
+        }
+        if known.iter().all(Option::is_some) {
+            return Ok(Some((zlo, zhi)));
+        }
+        self.lp_ranges(&zrows, &known, &mut zlo, &mut zhi)
+    }
+
+    /// Ranges by LP of the z that `known` leaves free, the known ones substituted.
+    #[allow(clippy::type_complexity)]
+    fn lp_ranges(
+        &mut self,
+        zrows: &[ZRow],
+        known: &[Option<f64>],
+        zlo: &mut [f64],
+        zhi: &mut [f64],
+    ) -> Result<Option<(Vec<f64>, Vec<f64>)>, ()> {
         use clarabel::algebra::CscMatrix;
         use clarabel::solver::{
             DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
         };
-        let (nd, nz) = (self.nd, self.nz);
-        // Rows over z: a z <= b - a_d d, plus finite box bounds.
+        // LP columns: the unknown z.
+        let free: Vec<usize> = (0..known.len()).filter(|&k| known[k].is_none()).collect();
+        let mut col = vec![usize::MAX; known.len()];
+        for (c, &k) in free.iter().enumerate() {
+            col[k] = c;
+        }
+        let n = free.len();
         let mut arows: Vec<(Vec<(usize, f64)>, f64)> = Vec::new();
-        for r in &self.rows {
+        for r in zrows {
             let mut b = r.b;
-            let mut zt = Vec::new();
-            for &(j, a) in &r.terms {
-                if j < nd {
-                    b -= a * lo[j];
-                } else {
-                    zt.push((j - nd, a));
+            let mut terms = Vec::new();
+            for &(k, a) in &r.terms {
+                match known[k] {
+                    Some(z) => b -= a * z,
+                    None => terms.push((col[k], a)),
                 }
             }
-            if !zt.is_empty() {
-                arows.push((zt, b));
-            } else if b < -FEAS_TOL * (1.0 + b.abs()) {
-                return Err(());
+            if !terms.is_empty() {
+                arows.push((terms, b));
             }
         }
-        for k in 0..nz {
-            if hi[nd + k].is_finite() {
-                arows.push((vec![(k, 1.0)], hi[nd + k]));
+        for (c, &k) in free.iter().enumerate() {
+            if zhi[k].is_finite() {
+                arows.push((vec![(c, 1.0)], zhi[k]));
             }
-            if lo[nd + k].is_finite() {
-                arows.push((vec![(k, -1.0)], -lo[nd + k]));
+            if zlo[k].is_finite() {
+                arows.push((vec![(c, -1.0)], -zlo[k]));
             }
         }
         let m = arows.len();
         let terms: Vec<Vec<(usize, f64)>> = arows.iter().map(|r| r.0.clone()).collect();
-        let a_mat = crate::lp::csc_from_rows(m, nz, &terms);
-        let p = CscMatrix::zeros((nz, nz));
+        let a_mat = crate::lp::csc_from_rows(m, n, &terms);
+        let p = CscMatrix::zeros((n, n));
         let b: Vec<f64> = arows.iter().map(|r| r.1).collect();
         let cones = [SupportedConeT::NonnegativeConeT(m)];
-        let mut zlo = lo[nd..].to_vec();
-        let mut zhi = hi[nd..].to_vec();
-        for k in 0..nz {
+        for (c, &k) in free.iter().enumerate() {
             let width = zhi[k] - zlo[k];
             if width.is_finite() && width <= 1e-9 * (1.0 + zlo[k].abs()) {
                 continue;
             }
             for sign in [1.0, -1.0] {
-                let mut q = vec![0.0; nz];
-                q[k] = sign;
+                let mut q = vec![0.0; n];
+                q[c] = sign;
                 let settings = DefaultSettingsBuilder::default()
                     .verbose(false)
                     .build()
@@ -257,7 +332,7 @@ impl<'a> Problem<'a> {
                 solver.solve();
                 match solver.solution.status {
                     SolverStatus::Solved | SolverStatus::AlmostSolved => {
-                        let v = solver.solution.x[k];
+                        let v = solver.solution.x[c];
                         if sign > 0.0 {
                             zlo[k] = v;
                         } else {
@@ -278,7 +353,100 @@ impl<'a> Problem<'a> {
                 }
             }
         }
-        Ok(Some((zlo, zhi)))
+        Ok(Some((zlo.to_vec(), zhi.to_vec())))
+    }
+}
+
+/// A row over z at a leaf: `sum a_k z_k <= b`, d substituted.
+pub(super) struct ZRow {
+    terms: Vec<(usize, f64)>,
+    b: f64,
+    /// `1 + |b| + sum |a_j d_j|` of the full row: its tolerance is `FEAS_TOL` times this plus
+    /// the z terms' magnitudes.
+    base: f64,
+}
+
+/// Smallest pivot of a substitution, relative to the row's largest coefficient.
+const PIVOT_REL: f64 = 1e-8;
+
+/// Solve the equalities among `rows` for the z they determine, by substitution: an equality
+/// with one z not yet `known` gives it. Rows `a z <= b` and `-a z <= b'` (the same `a` up to
+/// sign, after division by the first coefficient) with `b + b'` within the tolerance are the
+/// equality `a z = (b - b') / 2`.
+fn solve_equalities(rows: &[ZRow], known: &mut [Option<f64>]) {
+    use std::collections::BTreeMap;
+    // Normalized coefficients -> (least upper bound, greatest lower bound, tolerance base).
+    let mut groups: BTreeMap<Vec<(usize, u64)>, (f64, f64, f64)> = BTreeMap::new();
+    for r in rows {
+        let a0 = r.terms[0].1;
+        let key: Vec<(usize, u64)> = r
+            .terms
+            .iter()
+            .map(|&(k, a)| (k, (a / a0).to_bits()))
+            .collect();
+        let bound = r.b / a0;
+        let base = r.base / a0.abs();
+        let g = groups
+            .entry(key)
+            .or_insert((f64::INFINITY, f64::NEG_INFINITY, 0.0));
+        if a0 > 0.0 {
+            g.0 = g.0.min(bound);
+        } else {
+            g.1 = g.1.max(bound);
+        }
+        g.2 = g.2.max(base);
+    }
+    let mut eqs: Vec<(Vec<(usize, f64)>, f64)> = Vec::new();
+    for (key, (up, low, base)) in groups {
+        if !(up.is_finite() && low.is_finite()) {
+            continue;
+        }
+        if (up - low).abs() <= FEAS_TOL * (base + up.abs() + low.abs()) {
+            let terms = key
+                .iter()
+                .map(|&(k, bits)| (k, f64::from_bits(bits)))
+                .collect();
+            eqs.push((terms, 0.5 * (up + low)));
+        }
+    }
+    // Substitution to a fixed point: each pass solves every equality left with one unknown.
+    let mut done = vec![false; eqs.len()];
+    loop {
+        let mut progress = false;
+        for (e, (terms, rhs)) in eqs.iter().enumerate() {
+            if done[e] {
+                continue;
+            }
+            let mut unknown = None;
+            let mut count = 0;
+            let mut rest = 0.0;
+            let mut amax = 0.0f64;
+            for &(k, a) in terms {
+                amax = amax.max(a.abs());
+                match known[k] {
+                    Some(z) => rest += a * z,
+                    None => {
+                        count += 1;
+                        unknown = Some((k, a));
+                    }
+                }
+            }
+            match (count, unknown) {
+                (0, _) => done[e] = true,
+                (1, Some((k, a))) if a.abs() >= PIVOT_REL * amax => {
+                    let z = (rhs - rest) / a;
+                    if z.is_finite() {
+                        known[k] = Some(z);
+                        progress = true;
+                    }
+                    done[e] = true;
+                }
+                _ => {}
+            }
+        }
+        if !progress {
+            break;
+        }
     }
 }
 
