@@ -483,5 +483,39 @@ fn linear_chains_are_solved_exactly() {
     m.E5[lower] -= 1e3;
     let r = check_of(&c, &m);
     let f = r.failure.expect("z4 + 1e3 must be found");
-    assert!(f.what.contains("the model's own (d, z) violate"), "{}", f.what);
+    assert!(
+        f.what.contains("the model's own (d, z) violate"),
+        "{}",
+        f.what
+    );
+}
+
+/// Fuzz finding (fuzz/corpus/compile/regression_check_big_m_rounding_in_pair, compiled with
+/// `--tighten`): a DA branch of big-M 1.9e10 at `e0 = 1` gives the pair of rows
+/// `z3 - 300 z2 <= 19223368802 - 19223368802 e0 + 300 u0` and its negation (with 1.38e10). The
+/// right-hand sides, sums of terms of 1e10 that cancel, are equal only up to their rounding
+/// (4e-6), which the pair's tolerance must allow: it was relative to the sums (420), not to
+/// their terms, so the leaf was "infeasible" and "MUST holds here but the MLD admits no (d, z)".
+#[test]
+fn big_m_rounding_in_an_equality_pair() {
+    let src = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/check_cases/big_m_rounding_in_pair.hys"
+    ))
+    .unwrap();
+    let opts = compiler::Options {
+        tighten: true,
+        ..Default::default()
+    };
+    let c = compile_ok(&src, "big_m_rounding_in_pair.hys", &opts);
+    let r = check(
+        &c.model,
+        &c.mld,
+        &CheckOptions {
+            samples: 20,
+            max_nodes: 2_000,
+            ..Default::default()
+        },
+    );
+    assert!(r.passed(), "{}", r.to_text());
 }

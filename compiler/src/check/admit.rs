@@ -9,6 +9,9 @@ pub(super) struct Row {
     pub(super) terms: Vec<(usize, f64)>,
     /// Constant part of the right-hand side (E5) and the x/u part, filled per sample.
     pub(super) b: f64,
+    /// `|E5| + sum |E4 x| + sum |E1 u|`: the scale of `b`'s rounding (its terms may cancel, as
+    /// a big-M's do on the side of a DA item that holds).
+    pub(super) bscale: f64,
 }
 
 pub(super) struct Problem<'a> {
@@ -34,7 +37,7 @@ pub const MUST_TOL: f64 = 1e-7;
 
 pub(super) fn row_tol(r: &Row, v: &[f64]) -> f64 {
     let act: f64 = r.terms.iter().map(|&(j, a)| (a * v[j]).abs()).sum();
-    FEAS_TOL * (1.0 + act + r.b.abs())
+    FEAS_TOL * (1.0 + act + r.bscale)
 }
 
 /// Result of propagating a box.
@@ -65,7 +68,11 @@ impl<'a> Problem<'a> {
             for &(j, _) in &terms {
                 col_rows[j].push(i);
             }
-            rows.push(Row { terms, b: 0.0 });
+            rows.push(Row {
+                terms,
+                b: 0.0,
+                bscale: 0.0,
+            });
         }
         Problem {
             mld,
@@ -84,13 +91,19 @@ impl<'a> Problem<'a> {
         let m = self.mld;
         for (i, r) in self.rows.iter_mut().enumerate() {
             let mut b = m.E5[i];
+            let mut scale = b.abs();
             for (j, &xj) in x.iter().enumerate() {
-                b += m.E4.get(i, j) * xj;
+                let t = m.E4.get(i, j) * xj;
+                b += t;
+                scale += t.abs();
             }
             for (j, &uj) in u.iter().enumerate() {
-                b += m.E1.get(i, j) * uj;
+                let t = m.E1.get(i, j) * uj;
+                b += t;
+                scale += t.abs();
             }
             r.b = b;
+            r.bscale = scale;
         }
     }
 
@@ -109,7 +122,7 @@ impl<'a> Problem<'a> {
             let r = &self.rows[i];
             let mut fin = 0.0;
             let mut ninf = 0usize;
-            let mut scale = r.b.abs();
+            let mut scale = r.bscale;
             for &(j, a) in &r.terms {
                 let c = if a > 0.0 { a * lo[j] } else { a * hi[j] };
                 if c.is_finite() {
@@ -209,7 +222,7 @@ impl<'a> Problem<'a> {
         let mut zrows: Vec<ZRow> = Vec::with_capacity(self.rows.len());
         for r in &self.rows {
             let mut b = r.b;
-            let mut base = 1.0 + r.b.abs();
+            let mut base = 1.0 + r.bscale;
             let mut terms = Vec::new();
             for &(j, a) in &r.terms {
                 if j < nd {
@@ -361,8 +374,8 @@ impl<'a> Problem<'a> {
 pub(super) struct ZRow {
     terms: Vec<(usize, f64)>,
     b: f64,
-    /// `1 + |b| + sum |a_j d_j|` of the full row: its tolerance is `FEAS_TOL` times this plus
-    /// the z terms' magnitudes.
+    /// `1 + bscale + sum |a_j d_j|` of the full row: its tolerance is `FEAS_TOL` times this
+    /// plus the z terms' magnitudes.
     base: f64,
 }
 
