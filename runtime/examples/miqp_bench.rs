@@ -5,7 +5,8 @@
 //! warm-start incumbent. Optionally dumps the MIQPs as LP files for `bench/peers/`.
 //!
 //! Run: `cargo run --release -p runtime --example miqp_bench -- [--dump DIR] [--steps K]
-//! [--horizon N]`
+//! [--horizon N] [--breg C] [--verbose]` (`--breg`: the binaries' regularization c; `--verbose` names
+//! the instances whose objective differs between variants)
 #![allow(non_snake_case)]
 
 use runtime::miqp::lp_format::write_lp;
@@ -173,12 +174,21 @@ fn main() {
     }
     let target = [16.0, 1.0];
     let mut x = [0.0, 0.0, 0.0, 0.0];
-    let base = MiqpSettings {
+    // `--breg C`: the binaries' regularization c instead of the default
+    let breg: Option<f64> = args
+        .iter()
+        .position(|a| a == "--breg")
+        .and_then(|i| args.get(i + 1))
+        .and_then(|s| s.parse().ok());
+    let mut base = MiqpSettings {
         rel_gap: 1e-4,
         abs_gap: 1e-6,
         time_limit_s: 2.0,
         ..Default::default()
     };
+    if let Some(c) = breg {
+        base.binary_regularization = c;
+    }
     let variants: Vec<(&str, MiqpSettings, bool)> = vec![
         ("earliest+hint", base.clone(), true),
         ("earliest", base.clone(), false),

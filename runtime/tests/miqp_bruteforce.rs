@@ -386,3 +386,47 @@ fn miqp_pathological_vs_brute_force() {
     let r = miqp::solve(&p, &MiqpSettings::default()).expect("valid problem");
     assert_eq!(r.status, MiqpStatus::Unbounded, "{r:?}");
 }
+
+/// A node whose feasible set has zero width (`miqp_bench`'s step 3, 240 binaries: inputs at
+/// their bounds exactly meet a big-M row): with `c = 1e-2` and no propagation, the dual
+/// active-set QP found the bound `u3_y <= 2` violated by 2.6e-9, dependent on its working set
+/// with no blocking multiplier, and called the node infeasible, so the search ended "optimal"
+/// at 901.04 where 858.81 is feasible. Such a violation within the rounding its dependence
+/// carries is now waived. Reference: the default settings' optimum (with propagation).
+#[test]
+fn miqp_zero_width_node_is_not_pruned() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/zero_width_obstacles.lp"
+    ))
+    .unwrap();
+    let p = miqp::lp_format::read_lp(&text).expect("valid").miqp;
+    let base = MiqpSettings {
+        rel_gap: 1e-6,
+        abs_gap: 1e-6,
+        time_limit_s: 60.0,
+        ..Default::default()
+    };
+    let reference = miqp::solve(&p, &base).expect("valid problem");
+    assert_eq!(reference.status, MiqpStatus::Optimal);
+    assert!(
+        (reference.objective - 858.805).abs() < 1e-2,
+        "{}",
+        reference.objective
+    );
+    let s = MiqpSettings {
+        binary_regularization: 1e-2,
+        propagate: false,
+        ..base
+    };
+    let r = miqp::solve(&p, &s).expect("valid problem");
+    assert_eq!(r.status, MiqpStatus::Optimal);
+    assert!(
+        (r.objective - reference.objective).abs() <= 2e-6 * reference.objective,
+        "c = 1e-2 without propagation: {} against {}",
+        r.objective,
+        reference.objective
+    );
+    let x = r.x.as_ref().expect("incumbent");
+    assert!(p.max_violation(x) <= 1e-6);
+}

@@ -349,7 +349,7 @@ impl ActiveSetSolver {
         let mut bup = true;
         for c in &gr.cand {
             let r = c.r as usize;
-            if self.work.in_ws[r] {
+            if self.work.in_ws[r] || self.work.waived[r] {
                 continue;
             }
             let mut axs = c.s * gr.tg[c.g as usize];

@@ -3,6 +3,15 @@
 
 use super::*;
 
+/// A violated row dependent on the working set with no blocking multiplier is waived (not a
+/// certificate of infeasibility) when its violation is at most this factor times the largest
+/// residual of the working set's own rows: the rows meet in a set of zero width, which the
+/// factors resolve only to their rounding.
+const WAIVE_FACTOR: f64 = 10.0;
+
+/// The largest violation ever waived (scaled x units, as `primal_tol`).
+const WAIVE_MAX: f64 = 1e-7;
+
 impl ActiveSetSolver {
     /// Prepare the working set for a solve with the current bounds.
     pub(super) fn prepare_ws(&mut self) -> bool {
@@ -204,7 +213,11 @@ impl ActiveSetSolver {
             if x_pricing {
                 break;
             }
-            if self.work.in_ws[r] || self.prob.norm[r] == 0.0 || self.mask.effz[r] {
+            if self.work.in_ws[r]
+                || self.prob.norm[r] == 0.0
+                || self.mask.effz[r]
+                || self.work.waived[r]
+            {
                 continue;
             }
             let (dl, dh) = (self.sc.dlo[r], self.sc.dhi[r]);
@@ -289,6 +302,12 @@ impl ActiveSetSolver {
             }
         }
         if jb == usize::MAX {
+            if self.within_working_set_error(br, bup) {
+                // the row is violated no more than the working set's own rows are: a feasible
+                // set of zero width (rows meeting in one point), not an infeasible one
+                self.work.waived[br] = true;
+                return Ok(());
+            }
             return Err(LdpStatus::Infeasible);
         }
         let t = tmin.max(0.0);
@@ -322,7 +341,7 @@ impl ActiveSetSolver {
             return self.most_violated_grouped(tol);
         }
         for r in 0..n + self.prob.m {
-            if self.work.in_ws[r] || self.mask.effz[r] {
+            if self.work.in_ws[r] || self.mask.effz[r] || self.work.waived[r] {
                 continue;
             }
             let nr = self.prob.norm[r];
@@ -359,6 +378,52 @@ impl ActiveSetSolver {
             }
         }
         (best, br, bup)
+    }
+
+    /// Whether row `br`'s violation on its `bup` side is within the rounding that its
+    /// dependence on the working set carries (`sc.t1`: `M_br = -sum_i t1_i M_{W_i}`): at most
+    /// [`WAIVE_FACTOR`] times `sum_i |t1_i| (|residual_i| + eps |bound_i|)` plus `eps |bound_br|`,
+    /// and at most [`WAIVE_MAX`], in scaled x units at the current point.
+    fn within_working_set_error(&mut self, br: usize, bup: bool) -> bool {
+        for &j in &self.mask.masked_list {
+            self.sc.u[j] = self.mask.ufix[j];
+        }
+        self.recover_x();
+        for &j in &self.mask.masked_list {
+            self.sc.u[j] = 0.0;
+        }
+        let side_of = |s: &Self, r: usize, up: bool| if up { s.sc.shi[r] } else { s.sc.slo[r] };
+        let sbr = side_of(self, br, bup);
+        let viol = if bup {
+            self.scaled_row(br) - sbr
+        } else {
+            sbr - self.scaled_row(br)
+        };
+        let eps = 4.0 * f64::EPSILON;
+        let mut margin = eps * (1.0 + sbr.abs());
+        for i in 0..self.work.ws.len() {
+            let r = self.work.ws[i];
+            let side = side_of(self, r, self.work.up[i]);
+            let res = (self.scaled_row(r) - side).abs();
+            margin += self.sc.t1[i].abs() * (res + eps * (1.0 + side.abs()));
+        }
+        viol <= WAIVE_MAX && viol <= WAIVE_FACTOR * margin
+    }
+
+    /// Row `r` at the current `x`, divided by its norm (the LDP row in x units).
+    fn scaled_row(&self, r: usize) -> f64 {
+        let n = self.prob.n;
+        let ax = if r < n {
+            self.sc.x[r]
+        } else {
+            let (s0, s1) = (self.prob.a.ptr[r - n], self.prob.a.ptr[r - n + 1]);
+            let mut s = 0.0;
+            for (v, &i) in self.prob.a.val[s0..s1].iter().zip(&self.prob.a.idx[s0..s1]) {
+                s += v * self.sc.x[i];
+            }
+            s
+        };
+        ax * self.fac.inv_norm[r]
     }
 
     /// x = R^{-1} (u - v).

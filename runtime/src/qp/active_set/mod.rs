@@ -12,7 +12,10 @@
 //!
 //! * Equalities (`lo == hi`) are immutable once in `W`: never removed, multiplier free in sign.
 //! * Infeasibility: a violated row dependent on `W` with no blocking multiplier along the null
-//!   direction certifies an unbounded dual, i.e. an infeasible QP.
+//!   direction certifies an unbounded dual, i.e. an infeasible QP, unless its violation is
+//!   within the rounding its dependence carries (the working set's residuals and bounds times
+//!   the dependence coefficients): then the rows meet in a set of zero width and the row is
+//!   waived for the rest of the solve.
 //! * Warm start: the working set of the previous solve is kept (default) or given explicitly;
 //!   the first iterations drop wrong members, so a warm start never needs dual feasibility.
 //! * Early termination: at every dual-feasible constrained stationary point the LDP value is a
@@ -139,6 +142,9 @@ struct WorkingSet {
     y_valid: usize,
     /// Times each row was added during the current solve (cycling guard).
     adds: Vec<u32>,
+    /// Rows whose violation, dependent on `W` with no blocking multiplier, was within the
+    /// working set's own rounding during the current solve: left out of pricing.
+    waived: Vec<bool>,
     /// Iteration count at the last refactorization of L D.
     last_refactor: usize,
 }

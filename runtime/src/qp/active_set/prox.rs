@@ -17,6 +17,7 @@ impl ActiveSetSolver {
         }
         let mut budget = self.settings.max_iter;
         self.work.adds.iter_mut().for_each(|a| *a = 0);
+        self.work.waived.iter_mut().for_each(|w| *w = false);
         self.work.last_refactor = 0;
         if self.update_mask_lazy() {
             // the factors were built for another set of substituted variables

@@ -131,6 +131,7 @@ impl ActiveSetSolver {
         self.sc.x = vec![0.0; n];
         self.sc.xprev = vec![0.0; n];
         self.work.adds = vec![0; nr];
+        self.work.waived = vec![false; nr];
         self.sc.mv = vec![0.0; nr];
         self.sc.fk_cached = vec![0.0; n];
         self.sc.mv_valid = false;
