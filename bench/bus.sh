@@ -8,7 +8,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 d10=${1:-300}
-cargo build --release -q -p hysc
+cargo build --release -q -p hysc --features bus
 out=$(mktemp -d)
 run() {
   local name=$1; shift
