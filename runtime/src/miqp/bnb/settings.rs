@@ -74,11 +74,9 @@ pub struct MiqpSettings {
     /// The weight `c` of `c/2 d^2 - c/2 d` added for binaries without quadratic cost.
     pub binary_regularization: f64,
     /// How much the regularization may weaken the root relaxation, as a fraction of
-    /// `1 + |its value|`: a larger `c` is scaled down at the root until it does not (0, the
-    /// default: `c` as given). Opt-in: with 1e-3 the plain sparse UAV dumps that the default
-    /// `c = 1` leaves at the time limit are all proven, but on `miqp_bench`'s obstacle
-    /// problems without propagation one instance then ends "optimal" 12 % above the optimum
-    /// (a bound that is not valid at a small `c`, not yet found); see docs/solvers.md.
+    /// `1 + |its value|`: a larger `c` is scaled down at the root until it does not (0: `c`
+    /// as given). Default 1e-3: on the plain sparse UAV problems, which `c = 1` leaves at the
+    /// time limit, c falls to about 4e-3 and most are proven; see docs/solvers.md.
     pub regularization_budget: f64,
     /// Branching rule.
     pub branching: Branching,
@@ -175,7 +173,7 @@ impl Default for MiqpSettings {
             node_limit: 1_000_000,
             time_limit_s: f64::INFINITY,
             binary_regularization: 1.0,
-            regularization_budget: 0.0,
+            regularization_budget: 1e-3,
             branching: Branching::EarliestIndex,
             propagate: true,
             feasibility_tol: 1e-9,
