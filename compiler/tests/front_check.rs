@@ -35,6 +35,27 @@ fn every_model_passes_check() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
+/// `check` as the fuzz harness runs it (fuzz/harness/compile.rs): 20 samples, 2,000 nodes.
+fn fuzz_check(c: &compiler::Compiled) -> compiler::check::CheckReport {
+    check(
+        &c.model,
+        &c.mld,
+        &CheckOptions {
+            samples: 20,
+            max_nodes: 2_000,
+            ..Default::default()
+        },
+    )
+}
+
+/// A model of `compiler/tests/check_cases/`.
+fn check_case(name: &str) -> String {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/check_cases")
+        .join(name);
+    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
 fn check_of(c: &compiler::Compiled, mld: &compiler::mld::Mld) -> compiler::check::CheckReport {
     check(
         &c.model,
@@ -424,15 +445,7 @@ fn threshold_sample_through_a_linear_chain_cannot_decide() {
 }
 ",
     );
-    let r = check(
-        &c.model,
-        &c.mld,
-        &CheckOptions {
-            samples: 20,
-            max_nodes: 2_000,
-            ..Default::default()
-        },
-    );
+    let r = fuzz_check(&c);
     assert!(r.failure.is_none(), "{}", r.to_text());
     assert!(r.cannot_decide >= 1, "{}", r.summary());
     let t = r.tolerance_case.as_ref().unwrap();
@@ -448,16 +461,8 @@ fn threshold_sample_through_a_linear_chain_cannot_decide() {
 /// solved by substitution, without an LP; a z they leave free is still found.
 #[test]
 fn linear_chains_are_solved_exactly() {
-    let width = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/check_cases/z_width_through_linear.hys"
-    ))
-    .unwrap();
-    let no_leaf = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/check_cases/no_leaf_through_linear.hys"
-    ))
-    .unwrap();
+    let width = check_case("z_width_through_linear.hys");
+    let no_leaf = check_case("no_leaf_through_linear.hys");
     for src in [&width, &no_leaf] {
         let c = compile_src(src);
         let r = check(&c.model, &c.mld, &CheckOptions::default());
@@ -498,24 +503,15 @@ fn linear_chains_are_solved_exactly() {
 /// their terms, so the leaf was "infeasible" and "MUST holds here but the MLD admits no (d, z)".
 #[test]
 fn big_m_rounding_in_an_equality_pair() {
-    let src = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/check_cases/big_m_rounding_in_pair.hys"
-    ))
-    .unwrap();
     let opts = compiler::Options {
         tighten: true,
         ..Default::default()
     };
-    let c = compile_ok(&src, "big_m_rounding_in_pair.hys", &opts);
-    let r = check(
-        &c.model,
-        &c.mld,
-        &CheckOptions {
-            samples: 20,
-            max_nodes: 2_000,
-            ..Default::default()
-        },
+    let c = compile_ok(
+        &check_case("big_m_rounding_in_pair.hys"),
+        "big_m_rounding_in_pair.hys",
+        &opts,
     );
+    let r = fuzz_check(&c);
     assert!(r.passed(), "{}", r.to_text());
 }

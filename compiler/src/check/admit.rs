@@ -274,7 +274,7 @@ impl<'a> Problem<'a> {
         if known.iter().all(Option::is_some) {
             return Ok(Some((zlo, zhi)));
         }
-        self.lp_ranges(&zrows, &known, &mut zlo, &mut zhi)
+        self.lp_ranges(&zrows, &known, zlo, zhi)
     }
 
     /// Ranges by LP of the z that `known` leaves free, the known ones substituted.
@@ -283,8 +283,8 @@ impl<'a> Problem<'a> {
         &mut self,
         zrows: &[ZRow],
         known: &[Option<f64>],
-        zlo: &mut [f64],
-        zhi: &mut [f64],
+        mut zlo: Vec<f64>,
+        mut zhi: Vec<f64>,
     ) -> Result<Option<(Vec<f64>, Vec<f64>)>, ()> {
         use clarabel::algebra::CscMatrix;
         use clarabel::solver::{
@@ -366,7 +366,7 @@ impl<'a> Problem<'a> {
                 }
             }
         }
-        Ok(Some((zlo.to_vec(), zhi.to_vec())))
+        Ok(Some((zlo, zhi)))
     }
 }
 
