@@ -4,9 +4,9 @@
 use super::*;
 
 /// A violated row dependent on the working set with no blocking multiplier is waived (not a
-/// certificate of infeasibility) when its violation is at most this factor times the largest
-/// residual of the working set's own rows: the rows meet in a set of zero width, which the
-/// factors resolve only to their rounding.
+/// certificate of infeasibility) when its violation is at most this factor times the rounding
+/// its dependence carries (`within_working_set_error`): the rows meet in a set of zero width,
+/// which the factors resolve only to their rounding.
 const WAIVE_FACTOR: f64 = 10.0;
 
 /// The largest violation ever waived (scaled x units, as `primal_tol`).
@@ -303,8 +303,8 @@ impl ActiveSetSolver {
         }
         if jb == usize::MAX {
             if self.within_working_set_error(br, bup) {
-                // the row is violated no more than the working set's own rows are: a feasible
-                // set of zero width (rows meeting in one point), not an infeasible one
+                // violated only within the rounding of the rows it depends on: a feasible set
+                // of zero width (rows meeting in one point), not an infeasible one
                 self.work.waived[br] = true;
                 return Ok(());
             }
@@ -327,13 +327,7 @@ impl ActiveSetSolver {
     /// from `x = R^{-1}(u - v)` and the rows of `A`: `(violation, row, upper side)`.
     pub(super) fn most_violated_x(&mut self, tol: f64) -> (f64, usize, bool) {
         let n = self.prob.n;
-        for &j in &self.mask.masked_list {
-            self.sc.u[j] = self.mask.ufix[j];
-        }
-        self.recover_x();
-        for &j in &self.mask.masked_list {
-            self.sc.u[j] = 0.0;
-        }
+        self.recover_x_fixed();
         let mut best = tol;
         let mut br = usize::MAX;
         let mut bup = true;
@@ -352,18 +346,7 @@ impl ActiveSetSolver {
             if lo == f64::NEG_INFINITY && hi == f64::INFINITY {
                 continue;
             }
-            let ax = if r < n {
-                self.sc.x[r]
-            } else {
-                let (s0, s1) = (self.prob.a.ptr[r - n], self.prob.a.ptr[r - n + 1]);
-                let x = &self.sc.x;
-                let mut s = 0.0;
-                for (v, &i) in self.prob.a.val[s0..s1].iter().zip(&self.prob.a.idx[s0..s1]) {
-                    s += v * x[i];
-                }
-                s
-            };
-            let axs = ax * self.fac.inv_norm[r];
+            let axs = self.scaled_row(r);
             let vh = axs - self.sc.shi[r];
             if vh > best {
                 best = vh;
@@ -385,13 +368,7 @@ impl ActiveSetSolver {
     /// [`WAIVE_FACTOR`] times `sum_i |t1_i| (|residual_i| + eps |bound_i|)` plus `eps |bound_br|`,
     /// and at most [`WAIVE_MAX`], in scaled x units at the current point.
     fn within_working_set_error(&mut self, br: usize, bup: bool) -> bool {
-        for &j in &self.mask.masked_list {
-            self.sc.u[j] = self.mask.ufix[j];
-        }
-        self.recover_x();
-        for &j in &self.mask.masked_list {
-            self.sc.u[j] = 0.0;
-        }
+        self.recover_x_fixed();
         let side_of = |s: &Self, r: usize, up: bool| if up { s.sc.shi[r] } else { s.sc.slo[r] };
         let sbr = side_of(self, br, bup);
         let viol = if bup {
@@ -424,6 +401,17 @@ impl ActiveSetSolver {
             s
         };
         ax * self.fac.inv_norm[r]
+    }
+
+    /// [`recover_x`](Self::recover_x) with the substituted variables at their fixed values.
+    fn recover_x_fixed(&mut self) {
+        for &j in &self.mask.masked_list {
+            self.sc.u[j] = self.mask.ufix[j];
+        }
+        self.recover_x();
+        for &j in &self.mask.masked_list {
+            self.sc.u[j] = 0.0;
+        }
     }
 
     /// x = R^{-1} (u - v).
