@@ -324,13 +324,39 @@ impl Planner for Decentralized {
         PlannerKind::Decentralized
     }
 
+    /// The vehicles plan in parallel (one thread each; they share only the input), except
+    /// when every posed MIQP goes to a sink (the sink is called in vehicle order).
     fn plan(&mut self, input: &PlanInput, mut sink: Option<MiqpSink>) -> Plan {
-        let mut out = Plan::default();
         let leader = input.positions[0];
-        for (i, v) in self.vehicles.iter_mut().enumerate() {
-            let t = vehicle_target(i, self.target, &self.offsets, leader);
-            let sink = sink.as_mut().map(|f| &mut **f as MiqpSink);
-            let (s, rep) = v.hybrid_step(input, self.starts[i], t, sink);
+        let (target, offsets, starts) = (self.target, &self.offsets, &self.starts);
+        let steps: Vec<(Vec3, Option<SolveReport>)> = match sink.as_mut() {
+            Some(f) => self
+                .vehicles
+                .iter_mut()
+                .enumerate()
+                .map(|(i, v)| {
+                    let t = vehicle_target(i, target, offsets, leader);
+                    v.hybrid_step(input, starts[i], t, Some(&mut **f as MiqpSink))
+                })
+                .collect(),
+            None => std::thread::scope(|s| {
+                let handles: Vec<_> = self
+                    .vehicles
+                    .iter_mut()
+                    .enumerate()
+                    .map(|(i, v)| {
+                        let t = vehicle_target(i, target, offsets, leader);
+                        s.spawn(move || v.hybrid_step(input, starts[i], t, None))
+                    })
+                    .collect();
+                handles
+                    .into_iter()
+                    .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+                    .collect()
+            }),
+        };
+        let mut out = Plan::default();
+        for (s, rep) in steps {
             out.setpoints.push(s);
             out.solves.extend(rep);
         }
