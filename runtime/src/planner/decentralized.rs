@@ -324,36 +324,57 @@ impl Planner for Decentralized {
         PlannerKind::Decentralized
     }
 
-    /// The vehicles plan in parallel (one thread each; they share only the input), except
-    /// when every posed MIQP goes to a sink (the sink is called in vehicle order).
+    /// The vehicles plan in parallel, on as many threads as the machine runs at once (each
+    /// thread plans its vehicles one after the other, so no solve waits for a core in the
+    /// middle: its measured time stays its own); in vehicle order on this thread when every
+    /// posed MIQP goes to a sink.
     fn plan(&mut self, input: &PlanInput, mut sink: Option<MiqpSink>) -> Plan {
         let leader = input.positions[0];
         let (target, offsets, starts) = (self.target, &self.offsets, &self.starts);
+        let step = |i: usize, v: &mut VehiclePlanner, sink: Option<MiqpSink>| {
+            let t = vehicle_target(i, target, offsets, leader);
+            v.hybrid_step(input, starts[i], t, sink)
+        };
+        let threads = std::thread::available_parallelism()
+            .map_or(1, |n| n.get())
+            .min(self.vehicles.len());
         let steps: Vec<(Vec3, Option<SolveReport>)> = match sink.as_mut() {
             Some(f) => self
                 .vehicles
                 .iter_mut()
                 .enumerate()
-                .map(|(i, v)| {
-                    let t = vehicle_target(i, target, offsets, leader);
-                    v.hybrid_step(input, starts[i], t, Some(&mut **f as MiqpSink))
-                })
+                .map(|(i, v)| step(i, v, Some(&mut **f as MiqpSink)))
                 .collect(),
-            None => std::thread::scope(|s| {
-                let handles: Vec<_> = self
-                    .vehicles
-                    .iter_mut()
-                    .enumerate()
-                    .map(|(i, v)| {
-                        let t = vehicle_target(i, target, offsets, leader);
-                        s.spawn(move || v.hybrid_step(input, starts[i], t, None))
-                    })
-                    .collect();
-                handles
-                    .into_iter()
-                    .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
-                    .collect()
-            }),
+            None if threads <= 1 => self
+                .vehicles
+                .iter_mut()
+                .enumerate()
+                .map(|(i, v)| step(i, v, None))
+                .collect(),
+            None => {
+                let mut groups: Vec<Vec<(usize, &mut VehiclePlanner)>> =
+                    (0..threads).map(|_| Vec::new()).collect();
+                for (i, v) in self.vehicles.iter_mut().enumerate() {
+                    groups[i % threads].push((i, v));
+                }
+                let run = |g: Vec<(usize, &mut VehiclePlanner)>| {
+                    g.into_iter()
+                        .map(|(i, v)| (i, step(i, v, None)))
+                        .collect::<Vec<_>>()
+                };
+                let mut done: Vec<(usize, (Vec3, Option<SolveReport>))> = std::thread::scope(|s| {
+                    let mut rest = groups.into_iter();
+                    let first = rest.next().unwrap_or_default();
+                    let handles: Vec<_> = rest.map(|g| s.spawn(move || run(g))).collect();
+                    let mut all = run(first);
+                    for h in handles {
+                        all.extend(h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)));
+                    }
+                    all
+                });
+                done.sort_by_key(|(i, _)| *i);
+                done.into_iter().map(|(_, r)| r).collect()
+            }
         };
         let mut out = Plan::default();
         for (s, rep) in steps {

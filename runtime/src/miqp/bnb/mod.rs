@@ -2,7 +2,8 @@
 //!
 //! * **Presolve** (`miqp::presolve`, on by default): propagation, fixings, redundant, singleton
 //!   and duplicate rows, isolated variables; the reduced problem is solved and mapped back.
-//!   Then a root big-M coefficient tightening (`tighten_big_m`).
+//!   Then a root big-M coefficient tightening (`tighten_big_m`, unless
+//!   `MiqpSettings::tighten_big_m` is off).
 //! * **Relaxations** are solved by `ActiveSetSolver` (sparse rows; variables with a diagonal
 //!   cost factored alone). Fixing a binary is a change of its bound row (`lo = hi`); the QP
 //!   substitutes fixed decoupled variables out of its factorization.
@@ -203,7 +204,9 @@ impl MiqpSolver {
             let mut vlo = vec![0.0; n];
             let mut vhi = vec![0.0; n];
             let r = ctx.propagate(&mut fix, &mut vlo, &mut vhi, &mut sc);
-            let changed = r.is_some() && ctx.tighten_big_m(&vlo, &vhi);
+            let changed = r.is_some()
+                && self.settings.tighten_big_m != Some(false)
+                && ctx.tighten_big_m(&vlo, &vhi);
             if !changed {
                 root_state = Some(RootState {
                     fix0,

@@ -97,6 +97,13 @@ pub struct MiqpSettings {
     pub presolve: bool,
     /// Settings of that presolve.
     pub presolve_settings: PresolveSettings,
+    /// Root big-M coefficient tightening from the propagated bounds. `None` (default): on,
+    /// except in a condensed hybrid MPC (`HybridMpc` turns it off there). It tightens the
+    /// relaxation, but the rows then depend on each instance's bounds, so a solver reused over
+    /// receding-horizon steps refactors its node QP at every step; untightened, a step whose
+    /// presolved problem has the rows of the previous one reuses the factorization. Measured
+    /// in docs/solvers.md: off pays on the condensed MPCs, on is needed on the sparse form.
+    pub tighten_big_m: Option<bool>,
     /// Node bound also from the Lagrangian of the relaxation with `x^2 = x` on decoupled
     /// binaries (`ActiveSetSolver::linearized_binary_bound`): removes the weakening by a
     /// `c/2 (d^2 - d)` regularization at fractional binaries that no active row holds.
@@ -181,6 +188,7 @@ impl Default for MiqpSettings {
             incumbent_tol: 1e-6,
             presolve: true,
             presolve_settings: PresolveSettings::default(),
+            tighten_big_m: None,
             linearized_bound: true,
             bound_rounds: 1,
             rounding: true,

@@ -205,7 +205,10 @@ pub struct HybridConfig {
     pub aux_regularization: Option<f64>,
     /// How the MIQP is posed (condensed: states eliminated; sparse: states as variables).
     pub formulation: Formulation,
-    /// Branch-and-bound settings.
+    /// Branch-and-bound settings. Its `tighten_big_m: None` means off for the condensed form
+    /// (each step's rows are then the posed rows after presolve, so a step whose presolve fixes
+    /// what the previous one fixed reuses the node QP's factorization), on for the sparse form
+    /// (whose big-M rows see only the declared state boxes); measured in docs/solvers.md.
     pub solver: MiqpSettings,
 }
 

@@ -72,7 +72,9 @@
 //! out of reach fix their binaries), so the node QP is factored once per step for the reduced
 //! problem (sparse rows, a small part of the solve time: measured, see docs/solvers.md); the
 //! previous solution's binaries shifted one step (the last step's left free) are searched
-//! first.
+//! first. In the condensed form the root big-M tightening is off by default
+//! (`MiqpSettings::tighten_big_m`): the rows are then the same at every step whose presolve
+//! fixes the same variables, and the solver keeps the factorization of the step before.
 #![allow(non_snake_case)]
 #![allow(
     clippy::needless_range_loop,
@@ -214,6 +216,7 @@ impl HybridMpc {
         if settings.binary_regularization > 0.0 {
             settings.binary_regularization = binary_reg.max(1e-8);
         }
+        settings.tighten_big_m.get_or_insert(sparse);
         miqp.q = q_const.clone();
         let bins = miqp.binaries();
         Ok(HybridMpc {

@@ -70,6 +70,9 @@ pub struct SolverSpec {
     pub aux_regularization: Option<f64>,
     /// Proximal re-centering rounds of the node bound.
     pub bound_rounds: Option<usize>,
+    /// Root big-M coefficient tightening (`MiqpSettings::tighten_big_m`; off in a hybrid MPC
+    /// by default, on for a plain MIQP).
+    pub tighten_big_m: Option<bool>,
 }
 
 impl SolverSpec {
@@ -92,6 +95,9 @@ impl SolverSpec {
         }
         if let Some(v) = self.branching {
             s.branching = v;
+        }
+        if let Some(v) = self.tighten_big_m {
+            s.tighten_big_m = Some(v);
         }
         if let Some(v) = self.bound_rounds {
             s.bound_rounds = v;
