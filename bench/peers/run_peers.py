@@ -49,6 +49,9 @@ def scip(path, tl):
     m.readProblem(path)
     m.setParam("limits/time", tl)
     m.setParam("limits/gap", 1e-6)
+    # one thread, as ours: SCIP's search is sequential; its LP solver and concurrent mode too
+    m.setParam("lp/threads", 1)
+    m.setParam("parallel/maxnthreads", 1)
     t0 = time.perf_counter()
     m.optimize()
     t = time.perf_counter() - t0
@@ -100,11 +103,12 @@ def cplex_(path, tl):
         msg = str(e)
         return {"status": "licence" if "Community Edition" in msg else "error: " + msg[:60]}
     st = c.solution.get_status_string()
+    code = c.solution.get_status()
     try:
         obj = c.solution.get_objective_value()
     except cplex.exceptions.CplexError:
         obj = None
-    return {"status": st, "objective": obj, "time_s": t,
+    return {"status": st, "status_code": code, "objective": obj, "time_s": t,
             "nodes": c.solution.progress.get_num_nodes_processed()}
 
 
@@ -119,6 +123,8 @@ def highs(path, tl):
     h = highspy.Highs()
     h.setOptionValue("output_flag", False)
     h.setOptionValue("time_limit", float(tl))
+    h.setOptionValue("threads", 1)
+    h.setOptionValue("mip_rel_gap", 1e-6)
     h.readModel(path)
     t0 = time.perf_counter()
     h.run()
