@@ -169,15 +169,21 @@ def ratios(results):
 
 
 def cross_form(results):
-    """The sparse and condensed optimum of the same mission step (ours, both proved)."""
-    cond = {os.path.basename(r["file"]): r["ours"] for r in results.get("condensed", [])}
-    diffs = []
+    """Per mission step: the optimum of the condensed and of the sparse file, each as proved by
+    any solver (ours first), with who proved it."""
+    def best(row):
+        for solver, _ in SOLVERS:
+            if proved(solver, row[solver]):
+                return solver, row[solver]["objective"]
+        return None
+    cond = {os.path.basename(r["file"]): best(r) for r in results.get("condensed", [])}
+    out = []
     for r in results.get("sparse", []):
         b = os.path.basename(r["file"])
-        c = cond.get(b)
-        if c and proved("ours", c) and proved("ours", r["ours"]):
-            diffs.append((b, c["objective"], r["ours"]["objective"]))
-    return diffs
+        c, s = cond.get(b), best(r)
+        if c and s:
+            out.append((b, c, s))
+    return out
 
 
 def main():
@@ -185,12 +191,17 @@ def main():
     ap.add_argument("--dir", required=True)
     ap.add_argument("--hysc", default="target/release/hysc")
     ap.add_argument("--time-limit", type=float, default=10.0)
+    ap.add_argument("--summarize", action="store_true",
+                    help="print the table of DIR/results.json without solving")
     a = ap.parse_args()
     tl = a.time_limit
     results = {}
     raw = os.path.join(a.dir, "results.json")
     t_start = time.time()
-    for key, sub, label, _ in CLASSES:
+    if a.summarize:
+        with open(raw) as fh:
+            results = json.load(fh)
+    for key, sub, label, _ in [] if a.summarize else CLASSES:
         files = sorted(glob.glob(os.path.join(a.dir, sub, "*.lp")))
         if not files:
             continue
@@ -223,12 +234,14 @@ def main():
         print("\n".join(notes))
     diffs = cross_form(results)
     if diffs:
-        d = [s - c for _, c, s in diffs]
+        d = [s[1] - c[1] for _, c, s in diffs]
         print()
-        print(f"Sparse minus condensed optimum of the same step (ours, {len(d)} proved in both "
-              f"forms): median {statistics.median(d):.3g}, range [{min(d):.3g}, {max(d):.3g}]")
+        print(f"Sparse minus condensed optimum of the same step ({len(d)} steps proved in both "
+              f"forms by some solver): median {statistics.median(d):.3g}, range "
+              f"[{min(d):.3g}, {max(d):.3g}] (the sparse objective holds 2e-4 gamma^2 more)")
         for b, c, s in diffs:
-            print(f"  {b}: condensed {c:.10g}, sparse {s:.10g}", file=sys.stderr)
+            print(f"  {b}: condensed {c[1]:.10g} ({c[0]}), sparse {s[1]:.10g} ({s[0]})",
+                  file=sys.stderr)
     print(f"\n(raw results: {raw}; {time.time() - t_start:.0f} s of solving)", file=sys.stderr)
 
 

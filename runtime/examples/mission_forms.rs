@@ -13,7 +13,8 @@
 //! when it is above 1e-9.
 //!
 //! Run: `cargo run --release -p runtime --example mission_forms -- --out DIR [--every K]
-//! [--scenario models/formation.toml]`: writes `DIR/condensed/stepSSSS_vehicleV.lp` (the file
+//! [--until-step S] [--scenario models/formation.toml]`: of the solves at hybrid steps before
+//! `S` (all without it), every `K`-th in solve order (the first included); writes `DIR/condensed/stepSSSS_vehicleV.lp` (the file
 //! `hysc simulate --dump-miqp` writes for that solve) and `DIR/sparse/stepSSSS_vehicleV.lp`.
 #![allow(clippy::needless_range_loop)] // per-axis index loops read as the maths
 
@@ -163,6 +164,7 @@ struct Replay {
     /// Per vehicle: the increments of its last hybrid step (the planner's `u_prev`).
     u_prev: Vec<Vec<f64>>,
     every: usize,
+    until: usize,
     solves: usize,
     written: usize,
     worst_difference: f64,
@@ -229,8 +231,10 @@ impl Planner for Replay {
                 continue;
             }
             let (name, cond) = posed.next().expect("one MIQP per vehicle in flight");
-            let select = self.solves.is_multiple_of(self.every);
-            self.solves += 1;
+            let select = input.step < self.until && self.solves.is_multiple_of(self.every);
+            if input.step < self.until {
+                self.solves += 1;
+            }
             if select {
                 let x0 = self.x0(input, me, before[me]);
                 let t = vehicle_target(
@@ -290,6 +294,8 @@ fn main() {
     };
     let out = PathBuf::from(get("--out").expect("--out DIR"));
     let every: usize = get("--every").map_or(1, |s| s.parse().expect("--every K"));
+    let until: usize =
+        get("--until-step").map_or(usize::MAX, |s| s.parse().expect("--until-step S"));
     let path = PathBuf::from(get("--scenario").unwrap_or("models/formation.toml".into()));
     let text = std::fs::read_to_string(&path).expect("read the scenario");
     let sc = Scenario::from_toml(&text).expect("a valid scenario");
@@ -329,6 +335,7 @@ fn main() {
         sparse,
         u_prev: vec![vec![0.0; mld.nu]; vehicles],
         every: every.max(1),
+        until,
         solves: 0,
         written: 0,
         worst_difference: 0.0,
@@ -342,8 +349,9 @@ fn main() {
         .filter(|s| s.fallback)
         .count();
     println!(
-        "{} per-vehicle solves ({fallbacks} fallbacks), every {} -> {} pairs written to {}",
+        "{} per-vehicle solves before step {} ({fallbacks} fallbacks in the mission), every {} -> {} pairs written to {}",
         r.solves,
+        if until == usize::MAX { "end".to_string() } else { until.to_string() },
         r.every,
         r.written,
         out.display()
