@@ -6,9 +6,12 @@
 # prints the Markdown table; the raw JSON is OUT_DIR/results.json, the table OUT_DIR/table.md.
 #
 # Sample (environment variables, defaults):
-#   EVERY=31          every 31st of the decentralized mission's 594 per-vehicle solves, in solve
-#                     order (20 steps over all three vehicles), each dumped condensed (as flown)
-#                     and sparse at the same measured state (runtime/examples/mission_forms.rs)
+#   UNTIL_STEP=40     the decentralized mission's hybrid steps 0-39 (the first 60 s: take-off,
+#                     the obstacles, the leader on the target at 36 s, the followers closing in;
+#                     the rest of the 300 s mission is hovering with optima near 0); empty: all
+#   EVERY=7           every 7th of those per-vehicle solves in solve order (17 of 114, over all
+#                     three vehicles), each dumped condensed (as flown) and sparse at the same
+#                     measured state (runtime/examples/mission_forms.rs)
 #   CENTRAL_EVERY=20  every 20th of the centralized mission's 200 solves (10)
 #   miqp_bench: N = 5 at 8 receding-horizon states, N = 10 at 5 (the README's runs)
 #   TIME_LIMIT=10     seconds per solve and solver
@@ -17,7 +20,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 OUT=${1:-$(mktemp -d /tmp/peers-table.XXXXXX)}
-EVERY=${EVERY:-31}
+EVERY=${EVERY:-7}
+UNTIL_STEP=${UNTIL_STEP-40}
 CENTRAL_EVERY=${CENTRAL_EVERY:-20}
 TIME_LIMIT=${TIME_LIMIT:-10}
 PY=${PEERS_PY:-bench/peers/.venv/bin/python}
@@ -32,7 +36,7 @@ mkdir -p "$OUT"
 
 echo "== dumping into $OUT" >&2
 $NICE $BIN/examples/mission_forms --out "$OUT/mission" --every "$EVERY" \
-    --scenario models/formation.toml | tee "$OUT/mission_forms.txt" >&2
+    ${UNTIL_STEP:+--until-step "$UNTIL_STEP"} --scenario models/formation.toml | tee "$OUT/mission_forms.txt" >&2
 tmp=$(mktemp -d)
 $NICE $BIN/hysc simulate models/formation.toml --planner centralized --out "$tmp/run" \
     --dump-miqp "$tmp/dump" >/dev/null
