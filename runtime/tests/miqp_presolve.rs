@@ -672,3 +672,89 @@ fn uav_hybrid_mpc_reduction() {
         check_identity(&p, &pre, &xr, "uav random point");
     }
 }
+
+/// Random MIQPs with "states" on top: continuous variables defined by equality chains
+/// `s_{k+1} = a s_k + sum b x`, some boxed tightly (their bounds bind: kept as rows), some
+/// loosely (implied: the row goes), in the cost and in big-M rows with the binaries. Presolve
+/// aggregates them; the reduced problem has the original's optimum and postsolved points
+/// satisfy the original rows.
+#[test]
+fn random_state_chains_are_aggregated_exactly() {
+    let mut rng = SmallRng::seed_from_u64(2027);
+    let (mut aggregated, mut kept_rows, mut feasible) = (0, 0, 0);
+    for case in 0..80 {
+        let nb = rng.random_range(1..=5);
+        let nc = rng.random_range(1..=3);
+        let mut p = random_miqp(&mut rng, nc, nb, Options::default());
+        let label = format!("case {case} nb {nb} nc {nc}");
+        let drivers: Vec<usize> = (0..p.n()).collect();
+        let bins = p.binaries();
+        let mut prev: Option<usize> = None;
+        for k in 0..rng.random_range(1..=4) {
+            let (lo, hi) = if rng.random_bool(0.5) {
+                (-1.5, 1.5)
+            } else {
+                (-1e3, 1e3)
+            };
+            let s = p.add_var(format!("s{k}"), lo, hi);
+            let mut coeffs = vec![(s, 1.0)];
+            if let Some(sp) = prev {
+                coeffs.push((sp, -rng.random_range(0.3..0.9)));
+            }
+            for _ in 0..2 {
+                let j = drivers[rng.random_range(0..drivers.len())];
+                coeffs.push((j, -rng.random_range(-1.0..1.0)));
+            }
+            let b = rng.random_range(-0.5..0.5);
+            p.add_row(format!("dyn{k}"), coeffs, b, b);
+            p.add_quadratic(s, s, rng.random_range(0.1..2.0));
+            p.q[s] = randn(&mut rng);
+            if let Some(&d) = bins.get(k % bins.len().max(1)) {
+                // s <= 1 + 4 (1 - d): a big-M row on the state
+                p.add_row(format!("bigm{k}"), vec![(s, 1.0), (d, 4.0)], -INF, 5.0);
+            }
+            prev = Some(s);
+        }
+        let s = PresolveSettings::default();
+        let reference = brute_force_each(&p, Qp::OursThenClarabel, |_| {});
+        let pre = match presolve(&p, &s).expect("valid") {
+            PresolveOutcome::Infeasible { reason } => {
+                assert!(
+                    reference.is_none(),
+                    "{label}: presolve says infeasible ({reason})"
+                );
+                continue;
+            }
+            PresolveOutcome::Reduced(r) => r,
+        };
+        aggregated += pre.stats.aggregated;
+        kept_rows += pre.stats.aggregated - pre.stats.aggregated_rows;
+        pre.problem.validate().expect("reduced problem valid");
+        let red = brute_force_each(&pre.problem, Qp::OursThenClarabel, |xr| {
+            let x = pre.postsolve(xr);
+            let v = rel_violation(&p, &x);
+            assert!(v <= 1e-7, "{label}: postsolved point violates by {v}");
+            check_identity(&p, &pre, xr, &label);
+        });
+        match (&reference, &red) {
+            (None, None) => {}
+            (Some((a, _)), Some((b, _))) => {
+                assert!(
+                    (a - b).abs() <= 1e-6 * a.abs().max(1.0),
+                    "{label}: original optimum {a}, reduced {b} ({:?})",
+                    pre.stats
+                );
+                feasible += 1;
+            }
+            (a, b) => panic!(
+                "{label}: original {:?} reduced {:?}",
+                a.as_ref().map(|r| r.0),
+                b.as_ref().map(|r| r.0)
+            ),
+        }
+    }
+    println!(
+        "{aggregated} aggregated ({kept_rows} with their bounds as rows), {feasible} feasible"
+    );
+    assert!(aggregated >= 80 && kept_rows >= 10 && feasible >= 40);
+}

@@ -9,6 +9,7 @@
 #![allow(non_snake_case)]
 #![allow(clippy::needless_range_loop)]
 
+pub mod aggregate;
 pub mod bnb;
 pub mod lp_format;
 pub mod presolve;

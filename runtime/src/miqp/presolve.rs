@@ -46,6 +46,7 @@
 //! fractional): removed binaries are always exactly 0 or 1. Kept variables stay in their
 //! original relative order.
 #![allow(clippy::needless_range_loop)]
+use super::aggregate::{aggregate, AggregateSettings, Definition};
 use super::propagation::{binary_implication, term, Activity as Act, BinaryImplication};
 use super::{Miqp, MiqpError, MiqpSettingsError, Row, Variable};
 use crate::sparse::Csr;
@@ -89,6 +90,9 @@ pub struct PresolveSettings {
     /// inequalities compiled with a margin `eps = 1e-6` (the reduced problem then admits the
     /// points in the gap; postsolve violates the original rows there by at most half the gap).
     pub indicator_gap: f64,
+    /// Aggregation first (`miqp::aggregate`): continuous variables defined by equality rows
+    /// substituted out (the states of a sparse-form MPC), `None`: off.
+    pub aggregate: Option<AggregateSettings>,
 }
 
 impl Default for PresolveSettings {
@@ -104,6 +108,7 @@ impl Default for PresolveSettings {
             duplicate_rows: true,
             binary_choice: true,
             indicator_gap: 0.0,
+            aggregate: Some(AggregateSettings::default()),
         }
     }
 }
@@ -153,6 +158,11 @@ pub struct PresolveStats {
     pub tightened_bounds: usize,
     /// Sweeps over the changed rows.
     pub rounds: usize,
+    /// Continuous variables substituted out by aggregation (not counted as fixed).
+    pub aggregated: usize,
+    /// Of the removed rows, equality rows that defined an aggregated variable whose bounds
+    /// they implied.
+    pub aggregated_rows: usize,
 }
 
 /// A variable of the original problem, as presolve's messages name it.
@@ -366,6 +376,9 @@ pub struct Presolved {
     pub stats: PresolveStats,
     /// Indicator binaries whose value postsolve chooses (in removal order).
     pub indicators: Vec<Indicator>,
+    /// Variables substituted out by aggregation, in elimination order (their `value` entry is
+    /// a placeholder 0; postsolve evaluates these definitions, last first).
+    pub aggregated: Vec<Definition>,
     /// Per original variable: binary.
     orig_binary: Vec<bool>,
 }
@@ -421,6 +434,9 @@ impl Presolved {
         for ind in self.indicators.iter().rev() {
             let (v0, v1) = (ind.violation(&x, 0.0), ind.violation(&x, 1.0));
             x[ind.var] = if v1 < v0 { 1.0 } else { 0.0 };
+        }
+        for d in self.aggregated.iter().rev() {
+            x[d.var] = d.c0 + d.terms.iter().map(|&(k, g)| g * x[k]).sum::<f64>();
         }
         x
     }
@@ -483,10 +499,31 @@ pub(crate) fn presolve_validated(
 ) -> Result<PresolveOutcome, MiqpError> {
     s.validate()
         .map_err(|e| MiqpError::Settings(MiqpSettingsError::Presolve(e)))?;
-    let mut w = Work::new(p, s);
+    let ag = s.aggregate.as_ref().and_then(|a| aggregate(p, a));
+    let Some(ag) = ag else {
+        let mut w = Work::new(p, s);
+        return match w.run() {
+            Err(reason) => Ok(PresolveOutcome::Infeasible { reason }),
+            Ok(()) => Ok(PresolveOutcome::Reduced(w.build(names))),
+        };
+    };
+    let mut w = Work::new(&ag.problem, s);
+    w.row_index = ag.row_map.clone();
     match w.run() {
         Err(reason) => Ok(PresolveOutcome::Infeasible { reason }),
-        Ok(()) => Ok(PresolveOutcome::Reduced(w.build(names))),
+        Ok(()) => {
+            let mut pre = w.build(names);
+            for r in pre.row_kept.iter_mut() {
+                *r = ag.row_map[*r];
+            }
+            let k = ag.defs.len();
+            pre.stats.fixed_continuous = pre.stats.fixed_continuous.saturating_sub(k);
+            pre.stats.aggregated = k;
+            pre.stats.aggregated_rows = ag.dropped_rows;
+            pre.stats.removed_rows += ag.dropped_rows;
+            pre.aggregated = ag.defs;
+            Ok(PresolveOutcome::Reduced(pre))
+        }
     }
 }
 
@@ -525,6 +562,8 @@ struct Work<'a> {
     /// last looked at them.
     recheck: Vec<bool>,
     stats: PresolveStats,
+    /// Original index of each row of `p` (`p` may be the aggregated problem).
+    row_index: Vec<usize>,
 }
 
 impl<'a> Work<'a> {
@@ -629,6 +668,7 @@ impl<'a> Work<'a> {
             rcst: vec![0.0; m],
             recheck: vec![true; n],
             stats: PresolveStats::default(),
+            row_index: (0..m).collect(),
         }
     }
 
@@ -642,7 +682,7 @@ impl<'a> Work<'a> {
     fn row_name(&self, r: usize) -> RowRef {
         RowRef {
             name: self.p.rows[r].name.clone(),
-            index: r,
+            index: self.row_index[r],
         }
     }
 
@@ -1598,6 +1638,7 @@ impl<'a> Work<'a> {
             stats: self.stats,
             orig_binary: self.binary,
             indicators: self.indicators,
+            aggregated: Vec::new(),
         }
     }
 }

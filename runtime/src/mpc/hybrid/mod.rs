@@ -217,6 +217,11 @@ impl HybridMpc {
             settings.binary_regularization = binary_reg.max(1e-8);
         }
         settings.tighten_big_m.get_or_insert(sparse);
+        if !sparse {
+            // no state is left to aggregate; the z definitions it would substitute only move
+            // costs onto binaries, and building its row maps cost more than it saved (measured)
+            settings.presolve_settings.aggregate = None;
+        }
         miqp.q = q_const.clone();
         let bins = miqp.binaries();
         Ok(HybridMpc {
