@@ -169,7 +169,7 @@ fn main() {
         if verbose {
             let st = sol.stats.as_ref();
             println!(
-                "step {k:3} at ({:6.2},{:6.2},{:5.2}): {:10} obj {:10.4} bound {:10.4} nodes {:6} iters {:7} fixed {:5} {:8.2} ms",
+                "step {k:3} at ({:6.2},{:6.2},{:5.2}): {:10} obj {:10.4} bound {:10.4} nodes {:6} iters {:7} fixed {:5} fallbacks {} {:8.2} ms",
                 pos[0],
                 pos[1],
                 pos[2],
@@ -179,6 +179,7 @@ fn main() {
                 sol.nodes(),
                 sol.qp_iterations(),
                 st.map_or(0, |s| s.propagated_fixings),
+                st.map_or(0, |s| s.fallback_solves),
                 sol.solve_time_s * 1e3
             );
         }

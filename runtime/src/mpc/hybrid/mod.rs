@@ -218,8 +218,8 @@ impl HybridMpc {
         }
         settings.tighten_big_m.get_or_insert(sparse);
         if !sparse {
-            // no state is left to aggregate; the z definitions it would substitute only move
-            // costs onto binaries, and building its row maps cost more than it saved (measured)
+            // no state is left to aggregate, only z definitions; with it on the mission's
+            // median solve doubled (docs/solvers.md)
             settings.presolve_settings.aggregate = None;
         }
         miqp.q = q_const.clone();
