@@ -132,6 +132,21 @@ pub fn aggregate(p: &Miqp, s: &AggregateSettings) -> Option<Aggregated> {
         }
         let aj = rows[r][&j];
         let b = rlo[r];
+        // the fill's magnitudes stay finite (and far from overflow) or the row is skipped
+        let amax = rows[r].values().fold(0.0f64, |m, a| m.max(a.abs()));
+        let smax = others
+            .iter()
+            .filter_map(|&t| rows[t].get(&j))
+            .fold(0.0f64, |m, a| m.max(a.abs()));
+        let pj = quad
+            .iter()
+            .filter(|(&(a, c), _)| a == j || c == j)
+            .fold(0.0f64, |m, (_, v)| m.max(v.abs()));
+        let g = amax / aj.abs();
+        let big = |v: f64| !(v.is_finite() && v < 1e150);
+        if big(g * smax) || big(pj * g * g) || big((b / aj).abs() * (smax + pj * g + 1.0)) {
+            continue;
+        }
         let c0 = b / aj;
         let terms: Vec<(usize, f64)> = rows[r]
             .iter()
@@ -462,6 +477,25 @@ mod tests {
             assert_eq!(inside, val >= b.lo - 1e-12 && val <= b.hi + 1e-12);
         }
         assert!(r.quad.keys().all(|&(i, j)| i >= 2 && j >= 2));
+    }
+
+    #[test]
+    fn huge_fill_is_not_substituted() {
+        let mut p = chain();
+        // x1 = 0.25 + u0, with x1 also in a row with a 1e200 coefficient: that row's fill
+        // would be of the order 1e200, past the guard, so dyn1 is left alone
+        p.rows.push(Row {
+            name: "huge".into(),
+            coeffs: vec![(0, 1e200), (3, 1.0)],
+            lo: f64::NEG_INFINITY,
+            hi: 1.0,
+        });
+        // x1 is the pick of both of its definitions (implied free), so nothing is aggregated
+        assert!(aggregate(&p, &AggregateSettings::default()).is_none());
+        // without the huge row it is
+        p.rows.pop();
+        let ag = aggregate(&p, &AggregateSettings::default()).expect("aggregates");
+        assert_eq!(ag.defs[0].var, 0);
     }
 
     #[test]
