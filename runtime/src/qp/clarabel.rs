@@ -117,7 +117,7 @@ impl QpSolver for ClarabelQp {
             return fail(QpStatus::NumericalError);
         }
         // Rows: (coefficients of x as (row kind, index, sign), rhs).
-        // kind 0: variable bound on x_i, kind 1: row i of A.
+        // kind 0: variable bound on x_i, kind 1: row i of A, kind 2: the empty row 0 <= 1.
         let mut eq: Vec<(u8, usize, f64, f64)> = Vec::new();
         let mut ineq: Vec<(u8, usize, f64, f64)> = Vec::new();
         let mut push = |kind: u8, i: usize, lo: f64, hi: f64| -> bool {
@@ -146,11 +146,26 @@ impl QpSolver for ClarabelQp {
                 return fail(QpStatus::Infeasible);
             }
         }
+        if n == 0 {
+            return QpSolution {
+                status: QpStatus::Optimal,
+                x: DVector::zeros(0),
+                objective: 0.0,
+                iterations: 0,
+            };
+        }
+        if eq.is_empty() && ineq.is_empty() {
+            // clarabel 0.11's factorization indexes out of bounds without any constraint row
+            // (found by fuzzing): one that always holds, 0 x <= 1
+            ineq.push((2, 0, 0.0, 1.0));
+        }
         let rows: Vec<&(u8, usize, f64, f64)> = eq.iter().chain(ineq.iter()).collect();
         let nrow = rows.len();
         let A = csc_from_rows(nrow, n, |r, j| {
             let (kind, i, s, _) = *rows[r];
-            if kind == 0 {
+            if kind == 2 {
+                0.0
+            } else if kind == 0 {
                 if i == j {
                     s
                 } else {
@@ -205,5 +220,44 @@ impl QpSolver for ClarabelQp {
             objective,
             iterations: sol.iterations as usize,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{DMatrix, DVector};
+
+    /// No row and no finite bound (clarabel itself panics on that) and no variable at all.
+    #[test]
+    fn unconstrained_and_empty_problems() {
+        let inf = f64::INFINITY;
+        let qp = DenseQp {
+            H: DMatrix::from_row_slice(2, 2, &[2.0, 0.0, 0.0, 4.0]),
+            f: DVector::from_row_slice(&[-2.0, 4.0]),
+            A: DMatrix::zeros(0, 2),
+            bl: DVector::zeros(0),
+            bu: DVector::zeros(0),
+            lb: DVector::from_element(2, -inf),
+            ub: DVector::from_element(2, inf),
+        };
+        let s = ClarabelQp::new().solve(&qp);
+        assert_eq!(s.status, QpStatus::Optimal);
+        assert!(
+            (s.x[0] - 1.0).abs() < 1e-6 && (s.x[1] + 1.0).abs() < 1e-6,
+            "{}",
+            s.x
+        );
+        assert!((s.objective + 3.0).abs() < 1e-6);
+        let empty = DenseQp {
+            H: DMatrix::zeros(0, 0),
+            f: DVector::zeros(0),
+            A: DMatrix::zeros(0, 0),
+            bl: DVector::zeros(0),
+            bu: DVector::zeros(0),
+            lb: DVector::zeros(0),
+            ub: DVector::zeros(0),
+        };
+        assert_eq!(ClarabelQp::new().solve(&empty).status, QpStatus::Optimal);
     }
 }
