@@ -21,9 +21,7 @@
 use runtime::miqp::lp_format::write_lp;
 use runtime::miqp::Miqp;
 use runtime::mission::simulate::{effective_scenario, fly, Quiet, SimOptions};
-use runtime::mpc::hybrid::{
-    Formulation, HybridConfig, HybridMpc, Reference, References, Weight, Weights,
-};
+use runtime::mpc::hybrid::{Formulation, HybridConfig, HybridMpc, Reference, References};
 use runtime::planner::decentralized::vehicle_target;
 use runtime::planner::model::{compile_model, vehicle_params, ModelSource};
 use runtime::planner::{Decentralized, MiqpSink, Plan, PlanInput, Planner, PlannerKind};
@@ -105,18 +103,7 @@ fn faces_of(sc: &Scenario, k: f64, c: &[f64], p: &Vec3) -> Vec<f64> {
 
 /// The planner's hybrid configuration for the per-vehicle model, in the given form.
 fn config(sc: &Scenario, m: &compiler::mld::Mld, form: Formulation) -> HybridConfig {
-    let h = &sc.hybrid;
-    let mut cfg = HybridConfig {
-        horizon: h.horizon,
-        weights: Weights {
-            qy: Some(Weight::Diag(vec![h.q_y; m.ny])),
-            qu: Some(Weight::Diag(vec![h.r; m.nu])),
-            qz: (m.nz > 0).then(|| Weight::Diag(vec![h.q_gamma; m.nz])),
-            ..Default::default()
-        },
-        ..Default::default()
-    };
-    cfg.solver.time_limit_s = h.time_limit.unwrap_or(h.thyb);
+    let mut cfg = runtime::planner::decentralized::hybrid_config(sc, m);
     cfg.formulation = form;
     cfg
 }

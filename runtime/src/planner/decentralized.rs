@@ -56,8 +56,9 @@ impl Layout {
 }
 
 /// The hybrid MPC settings of the scenario for a model whose real auxiliaries are the safety
-/// indicators and whose outputs and inputs are the positions and increments.
-pub(crate) fn hybrid_config(sc: &Scenario, m: &Mld) -> HybridConfig {
+/// indicators and whose outputs and inputs are the positions and increments (the planners'
+/// own, public so that benchmarks can pose the same problems).
+pub fn hybrid_config(sc: &Scenario, m: &Mld) -> HybridConfig {
     let h = &sc.hybrid;
     let mut cfg = HybridConfig {
         horizon: h.horizon,
