@@ -12,7 +12,9 @@ use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
 use runtime::miqp::MiqpStatus;
-use runtime::mpc::hybrid::{HybridConfig, HybridMpc, Reference, References, Weight, Weights};
+use runtime::mpc::hybrid::{
+    Formulation, HybridConfig, HybridMpc, Reference, References, Weight, Weights,
+};
 use std::collections::BTreeMap;
 
 fn compile(name: &str, params: Option<&str>) -> Mld {
@@ -65,7 +67,22 @@ fn pick(rng: &mut SmallRng, lo: f64, hi: f64) -> f64 {
 /// Check `trials` random initial states of `name` at the largest horizon <= 3 with at most
 /// `max_bins` binaries. Returns (feasible, infeasible) counts.
 fn check_model(name: &str, params: Option<&str>, trials: usize, max_bins: usize) -> (usize, usize) {
+    check_model_as(name, params, trials, max_bins, Formulation::Condensed)
+}
+
+/// `check_model` with the MIQP posed in the given form.
+fn check_model_as(
+    name: &str,
+    params: Option<&str>,
+    trials: usize,
+    max_bins: usize,
+    form: Formulation,
+) -> (usize, usize) {
     let m = compile(name, params);
+    let config = |m: &Mld, n: usize| HybridConfig {
+        formulation: form,
+        ..config(m, n)
+    };
     let mut n = 3;
     let mut mpc = loop {
         let mpc = HybridMpc::new(&m, config(&m, n)).expect("valid config");
@@ -170,6 +187,28 @@ fn models_bnb_equals_brute_force() {
     let total_infeasible: usize = counts.iter().map(|c| c.1).sum();
     assert!(total_feasible >= 15, "only {total_feasible} feasible cases");
     eprintln!("feasible {total_feasible}, infeasible {total_infeasible}");
+}
+
+/// The sparse form (states as variables, which presolve aggregates out again) against brute
+/// force over its binaries, on models whose sparse MIQP has few enough of them.
+#[test]
+fn models_sparse_bnb_equals_brute_force() {
+    let cases = [
+        ("pwa_bm99", None, 3),
+        ("heater", None, 3),
+        ("thermal_room", None, 2),
+        ("cascade_tanks", None, 2),
+    ];
+    let counts: Vec<(usize, usize)> = cases
+        .par_iter()
+        .map(|&(name, params, trials)| {
+            let (f, i) = check_model_as(name, params, trials, 10, Formulation::Sparse);
+            assert!(f + i == trials);
+            (f, i)
+        })
+        .collect();
+    let feasible: usize = counts.iter().map(|c| c.0).sum();
+    assert!(feasible >= 5, "only {feasible} feasible cases");
 }
 
 #[test]
