@@ -50,6 +50,13 @@ fn main() {
             },
         ),
         (
+            "root only",
+            MiqpSettings {
+                node_limit: 1,
+                ..base.clone()
+            },
+        ),
+        (
             "no rounding",
             MiqpSettings {
                 rounding: false,
@@ -76,9 +83,10 @@ fn main() {
         for (name, s) in &variants {
             match MiqpSolver::new(s.clone()).solve(&p, None) {
                 Ok(r) => println!(
-                    "  {name:16} {:14} obj {:.9e} nodes {:6} qp iters {:7} {:9.2} ms",
+                    "  {name:16} {:14} obj {:.9e} bound {:.9e} nodes {:6} qp iters {:7} {:9.2} ms",
                     r.status.as_str(),
                     r.objective,
+                    r.best_bound,
                     r.nodes,
                     r.qp_iterations,
                     r.solve_time_s * 1e3

@@ -60,17 +60,18 @@ impl ActiveSetSolver {
         if ap[0] != 0 || ap[m] != ai.len() || ap.windows(2).any(|w| w[0] > w[1]) {
             return false;
         }
-        if ai.iter().any(|&j| j >= n) {
+        if !f.iter().all(|v| v.is_finite()) {
             return false;
         }
-        if !H.iter().chain(f).chain(ax).all(|v| v.is_finite()) {
-            return false;
-        }
+        // data equal to the loaded (checked) data needs no check again: NaN never compares equal
         let same = self.prob.have_data
             && self.prob.n == n
             && self.prob.m == m
             && self.prob.h == H
             && self.prob.a == *a;
+        if !same && (ai.iter().any(|&j| j >= n) || !H.iter().chain(ax).all(|v| v.is_finite())) {
+            return false;
+        }
         if !same {
             self.resize(n, m);
             self.prob.h.clear();
