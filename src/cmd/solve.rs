@@ -78,6 +78,15 @@ pub fn run(a: Args) -> Result<(), Failure> {
         outln!("nodes:      {}", r.nodes)?;
         outln!("qp solves:  {}", r.qp_solves)?;
         outln!("qp iters:   {}", r.qp_iterations)?;
+        if let Some(ps) = &r.presolve {
+            outln!(
+                "presolve:   {} binaries and {} continuous fixed, {} aggregated, {} rows removed",
+                ps.fixed_binaries,
+                ps.fixed_continuous,
+                ps.aggregated,
+                ps.removed_rows
+            )?;
+        }
         outln!("propagated: {} fixings", r.propagated_fixings)?;
         outln!("time:       {:.6} s", r.solve_time_s)?;
     }
