@@ -117,7 +117,7 @@ impl QpSolver for ClarabelQp {
             return fail(QpStatus::NumericalError);
         }
         // Rows: (coefficients of x as (row kind, index, sign), rhs).
-        // kind 0: variable bound on x_i, kind 1: row i of A, kind 2: the empty row 0 <= 1.
+        // kind 0: variable bound on x_i, kind 1: row i of A.
         let mut eq: Vec<(u8, usize, f64, f64)> = Vec::new();
         let mut ineq: Vec<(u8, usize, f64, f64)> = Vec::new();
         let mut push = |kind: u8, i: usize, lo: f64, hi: f64| -> bool {
@@ -147,25 +147,26 @@ impl QpSolver for ClarabelQp {
             }
         }
         if n == 0 {
+            // clarabel 0.11's factorization indexes out of bounds without variables (found by
+            // fuzzing): every row is the constant 0
+            let tol = |b: f64| 1e-9 * (1.0 + b.abs());
+            let holds = (0..m).all(|i| qp.bl[i] <= tol(qp.bl[i]) && qp.bu[i] >= -tol(qp.bu[i]));
             return QpSolution {
-                status: QpStatus::Optimal,
+                status: if holds {
+                    QpStatus::Optimal
+                } else {
+                    QpStatus::Infeasible
+                },
                 x: DVector::zeros(0),
-                objective: 0.0,
+                objective: if holds { 0.0 } else { f64::NAN },
                 iterations: 0,
             };
-        }
-        if eq.is_empty() && ineq.is_empty() {
-            // clarabel 0.11's factorization indexes out of bounds without any constraint row
-            // (found by fuzzing): one that always holds, 0 x <= 1
-            ineq.push((2, 0, 0.0, 1.0));
         }
         let rows: Vec<&(u8, usize, f64, f64)> = eq.iter().chain(ineq.iter()).collect();
         let nrow = rows.len();
         let A = csc_from_rows(nrow, n, |r, j| {
             let (kind, i, s, _) = *rows[r];
-            if kind == 2 {
-                0.0
-            } else if kind == 0 {
+            if kind == 0 {
                 if i == j {
                     s
                 } else {
@@ -228,7 +229,7 @@ mod tests {
     use super::*;
     use nalgebra::{DMatrix, DVector};
 
-    /// No row and no finite bound (clarabel itself panics on that) and no variable at all.
+    /// No row and no finite bound, and no variable at all (clarabel itself panics on that).
     #[test]
     fn unconstrained_and_empty_problems() {
         let inf = f64::INFINITY;
@@ -259,5 +260,20 @@ mod tests {
             ub: DVector::zeros(0),
         };
         assert_eq!(ClarabelQp::new().solve(&empty).status, QpStatus::Optimal);
+        // rows over no variable: 0 within [bl, bu] or not
+        let rows = |bl: f64, bu: f64| DenseQp {
+            A: DMatrix::zeros(1, 0),
+            bl: DVector::from_element(1, bl),
+            bu: DVector::from_element(1, bu),
+            ..empty.clone()
+        };
+        assert_eq!(
+            ClarabelQp::new().solve(&rows(-1.0, 2.0)).status,
+            QpStatus::Optimal
+        );
+        assert_eq!(
+            ClarabelQp::new().solve(&rows(0.5, 2.0)).status,
+            QpStatus::Infeasible
+        );
     }
 }
