@@ -34,6 +34,33 @@ fn check_identity(p: &Miqp, pre: &Presolved, xr: &[f64], label: &str) {
     assert_eq!(pre.reduce(&x), xr.to_vec(), "{label}: reduce(postsolve)");
 }
 
+/// Brute-force results of the original and the reduced problem agree: both infeasible (false)
+/// or the same optimum within 1e-6 relative (true).
+fn same_optimum<T>(
+    original: Option<&(f64, T)>,
+    reduced: Option<&(f64, T)>,
+    pre: &Presolved,
+    label: &str,
+) -> bool {
+    match (original, reduced) {
+        (None, None) => false,
+        (Some((a, _)), Some((b, _))) => {
+            assert!(
+                (a - b).abs() <= 1e-6 * a.abs().max(1.0),
+                "{label}: original optimum {a}, reduced {b} ({:?})",
+                pre.stats
+            );
+            true
+        }
+        (a, b) => panic!(
+            "{label}: original {:?} reduced {:?} ({:?})",
+            a.map(|r| r.0),
+            b.map(|r| r.0),
+            pre.stats
+        ),
+    }
+}
+
 // ---------------------------------------------------------------------------------------------
 // unit cases
 
@@ -480,22 +507,10 @@ fn random_miqps_vs_brute_force() {
             }
             check_identity(&p, &pre, xr, &label);
         });
-        match (&reference, &red) {
-            (None, None) => infeasible += 1,
-            (Some((a, _)), Some((b, _))) => {
-                assert!(
-                    (a - b).abs() <= 1e-6 * a.abs().max(1.0),
-                    "{label}: original optimum {a}, reduced {b} ({:?})",
-                    pre.stats
-                );
-                feasible += 1;
-            }
-            (a, b) => panic!(
-                "{label}: original {:?} reduced {:?} ({:?})",
-                a.as_ref().map(|r| r.0),
-                b.as_ref().map(|r| r.0),
-                pre.stats
-            ),
+        if same_optimum(reference.as_ref(), red.as_ref(), &pre, &label) {
+            feasible += 1;
+        } else {
+            infeasible += 1;
         }
         // objective identity at random points
         for _ in 0..5 {
@@ -736,21 +751,8 @@ fn random_state_chains_are_aggregated_exactly() {
             assert!(v <= 1e-7, "{label}: postsolved point violates by {v}");
             check_identity(&p, &pre, xr, &label);
         });
-        match (&reference, &red) {
-            (None, None) => {}
-            (Some((a, _)), Some((b, _))) => {
-                assert!(
-                    (a - b).abs() <= 1e-6 * a.abs().max(1.0),
-                    "{label}: original optimum {a}, reduced {b} ({:?})",
-                    pre.stats
-                );
-                feasible += 1;
-            }
-            (a, b) => panic!(
-                "{label}: original {:?} reduced {:?}",
-                a.as_ref().map(|r| r.0),
-                b.as_ref().map(|r| r.0)
-            ),
+        if same_optimum(reference.as_ref(), red.as_ref(), &pre, &label) {
+            feasible += 1;
         }
     }
     println!(
