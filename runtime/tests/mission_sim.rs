@@ -202,6 +202,27 @@ fn mission_sim_every_posed_miqp_is_dumped_and_reads_back() {
     assert!((a.objective - b.objective).abs() <= 1e-6 * (1.0 + a.objective.abs()));
 }
 
+/// The vehicles plan in parallel unless the MIQPs go to an observer (then in vehicle order on
+/// one thread): both give the same flight.
+#[test]
+fn mission_sim_parallel_planning_equals_sequential() {
+    let sc = reference();
+    let o = opts(PlannerKind::Decentralized, 12.0);
+    let par = simulate(&sc, &o, &mut Quiet).unwrap();
+    let mut c = Collect(Vec::new());
+    let seq = simulate(&sc, &o, &mut c).unwrap();
+    assert!(c.0.len() >= 15, "{} MIQPs", c.0.len());
+    assert_eq!(par.states, seq.states);
+    assert_eq!(par.references, seq.references);
+    let nodes = |r: &runtime::mission::MissionResult| -> Vec<usize> {
+        r.hybrid
+            .iter()
+            .flat_map(|h| h.solves.iter().map(|s| s.nodes))
+            .collect()
+    };
+    assert_eq!(nodes(&par), nodes(&seq));
+}
+
 #[test]
 fn mission_sim_bad_models_are_errors_not_panics() {
     let mut sc = reference();

@@ -277,6 +277,12 @@ impl HybridMpc {
         self.out_from
     }
 
+    /// The branch-and-bound settings in use (the configuration's, with the regularization and
+    /// the formulation's defaults filled in).
+    pub fn solver_settings(&self) -> &MiqpSettings {
+        self.solver.settings()
+    }
+
     /// The time limit of the next solves (s).
     pub fn time_limit(&self) -> f64 {
         self.solver.settings().time_limit_s
@@ -533,6 +539,34 @@ fn validate_config(mld: &Mld, cfg: &HybridConfig) -> Result<CostWeights, HybridE
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Tightening off and no aggregation in the condensed form, tightening on in the sparse one,
+    /// unless the configuration says otherwise.
+    #[test]
+    fn formulation_defaults_of_the_solver() {
+        let src = "SYSTEM s { INTERFACE { STATE { REAL x [-1, 1]; } INPUT { REAL u [-1, 1]; } } \
+                   IMPLEMENTATION { CONTINUOUS { x = 0.5*x + u; } } }";
+        let mld = compiler::compile_source(src, "s.hys", &Default::default())
+            .unwrap()
+            .mld;
+        let mpc = |formulation, tighten| {
+            let mut cfg = HybridConfig {
+                horizon: 2,
+                formulation,
+                ..Default::default()
+            };
+            cfg.solver.tighten_big_m = tighten;
+            HybridMpc::new(&mld, cfg).unwrap()
+        };
+        let c = mpc(Formulation::Condensed, None);
+        assert_eq!(c.solver_settings().tighten_big_m, Some(false));
+        assert!(c.solver_settings().presolve_settings.aggregate.is_none());
+        let s = mpc(Formulation::Sparse, None);
+        assert_eq!(s.solver_settings().tighten_big_m, Some(true));
+        assert!(s.solver_settings().presolve_settings.aggregate.is_some());
+        let c = mpc(Formulation::Condensed, Some(true));
+        assert_eq!(c.solver_settings().tighten_big_m, Some(true));
+    }
 
     #[test]
     fn validate_mld_names_the_first_nonfinite_matrix() {

@@ -350,6 +350,17 @@ mod tests {
         assert!(e.contains("steps"), "{e}");
     }
 
+    /// `tighten_big_m` unset stays `None` (the hybrid MPC decides by formulation); set, it is
+    /// passed on.
+    #[test]
+    fn tighten_big_m_key() {
+        let s: HybridSpec = toml::from_str("horizon = 3\n").unwrap();
+        assert_eq!(s.to_config().solver.tighten_big_m, None);
+        let s: HybridSpec =
+            toml::from_str("horizon = 3\n[solver]\ntighten_big_m = true\n").unwrap();
+        assert_eq!(s.to_config().solver.tighten_big_m, Some(true));
+    }
+
     #[test]
     fn reference_windows() {
         let r = ReferenceSchedule {
