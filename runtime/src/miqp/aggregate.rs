@@ -83,60 +83,139 @@ pub fn aggregate(p: &Miqp, s: &AggregateSettings) -> Option<Aggregated> {
     let n = p.n();
     let (lb, ub) = p.var_bounds();
     let binary: Vec<bool> = p.vars.iter().map(|v| v.binary).collect();
-    // rows as sorted maps; columns as the rows of each variable
-    let mut rows: Vec<BTreeMap<usize, f64>> = p
-        .rows
-        .iter()
-        .map(|r| {
-            let mut m = BTreeMap::new();
-            for &(j, a) in &r.coeffs {
-                *m.entry(j).or_insert(0.0) += a;
-            }
-            m.retain(|_, a| *a != 0.0);
-            m
-        })
-        .collect();
-    let mut rlo: Vec<f64> = p.rows.iter().map(|r| r.lo).collect();
-    let mut rhi: Vec<f64> = p.rows.iter().map(|r| r.hi).collect();
-    let mut alive = vec![true; rows.len()];
-    let mut cols: Vec<Vec<usize>> = vec![Vec::new(); n];
-    for (r, row) in rows.iter().enumerate() {
-        for &j in row.keys() {
-            cols[j].push(r);
-        }
-    }
-    let nnz0: usize = rows.iter().map(|r| r.len()).sum();
-    let mut nnz = nnz0;
-    let limit = (s.max_growth * nnz0 as f64) as usize + 1000;
-    let mut quad = p.quad.clone();
-    let mut q = p.q.clone();
-    let mut c = p.c;
+    let mut rows = Rows::new(p);
+    let limit = (s.max_growth * rows.nnz as f64) as usize + 1000;
+    let mut obj = (p.quad.clone(), p.q.clone(), p.c);
     let mut gone = vec![false; n];
     let mut defs = Vec::new();
     let mut dropped = 0;
-    for r in 0..rows.len() {
-        if !alive[r] || rlo[r] != rhi[r] || !rlo[r].is_finite() || rows[r].len() < 2 {
+    for r in 0..rows.map.len() {
+        let (lo, hi) = (rows.lo[r], rows.hi[r]);
+        if !rows.alive[r] || lo != hi || !lo.is_finite() || rows.map[r].len() < 2 {
             continue;
         }
-        let Some((j, implied)) = pick(&rows[r], rlo[r], &lb, &ub, &binary, s) else {
+        let Some((j, implied)) = pick(&rows.map[r], lo, &lb, &ub, &binary, s) else {
             continue;
         };
-        let others: Vec<usize> = cols[j]
-            .iter()
-            .copied()
-            .filter(|&t| t != r && alive[t])
-            .collect();
-        let fill = others.len() * (rows[r].len() - 1);
-        if fill > s.max_fill || nnz + fill > limit {
+        let others = rows.others(r, j);
+        let fill = others.len() * (rows.map[r].len() - 1);
+        if fill > s.max_fill || rows.nnz + fill > limit || rows.overflows(r, j, &others, &obj.0) {
             continue;
         }
-        let aj = rows[r][&j];
-        let b = rlo[r];
-        // the fill's magnitudes stay finite (and far from overflow) or the row is skipped
-        let amax = rows[r].values().fold(0.0f64, |m, a| m.max(a.abs()));
+        let aj = rows.map[r][&j];
+        let c0 = lo / aj;
+        let terms: Vec<(usize, f64)> = rows.map[r]
+            .iter()
+            .filter(|(&k, _)| k != j)
+            .map(|(&k, &a)| (k, -a / aj))
+            .collect();
+        rows.substitute(j, c0, &terms, &others);
+        substitute_objective(&mut obj.0, &mut obj.1, &mut obj.2, j, c0, &terms);
+        let bounds = (!implied).then_some((lb[j], ub[j]));
+        dropped += usize::from(rows.retire(r, j, bounds));
+        gone[j] = true;
+        defs.push(Definition { var: j, c0, terms });
+    }
+    if defs.is_empty() {
+        return None;
+    }
+    let (mut quad, mut q, c) = obj;
+    let mut out = p.clone();
+    for (j, v) in out.vars.iter_mut().enumerate() {
+        if gone[j] {
+            v.lb = 0.0;
+            v.ub = 0.0;
+            q[j] = 0.0;
+        }
+    }
+    out.rows = p
+        .rows
+        .iter()
+        .enumerate()
+        .filter(|(r, _)| rows.alive[*r])
+        .map(|(r, row)| Row {
+            name: row.name.clone(),
+            coeffs: rows.map[r].iter().map(|(&k, &a)| (k, a)).collect(),
+            lo: rows.lo[r],
+            hi: rows.hi[r],
+        })
+        .collect();
+    quad.retain(|&(i, k), v| *v != 0.0 && !gone[i] && !gone[k]);
+    out.quad = quad;
+    out.q = q;
+    out.c = c;
+    Some(Aggregated {
+        problem: out,
+        defs,
+        dropped_rows: dropped,
+        row_map: (0..p.m()).filter(|&r| rows.alive[r]).collect(),
+    })
+}
+
+/// The rows during aggregation: sorted coefficient maps, bounds, which are left, the rows of
+/// each variable (may hold rows it has left) and the nonzeros.
+struct Rows {
+    map: Vec<BTreeMap<usize, f64>>,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    alive: Vec<bool>,
+    cols: Vec<Vec<usize>>,
+    nnz: usize,
+}
+
+impl Rows {
+    fn new(p: &Miqp) -> Rows {
+        let map: Vec<BTreeMap<usize, f64>> = p
+            .rows
+            .iter()
+            .map(|r| {
+                let mut m = BTreeMap::new();
+                for &(j, a) in &r.coeffs {
+                    *m.entry(j).or_insert(0.0) += a;
+                }
+                m.retain(|_, a| *a != 0.0);
+                m
+            })
+            .collect();
+        let mut cols: Vec<Vec<usize>> = vec![Vec::new(); p.n()];
+        for (r, row) in map.iter().enumerate() {
+            for &j in row.keys() {
+                cols[j].push(r);
+            }
+        }
+        Rows {
+            nnz: map.iter().map(|r| r.len()).sum(),
+            alive: vec![true; map.len()],
+            lo: p.rows.iter().map(|r| r.lo).collect(),
+            hi: p.rows.iter().map(|r| r.hi).collect(),
+            map,
+            cols,
+        }
+    }
+
+    /// The rows left, other than `r`, that may hold `x_j`.
+    fn others(&self, r: usize, j: usize) -> Vec<usize> {
+        self.cols[j]
+            .iter()
+            .copied()
+            .filter(|&t| t != r && self.alive[t])
+            .collect()
+    }
+
+    /// Whether eliminating `x_j` by row `r` would create magnitudes near overflow (past 1e150)
+    /// in the other rows or the objective (`quad`: `P`'s upper triangle).
+    fn overflows(
+        &self,
+        r: usize,
+        j: usize,
+        others: &[usize],
+        quad: &BTreeMap<(usize, usize), f64>,
+    ) -> bool {
+        let aj = self.map[r][&j];
+        let amax = self.map[r].values().fold(0.0f64, |m, a| m.max(a.abs()));
         let smax = others
             .iter()
-            .filter_map(|&t| rows[t].get(&j))
+            .filter_map(|&t| self.map[t].get(&j))
             .fold(0.0f64, |m, a| m.max(a.abs()));
         let pj = quad
             .iter()
@@ -144,88 +223,51 @@ pub fn aggregate(p: &Miqp, s: &AggregateSettings) -> Option<Aggregated> {
             .fold(0.0f64, |m, (_, v)| m.max(v.abs()));
         let g = amax / aj.abs();
         let big = |v: f64| !(v.is_finite() && v < 1e150);
-        if big(g * smax) || big(pj * g * g) || big((b / aj).abs() * (smax + pj * g + 1.0)) {
-            continue;
-        }
-        let c0 = b / aj;
-        let terms: Vec<(usize, f64)> = rows[r]
-            .iter()
-            .filter(|(&k, _)| k != j)
-            .map(|(&k, &a)| (k, -a / aj))
-            .collect();
-        // the other rows: a_sj x_j = a_sj c0 + sum a_sj g_k x_k
-        for &t in &others {
-            let Some(asj) = rows[t].remove(&j) else {
+        big(g * smax) || big(pj * g * g) || big((self.lo[r] / aj).abs() * (smax + pj * g + 1.0))
+    }
+
+    /// In each row of `others`: `a_sj x_j` becomes `a_sj (c0 + sum g_k x_k)`.
+    fn substitute(&mut self, j: usize, c0: f64, terms: &[(usize, f64)], others: &[usize]) {
+        for &t in others {
+            let Some(asj) = self.map[t].remove(&j) else {
                 continue;
             };
-            nnz -= 1;
-            for &(k, g) in &terms {
-                let e = rows[t].entry(k).or_insert_with(|| {
-                    nnz += 1;
-                    cols[k].push(t);
+            self.nnz -= 1;
+            for &(k, g) in terms {
+                let e = self.map[t].entry(k).or_insert_with(|| {
+                    self.nnz += 1;
+                    self.cols[k].push(t);
                     0.0
                 });
                 *e += asj * g;
             }
-            rows[t].retain(|_, a| *a != 0.0);
-            rlo[t] -= asj * c0;
-            rhi[t] -= asj * c0;
+            self.map[t].retain(|_, a| *a != 0.0);
+            self.lo[t] -= asj * c0;
+            self.hi[t] -= asj * c0;
         }
-        substitute_objective(&mut quad, &mut q, &mut c, j, c0, &terms);
-        // the row: dropped when x_j's bounds are implied, else x_j's bounds over the others
-        nnz -= 1;
-        rows[r].remove(&j);
-        if implied {
-            alive[r] = false;
-            nnz -= rows[r].len();
-            dropped += 1;
-        } else {
-            // b - a_j x_j over the others: x_j in [lb, ub]
-            let (a, z) = (b - aj * ub[j], b - aj * lb[j]);
-            rlo[r] = a.min(z);
-            rhi[r] = a.max(z);
-        }
-        cols[j].clear();
-        gone[j] = true;
-        defs.push(Definition { var: j, c0, terms });
+        self.cols[j].clear();
     }
-    if defs.is_empty() {
-        return None;
-    }
-    let mut out = p.clone();
-    for (j, v) in out.vars.iter_mut().enumerate() {
-        if gone[j] {
-            v.lb = 0.0;
-            v.ub = 0.0;
+
+    /// Row `r` (`a_j x_j + rest = b`) without `x_j`: dropped when `bounds` is `None` (implied;
+    /// returns true), else `b - a_j x_j` over `x_j`'s bounds, the bound row of `x_j`.
+    fn retire(&mut self, r: usize, j: usize, bounds: Option<(f64, f64)>) -> bool {
+        let b = self.lo[r];
+        let aj = self.map[r].remove(&j).unwrap_or(0.0);
+        self.nnz -= 1;
+        match bounds {
+            None => {
+                self.alive[r] = false;
+                self.nnz -= self.map[r].len();
+                true
+            }
+            Some((lb, ub)) => {
+                let (a, z) = (b - aj * ub, b - aj * lb);
+                self.lo[r] = a.min(z);
+                self.hi[r] = a.max(z);
+                false
+            }
         }
     }
-    out.rows = p
-        .rows
-        .iter()
-        .enumerate()
-        .filter(|(r, _)| alive[*r])
-        .map(|(r, row)| Row {
-            name: row.name.clone(),
-            coeffs: rows[r].iter().map(|(&k, &a)| (k, a)).collect(),
-            lo: rlo[r],
-            hi: rhi[r],
-        })
-        .collect();
-    quad.retain(|&(i, k), v| *v != 0.0 && !gone[i] && !gone[k]);
-    out.quad = quad;
-    for (j, qj) in q.iter_mut().enumerate() {
-        if gone[j] {
-            *qj = 0.0;
-        }
-    }
-    out.q = q;
-    out.c = c;
-    Some(Aggregated {
-        problem: out,
-        defs,
-        dropped_rows: dropped,
-        row_map: (0..p.m()).filter(|&r| alive[r]).collect(),
-    })
 }
 
 /// The variable of the equality row `row = b` to eliminate, and whether its bounds are implied
