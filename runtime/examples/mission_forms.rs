@@ -6,100 +6,24 @@
 //! their optima can be compared instance by instance (for the peer-solver table,
 //! `bench/peers/table.sh`).
 //!
-//! The state is rebuilt here from the planner's public view (measured positions, the
-//! setpoint it tracks, its previous increments); a third, condensed hybrid MPC poses the step
-//! from that rebuilt state and its MIQP is compared with the planner's own: the largest
-//! difference of any coefficient or bound is printed (`posed-state check`) and the run fails
-//! when it is above 1e-9.
+//! The step's inputs are the planner's own (`VehiclePlanner::solve_inputs`: measured state,
+//! previous increments, references); a third, condensed hybrid MPC poses the step from them and
+//! its MIQP is compared with the planner's own: the largest difference of any coefficient or
+//! bound is printed (`posed-state check`) and the run fails when it is above 1e-9.
 //!
 //! Run: `cargo run --release -p runtime --example mission_forms -- --out DIR [--every K]
 //! [--until-step S] [--scenario models/formation.toml]`: of the solves at hybrid steps before
 //! `S` (all without it), every `K`-th in solve order (the first included); writes `DIR/condensed/stepSSSS_vehicleV.lp` (the file
 //! `hysc simulate --dump-miqp` writes for that solve) and `DIR/sparse/stepSSSS_vehicleV.lp`.
-#![allow(clippy::needless_range_loop)] // per-axis index loops read as the maths
-
 use runtime::miqp::lp_format::write_lp;
 use runtime::miqp::Miqp;
 use runtime::mission::simulate::{effective_scenario, fly, Quiet, SimOptions};
-use runtime::mpc::hybrid::{Formulation, HybridConfig, HybridMpc, Reference, References};
-use runtime::planner::decentralized::vehicle_target;
+use runtime::mpc::hybrid::{Formulation, HybridConfig, HybridMpc};
+use runtime::planner::decentralized::{vehicle_target, SolveInputs};
 use runtime::planner::model::{compile_model, vehicle_params, ModelSource};
 use runtime::planner::{Decentralized, MiqpSink, Plan, PlanInput, Planner, PlannerKind};
-use runtime::scenario::{Scenario, Vec3};
+use runtime::scenario::Scenario;
 use std::path::{Path, PathBuf};
-
-/// Where the planner's quantities sit in the per-vehicle MLD (by name, as the planner finds
-/// them).
-struct Layout {
-    p: [usize; 3],
-    pd: [usize; 3],
-    c: Vec<Vec<usize>>,
-    dprev: Option<Vec<Vec<usize>>>,
-    dp: [usize; 3],
-    y: [usize; 3],
-}
-
-fn find(names: &[String], n: &str) -> usize {
-    names
-        .iter()
-        .position(|m| m == n)
-        .unwrap_or_else(|| panic!("the model has no {n}"))
-}
-
-impl Layout {
-    fn of(m: &compiler::mld::Mld, bodies: usize, faces: usize) -> Layout {
-        let ax = |names: &[String], b: &str| [1, 2, 3].map(|i| find(names, &format!("{b}({i})")));
-        let grid = |b: &str| -> Vec<Vec<usize>> {
-            (1..=bodies)
-                .map(|i| {
-                    (1..=faces)
-                        .map(|j| find(&m.names.x, &format!("{b}({i},{j})")))
-                        .collect()
-                })
-                .collect()
-        };
-        Layout {
-            p: ax(&m.names.x, "p"),
-            pd: ax(&m.names.x, "pd"),
-            c: grid("C"),
-            dprev: m
-                .names
-                .x
-                .iter()
-                .any(|n| n.starts_with("dprev("))
-                .then(|| grid("dprev")),
-            dp: ax(&m.names.u, "dp"),
-            y: ax(&m.names.y, "y"),
-        }
-    }
-}
-
-/// `C = b + k a q + margin k |a|` per face (the planner's right-hand sides of `q + T0 / k`).
-fn rhs(sc: &Scenario, k: f64, q: &Vec3, margin: f64) -> Vec<f64> {
-    let t = &sc.tetrahedron;
-    t.a.iter()
-        .zip(&t.b)
-        .map(|(a, b)| {
-            b + k * (a[0] * q[0] + a[1] * q[1] + a[2] * q[2])
-                + margin * k * (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
-        })
-        .collect()
-}
-
-/// Face indicators of `p` against one body; all zero inside it (as the planner sets them).
-fn faces_of(sc: &Scenario, k: f64, c: &[f64], p: &Vec3) -> Vec<f64> {
-    let on: Vec<bool> = sc
-        .tetrahedron
-        .a
-        .iter()
-        .zip(c)
-        .map(|(a, cj)| k * (a[0] * p[0] + a[1] * p[1] + a[2] * p[2]) <= *cj)
-        .collect();
-    if on.iter().all(|b| *b) {
-        return vec![0.0; on.len()];
-    }
-    on.into_iter().map(|b| f64::from(u8::from(b))).collect()
-}
 
 /// The planner's hybrid configuration for the per-vehicle model, in the given form.
 fn config(sc: &Scenario, m: &compiler::mld::Mld, form: Formulation) -> HybridConfig {
@@ -143,60 +67,14 @@ fn posed_difference(a: &Miqp, b: &Miqp) -> f64 {
 struct Replay {
     inner: Decentralized,
     sc: Scenario,
-    lay: Layout,
-    nx: usize,
-    ny: usize,
     condensed: HybridMpc,
     sparse: HybridMpc,
-    /// Per vehicle: the increments of its last hybrid step (the planner's `u_prev`).
-    u_prev: Vec<Vec<f64>>,
     every: usize,
     until: usize,
     solves: usize,
     written: usize,
     worst_difference: f64,
     out: PathBuf,
-}
-
-impl Replay {
-    /// The planner's `x0` of vehicle `me` at this step (its `measure`).
-    fn x0(&self, input: &PlanInput, me: usize, setpoint: Vec3) -> Vec<f64> {
-        let sc = &self.sc;
-        let mut x0 = vec![0.0; self.nx];
-        let p = input.positions[me];
-        for a in 0..3 {
-            x0[self.lay.p[a]] = p[a];
-            x0[self.lay.pd[a]] = setpoint[a];
-        }
-        let g0 = sc.reference_centroid();
-        let kv = sc.hybrid.vehicle_scale;
-        let mut bodies: Vec<(f64, Vec3)> = sc
-            .obstacles
-            .iter()
-            .zip(input.obstacles)
-            .map(|(o, q)| (o.scale, *q))
-            .collect();
-        let seen = input.seen_by.map_or(input.positions, |s| &s[me][..]);
-        for (v, pos) in seen.iter().enumerate() {
-            if v != me {
-                bodies.push((kv, [0, 1, 2].map(|a| pos[a] - g0[a] / kv)));
-            }
-        }
-        let real = sc.obstacles.len();
-        for (i, (k, q)) in bodies.iter().enumerate() {
-            let margin = if i < real { 1.0 } else { 2.0 } * sc.hybrid.margin;
-            let c = rhs(sc, *k, q, margin);
-            for (j, cj) in c.iter().enumerate() {
-                x0[self.lay.c[i][j]] = *cj;
-            }
-            if let Some(dp) = &self.lay.dprev {
-                for (j, f) in faces_of(sc, *k, &c, &p).into_iter().enumerate() {
-                    x0[dp[i][j]] = f;
-                }
-            }
-        }
-        x0
-    }
 }
 
 impl Planner for Replay {
@@ -206,61 +84,48 @@ impl Planner for Replay {
 
     fn plan(&mut self, input: &PlanInput, _sink: Option<MiqpSink>) -> Plan {
         let n = input.positions.len();
-        let before: Vec<Vec3> = self.inner.vehicles().iter().map(|v| v.setpoint()).collect();
+        let leader = input.positions[0];
+        let (target, offsets) = (self.sc.mission.target, &self.sc.mission.follower_offsets);
+        // the inputs of each flying vehicle's solve, taken before the planner moves on
+        let inputs: Vec<Option<SolveInputs>> = (0..n)
+            .map(|me| {
+                input.active[me].then(|| {
+                    let t = vehicle_target(me, target, offsets, leader);
+                    self.inner.vehicles()[me].solve_inputs(input, t)
+                })
+            })
+            .collect();
         let mut posed: Vec<(String, Miqp)> = Vec::new();
         let mut sink = |name: &str, p: &Miqp| posed.push((name.to_string(), p.clone()));
         let plan = self.inner.plan(input, Some(&mut sink));
-        let leader = input.positions[0];
         let mut posed = posed.into_iter();
-        for me in 0..n {
-            if !input.active[me] {
-                self.u_prev[me].iter_mut().for_each(|v| *v = 0.0);
-                continue;
-            }
+        for SolveInputs { x0, u_prev, refs } in inputs.into_iter().flatten() {
             let (name, cond) = posed.next().expect("one MIQP per vehicle in flight");
             let select = input.step < self.until && self.solves.is_multiple_of(self.every);
             if input.step < self.until {
                 self.solves += 1;
             }
-            if select {
-                let x0 = self.x0(input, me, before[me]);
-                let t = vehicle_target(
-                    me,
-                    self.sc.mission.target,
-                    &self.sc.mission.follower_offsets,
-                    leader,
-                );
-                let mut r = vec![0.0; self.ny];
-                for a in 0..3 {
-                    r[self.lay.y[a]] = t[a];
-                }
-                let refs = References {
-                    y: Some(Reference::Constant(r)),
-                    ..Default::default()
-                };
-                let u = &self.u_prev[me];
-                let f1 = self.condensed.pose(&x0, u, &refs).expect("valid input");
-                let f2 = self.sparse.pose(&x0, u, &refs).expect("valid input");
-                let diff = posed_difference(&cond, self.condensed.miqp());
-                self.worst_difference = self.worst_difference.max(diff);
-                if f1.is_some() || f2.is_some() {
-                    eprintln!("{name}: infeasible at x(0) ({f1:?} / {f2:?}); not written");
-                } else {
-                    let w = |form: &str, p: &Miqp| {
-                        let path = self.out.join(form).join(format!("{name}.lp"));
-                        std::fs::write(&path, write_lp(p))
-                            .unwrap_or_else(|e| panic!("cannot write {}: {e}", path.display()));
-                    };
-                    w("condensed", &cond);
-                    w("sparse", self.sparse.miqp());
-                    self.written += 1;
-                }
+            if !select {
+                continue;
             }
-            // the planner's u_prev: the setpoint's change (its plan's first increment, or the
-            // fallback's step along the old plan)
-            let after = plan.setpoints[me];
-            for a in 0..3 {
-                self.u_prev[me][self.lay.dp[a]] = after[a] - before[me][a];
+            let f1 = self
+                .condensed
+                .pose(&x0, &u_prev, &refs)
+                .expect("valid input");
+            let f2 = self.sparse.pose(&x0, &u_prev, &refs).expect("valid input");
+            let diff = posed_difference(&cond, self.condensed.miqp());
+            self.worst_difference = self.worst_difference.max(diff);
+            if f1.is_some() || f2.is_some() {
+                eprintln!("{name}: infeasible at x(0) ({f1:?} / {f2:?}); not written");
+            } else {
+                let w = |form: &str, p: &Miqp| {
+                    let path = self.out.join(form).join(format!("{name}.lp"));
+                    std::fs::write(&path, write_lp(p))
+                        .unwrap_or_else(|e| panic!("cannot write {}: {e}", path.display()));
+                };
+                w("condensed", &cond);
+                w("sparse", self.sparse.miqp());
+                self.written += 1;
             }
         }
         plan
@@ -301,12 +166,6 @@ fn main() {
     let vehicles = sc.starts().len();
     let mld = compile_model(&src, vehicle_params(&sc, vehicles - 1).expect("parameters"))
         .expect("the vehicle model compiles");
-    let bodies = sc.obstacles.len() + vehicles - 1;
-    let lay = Layout::of(&mld, bodies, sc.tetrahedron.a.len());
-    assert_eq!(
-        mld.nu, 3,
-        "u_prev is rebuilt from the setpoints: dp(1..3) only"
-    );
     for form in ["condensed", "sparse"] {
         std::fs::create_dir_all(out.join(form)).expect("create the output folders");
     }
@@ -315,12 +174,8 @@ fn main() {
     let mut r = Replay {
         inner,
         sc: sc.clone(),
-        nx: mld.nx,
-        ny: mld.ny,
-        lay,
         condensed,
         sparse,
-        u_prev: vec![vec![0.0; mld.nu]; vehicles],
         every: every.max(1),
         until,
         solves: 0,
@@ -366,6 +221,6 @@ fn main() {
     );
     assert!(
         r.worst_difference <= 1e-9,
-        "the rebuilt state does not reproduce the planner's MIQP"
+        "the planner's inputs do not reproduce its MIQP"
     );
 }

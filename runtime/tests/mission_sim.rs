@@ -223,6 +223,54 @@ fn mission_sim_parallel_planning_equals_sequential() {
     assert_eq!(nodes(&par), nodes(&seq));
 }
 
+/// `VehiclePlanner::solve_inputs` gives what the planner poses: a hybrid MPC of the same model
+/// and configuration posed from them has the planner's own MIQP.
+#[test]
+fn mission_sim_solve_inputs_reproduce_the_posed_miqp() {
+    use runtime::mpc::hybrid::HybridMpc;
+    use runtime::planner::decentralized::{hybrid_config, vehicle_target};
+    use runtime::planner::{Decentralized, PlanInput, Planner};
+    let sc = reference();
+    let src = ModelSource::vehicle(&sc, Some(&models_dir())).unwrap();
+    let mut planner = Decentralized::new(&sc, &src).unwrap();
+    let starts = sc.starts();
+    let obstacles: Vec<_> = sc.obstacles.iter().map(|o| o.position).collect();
+    let zero = vec![[0.0; 3]; starts.len()];
+    let active = vec![true; starts.len()];
+    let input = PlanInput {
+        step: 0,
+        time_s: 0.0,
+        positions: &starts,
+        velocities: &zero,
+        active: &active,
+        obstacles: &obstacles,
+        seen_by: None,
+    };
+    let mld = compile_model(&src, vehicle_params(&sc, starts.len() - 1).unwrap()).unwrap();
+    let mut mpc = HybridMpc::new(&mld, hybrid_config(&sc, &mld)).unwrap();
+    for round in 0..2 {
+        let t = |me| {
+            vehicle_target(
+                me,
+                sc.mission.target,
+                &sc.mission.follower_offsets,
+                starts[0],
+            )
+        };
+        let inputs: Vec<_> = (0..starts.len())
+            .map(|me| planner.vehicles()[me].solve_inputs(&input, t(me)))
+            .collect();
+        let mut posed: Vec<Miqp> = Vec::new();
+        let mut sink = |_: &str, p: &Miqp| posed.push(p.clone());
+        planner.plan(&input, Some(&mut sink));
+        assert_eq!(posed.len(), starts.len());
+        for (i, p) in inputs.iter().zip(&posed) {
+            assert_eq!(mpc.pose(&i.x0, &i.u_prev, &i.refs).unwrap(), None);
+            assert_eq!(mpc.miqp(), p, "round {round}");
+        }
+    }
+}
+
 #[test]
 fn mission_sim_bad_models_are_errors_not_panics() {
     let mut sc = reference();

@@ -75,6 +75,17 @@ pub fn hybrid_config(sc: &Scenario, m: &Mld) -> HybridConfig {
     cfg
 }
 
+/// What a vehicle's hybrid solve is posed from ([`VehiclePlanner::solve_inputs`]).
+#[derive(Debug, Clone)]
+pub struct SolveInputs {
+    /// The measured state `x(0)`.
+    pub x0: Vec<f64>,
+    /// The previous increments `u(-1)`.
+    pub u_prev: Vec<f64>,
+    /// The references (the vehicle's target as the output reference).
+    pub refs: References,
+}
+
 /// One vehicle's upper layer: its hybrid MPC and the plan it is following.
 #[derive(Debug, Clone)]
 pub struct VehiclePlanner {
@@ -143,14 +154,37 @@ impl VehiclePlanner {
         self.mpc.reset_hint();
     }
 
-    /// Write the measured state: position, setpoint, obstacle and neighbour right-hand sides,
-    /// previous face binaries from the measured position.
-    fn measure(&mut self, input: &PlanInput) {
+    /// The inputs of this vehicle's next hybrid solve toward `target`, as [`VehiclePlanner::step`]
+    /// passes them to its hybrid MPC: the measured state `x0`, the previous increments
+    /// `u_prev` and the references (for benchmarks that pose the same step otherwise).
+    pub fn solve_inputs(&self, input: &PlanInput, target: Vec3) -> SolveInputs {
+        let mut x0 = self.x0.clone();
+        self.write_state(input, &mut x0);
+        let mut refs = self.refs.clone();
+        self.write_target(&mut refs, target);
+        SolveInputs {
+            x0,
+            u_prev: self.u_prev.clone(),
+            refs,
+        }
+    }
+
+    fn write_target(&self, refs: &mut References, target: Vec3) {
+        if let Some(Reference::Constant(r)) = &mut refs.y {
+            for a in 0..3 {
+                r[self.lay.y[a]] = target[a];
+            }
+        }
+    }
+
+    /// Write the measured state into `x0`: position, setpoint, obstacle and neighbour
+    /// right-hand sides, previous face binaries from the measured position.
+    fn write_state(&self, input: &PlanInput, x0: &mut [f64]) {
         let sc = &self.sc;
         let p = input.positions[self.me];
         for a in 0..3 {
-            self.x0[self.lay.p[a]] = p[a];
-            self.x0[self.lay.pd[a]] = self.setpoint[a];
+            x0[self.lay.p[a]] = p[a];
+            x0[self.lay.pd[a]] = self.setpoint[a];
         }
         let g0 = sc.reference_centroid();
         let kv = sc.hybrid.vehicle_scale;
@@ -172,11 +206,11 @@ impl VehiclePlanner {
             let margin = if i < real { 1.0 } else { 2.0 } * sc.hybrid.margin;
             let c = model::rhs_with_margin(sc, *k, q, margin);
             for (j, cj) in c.iter().enumerate() {
-                self.x0[self.lay.c[i][j]] = *cj;
+                x0[self.lay.c[i][j]] = *cj;
             }
             if let Some(dp) = &self.lay.dprev {
                 for (j, f) in model::faces_of(sc, *k, &c, &p).into_iter().enumerate() {
-                    self.x0[dp[i][j]] = f;
+                    x0[dp[i][j]] = f;
                 }
             }
         }
@@ -189,12 +223,12 @@ impl VehiclePlanner {
         target: Vec3,
         sink: Option<MiqpSink>,
     ) -> (Vec3, SolveReport) {
-        self.measure(input);
-        if let Some(Reference::Constant(r)) = &mut self.refs.y {
-            for a in 0..3 {
-                r[self.lay.y[a]] = target[a];
-            }
-        }
+        let mut x0 = std::mem::take(&mut self.x0);
+        self.write_state(input, &mut x0);
+        self.x0 = x0;
+        let mut refs = std::mem::take(&mut self.refs);
+        self.write_target(&mut refs, target);
+        self.refs = refs;
         let res = self.mpc.solve(&self.x0, &self.u_prev, &self.refs);
         if let Some(sink) = sink {
             sink(
