@@ -2,7 +2,9 @@
 //! the presolve statistics and the presolve time (median and minimum over repeated runs).
 //!
 //! Run: `cargo run --release -p runtime --example miqp_presolve_lp -- FILE.lp [FILE.lp ...]
-//! [--repeat K] [--gap G] [--write-dir DIR]` (`--gap` sets `PresolveSettings::indicator_gap`;
+//! [--repeat K] [--gap G] [--no-aggregate] [--write-dir DIR]` (`--gap` sets
+//! `PresolveSettings::indicator_gap`, `--no-aggregate` turns aggregation off as in the condensed
+//! hybrid MPC;
 //! `--write-dir` writes each reduced problem as an LP file, e.g. for peer solvers whose
 //! licence limits the size).
 use runtime::miqp::lp_format::read_lp;
@@ -14,6 +16,7 @@ fn main() {
     let mut repeat = 200usize;
     let mut write_dir: Option<String> = None;
     let mut gap = 0.0;
+    let mut aggregate = true;
     let mut files = Vec::new();
     let mut it = args.iter();
     while let Some(a) = it.next() {
@@ -21,16 +24,21 @@ fn main() {
             repeat = it.next().and_then(|s| s.parse().ok()).expect("--repeat K");
         } else if a == "--write-dir" {
             write_dir = it.next().cloned();
+        } else if a == "--no-aggregate" {
+            aggregate = false;
         } else if a == "--gap" {
             gap = it.next().and_then(|s| s.parse().ok()).expect("--gap G");
         } else {
             files.push(a.clone());
         }
     }
-    let s = PresolveSettings {
+    let mut s = PresolveSettings {
         indicator_gap: gap,
         ..Default::default()
     };
+    if !aggregate {
+        s.aggregate = None;
+    }
     for f in files {
         let text = std::fs::read_to_string(&f).expect("read LP file");
         let p = read_lp(&text).expect("parse LP file").miqp;

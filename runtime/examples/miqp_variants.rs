@@ -7,17 +7,30 @@ use runtime::miqp::lp_format::read_lp;
 use runtime::miqp::{Branching, MiqpSettings, MiqpSolver};
 
 fn main() {
-    let files: Vec<String> = std::env::args().skip(1).collect();
-    let base = MiqpSettings {
+    let mut files: Vec<String> = std::env::args().skip(1).collect();
+    // `--mission`: the condensed hybrid MPC's settings (no big-M tightening, no aggregation)
+    let mission = files.iter().any(|f| f == "--mission");
+    files.retain(|f| f != "--mission");
+    // `--only NAME`: that variant alone (e.g. for a profile)
+    let only = files.iter().position(|f| f == "--only").map(|i| {
+        let name = files.get(i + 1).cloned().unwrap_or_default();
+        files.drain(i..(i + 2).min(files.len()));
+        name
+    });
+    let mut base = MiqpSettings {
         time_limit_s: 20.0,
         ..Default::default()
     };
+    if mission {
+        base.tighten_big_m = Some(false);
+        base.presolve_settings.aggregate = None;
+    }
     let variants: Vec<(&str, MiqpSettings)> = vec![
         ("default", base.clone()),
         (
-            "no tightening",
+            "tightening flip",
             MiqpSettings {
-                tighten_big_m: Some(false),
+                tighten_big_m: Some(mission),
                 ..base.clone()
             },
         ),
@@ -57,6 +70,13 @@ fn main() {
             },
         ),
         (
+            "no presolve",
+            MiqpSettings {
+                presolve: false,
+                ..base.clone()
+            },
+        ),
+        (
             "no rounding",
             MiqpSettings {
                 rounding: false,
@@ -81,6 +101,9 @@ fn main() {
         };
         println!("{f}:");
         for (name, s) in &variants {
+            if only.as_deref().is_some_and(|o| o != *name) {
+                continue;
+            }
             match MiqpSolver::new(s.clone()).solve(&p, None) {
                 Ok(r) => println!(
                     "  {name:16} {:14} obj {:.9e} bound {:.9e} nodes {:6} qp iters {:7} {:9.2} ms",

@@ -430,3 +430,128 @@ fn miqp_zero_width_node_is_not_pruned() {
     let x = r.x.as_ref().expect("incumbent");
     assert!(p.max_violation(x) <= 1e-6);
 }
+
+/// One solver reused over receding-horizon-like sequences: the same `P` and rows with new
+/// costs and row bounds (the solver then reloads only `q` and the rows, keeping its dense `P`),
+/// then a changed `P`, then that one again; every solve gives the brute-force optimum, with
+/// presolve on and off.
+#[test]
+fn miqp_reused_solver_over_changing_costs_and_p() {
+    let mut rng = SmallRng::seed_from_u64(23);
+    let mut solves = 0;
+    for case in 0..24 {
+        let base = random_miqp(&mut rng, 3, 5, Options::default());
+        for presolve in [true, false] {
+            let s = MiqpSettings {
+                presolve,
+                ..tight_settings()
+            };
+            let mut solver = miqp::MiqpSolver::new(s.clone());
+            let mut p = base.clone();
+            for step in 0..6 {
+                if step > 0 {
+                    for q in p.q.iter_mut() {
+                        *q += 0.3 * (rng.random::<f64>() - 0.5);
+                    }
+                    for row in p.rows.iter_mut() {
+                        let d = 0.2 * (rng.random::<f64>() - 0.5);
+                        if row.lo.is_finite() {
+                            row.lo += d;
+                        }
+                        if row.hi.is_finite() {
+                            row.hi += d;
+                        }
+                    }
+                }
+                if step == 3 {
+                    // a new P: scale the diagonal of the first continuous variable
+                    let j = (0..p.n()).find(|&j| !p.vars[j].binary).unwrap();
+                    *p.quad.entry((j, j)).or_insert(0.0) += 0.7;
+                }
+                let label = format!("case {case} presolve {presolve} step {step}");
+                let reference = brute_force(&p, Qp::OursThenClarabel).map(|(v, _)| v);
+                let r = solver.solve(&p, None).expect("valid problem");
+                let fresh = miqp::solve(&p, &s).expect("valid problem");
+                assert_eq!(r.status, fresh.status, "{label}");
+                match reference {
+                    None => assert_eq!(r.status, MiqpStatus::Infeasible, "{label}"),
+                    Some(b) => {
+                        assert_eq!(r.status, MiqpStatus::Optimal, "{label}");
+                        assert!(
+                            (r.objective - b).abs() <= 1e-6 * b.abs().max(1.0),
+                            "{label}: reused {} brute force {b}",
+                            r.objective
+                        );
+                        assert!(p.max_violation(r.x.as_ref().unwrap()) <= 1e-6, "{label}");
+                    }
+                }
+                solves += 1;
+            }
+        }
+    }
+    assert_eq!(solves, 24 * 2 * 6);
+}
+
+/// `presolve_after_nodes`: a search that passes its node budget is restarted presolved from
+/// its incumbent; the result is the brute-force optimum either way, with the nodes of both
+/// searches counted (random MIQPs with what presolve looks for, hints half the time).
+#[test]
+fn miqp_presolve_after_nodes_vs_brute_force() {
+    let mut rng = SmallRng::seed_from_u64(31);
+    let mut cases = Vec::new();
+    for case in 0..120 {
+        let nb = rng.random_range(4..=9);
+        let nc = rng.random_range(1..=5);
+        let o = Options {
+            tight: case % 3 == 2,
+            presolve_targets: case % 2 == 0,
+            ..Default::default()
+        };
+        let p = random_miqp(&mut rng, nc, nb, o);
+        let hint: Option<Vec<f64>> = (case % 2 == 1).then(|| {
+            (0..p.binaries().len())
+                .map(|_| rng.random_range(0..2) as f64)
+                .collect()
+        });
+        cases.push((case, p, hint));
+    }
+    let escalated: usize = cases
+        .par_iter()
+        .map(|(case, p, hint)| {
+            let reference = brute_force(p, Qp::Ours).map(|b| b.0);
+            let k = 1 + case % 3;
+            let s = MiqpSettings {
+                presolve_after_nodes: Some(k),
+                ..tight_settings()
+            };
+            let label = format!("case {case} presolve after {k} nodes");
+            let r = miqp::MiqpSolver::new(s)
+                .solve(p, hint.as_deref())
+                .expect("valid problem");
+            match reference {
+                None => assert_eq!(r.status, MiqpStatus::Infeasible, "{label}"),
+                Some(b) => {
+                    assert_eq!(r.status, MiqpStatus::Optimal, "{label}");
+                    assert!(
+                        (r.objective - b).abs() <= 1e-6 * b.abs().max(1.0),
+                        "{label}: {} brute force {b}",
+                        r.objective
+                    );
+                    let x = r.x.as_ref().expect("incumbent");
+                    assert!(p.max_violation(x) <= 1e-6, "{label}");
+                    assert!((p.objective(x) - r.objective).abs() <= 1e-9 * b.abs().max(1.0));
+                    assert!(r.gap <= 1e-8, "{label}: gap {}", r.gap);
+                }
+            }
+            // presolve statistics only from a presolved (restarted) search
+            if r.presolve.is_some() {
+                assert!(r.nodes >= k, "{label}: nodes {}", r.nodes);
+            }
+            usize::from(r.presolve.is_some())
+        })
+        .sum();
+    assert!(
+        (20..110).contains(&escalated),
+        "{escalated} of 120 searches restarted presolved"
+    );
+}

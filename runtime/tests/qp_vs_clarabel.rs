@@ -721,3 +721,136 @@ fn qp_grouped_rows_vs_clarabel() {
         "{uncertified} NumericalError"
     );
 }
+
+/// `restrict_rows` at a root box, then solves at boxes inside it (decoupled [0, 1] variables
+/// fixed at random, as branch-and-bound nodes): the same solutions as clarabel, with rows that
+/// the root box satisfies left out; a new load counts every row again.
+#[test]
+fn qp_restricted_rows_inside_the_root_box_vs_clarabel() {
+    let mut rng = SmallRng::seed_from_u64(17);
+    let mut left_out = 0usize;
+    let mut solves = 0usize;
+    for case in 0..40 {
+        let nc = rng.random_range(1..=5);
+        let nd = rng.random_range(2..=12);
+        let n = nc + nd;
+        let m = rng.random_range(2..=3 * n);
+        let mut H = DMatrix::zeros(n, n);
+        let g = DMatrix::from_fn(nc, nc, |_, _| randn(&mut rng));
+        let hc = &g * g.transpose() + DMatrix::identity(nc, nc);
+        H.view_mut((0, 0), (nc, nc)).copy_from(&hc);
+        for j in nc..n {
+            H[(j, j)] = 0.05 + rng.random::<f64>();
+        }
+        let f = DVector::from_fn(n, |_, _| randn(&mut rng));
+        let mut A = DMatrix::from_fn(m, n, |_, _| {
+            if rng.random_bool(0.5) {
+                randn(&mut rng)
+            } else {
+                0.0
+            }
+        });
+        let lb = DVector::from_fn(n, |i, _| if i < nc { -2.0 } else { 0.0 });
+        let ub = DVector::from_fn(n, |i, _| if i < nc { 2.0 } else { 1.0 });
+        // the root box's activity range per row: a third of the rows wider than it (left out),
+        // the rest cutting it around the box's centre
+        let mut bl = DVector::zeros(m);
+        let mut bu = DVector::zeros(m);
+        for r in 0..m {
+            if A.row(r).iter().all(|v| *v == 0.0) {
+                A[(r, 0)] = 1.0;
+            }
+            let (mut amin, mut amax, mut mid) = (0.0, 0.0, 0.0);
+            for j in 0..n {
+                let (a, b) = (A[(r, j)] * lb[j], A[(r, j)] * ub[j]);
+                amin += a.min(b);
+                amax += a.max(b);
+                mid += 0.5 * (a + b);
+            }
+            if r % 3 == 0 {
+                bl[r] = if rng.random_bool(0.5) {
+                    amin - 0.5
+                } else {
+                    -INF
+                };
+                bu[r] = amax + 0.5;
+            } else {
+                let w = 0.3 * (amax - amin) * rng.random::<f64>();
+                bl[r] = if rng.random_bool(0.5) {
+                    mid - w - 0.1
+                } else {
+                    -INF
+                };
+                bu[r] = mid + w + 0.1;
+            }
+        }
+        let base = DenseQp {
+            H,
+            f,
+            A,
+            bl,
+            bu,
+            lb,
+            ub,
+        };
+        let mut ours = ActiveSetSolver::default();
+        assert!(ours.load(
+            n,
+            m,
+            base.H.as_slice(),
+            base.f.as_slice(),
+            base.A.as_slice()
+        ));
+        ours.load_bounds(
+            base.lb.as_slice(),
+            base.ub.as_slice(),
+            base.bl.as_slice(),
+            base.bu.as_slice(),
+        );
+        let k = ours.restrict_rows();
+        assert_eq!(ours.live_rows(), n + m - k);
+        assert!(k >= m.div_ceil(3), "case {case}: {k} rows left out of {m}");
+        left_out += k;
+        for step in 0..8 {
+            let mut qp = base.clone();
+            for j in nc..n {
+                if rng.random_bool(0.4) {
+                    let v = f64::from(u8::from(rng.random_bool(0.5)));
+                    qp.lb[j] = v;
+                    qp.ub[j] = v;
+                }
+                ours.set_row_bounds(j, qp.lb[j], qp.ub[j]);
+            }
+            let st = ours.solve_rows(INF);
+            let a = runtime::qp::QpSolution {
+                status: match st {
+                    runtime::qp::LdpStatus::Optimal => QpStatus::Optimal,
+                    runtime::qp::LdpStatus::Infeasible => QpStatus::Infeasible,
+                    other => panic!("case {case} step {step}: {other:?}"),
+                },
+                objective: ours.objective(),
+                x: DVector::from_column_slice(ours.x()),
+                iterations: ours.iterations(),
+            };
+            let c = ClarabelQp::new().solve(&qp);
+            check_pair(
+                &qp,
+                &a,
+                &c,
+                &format!("restricted case {case} step {step}"),
+                1e-4,
+            );
+            solves += 1;
+        }
+        // a new load (same data) restores every row: wider bounds are safe again
+        assert!(ours.load(
+            n,
+            m,
+            base.H.as_slice(),
+            base.f.as_slice(),
+            base.A.as_slice()
+        ));
+        assert_eq!(ours.live_rows(), n + m, "case {case}");
+    }
+    assert!(left_out > 100 && solves == 320, "{left_out} {solves}");
+}

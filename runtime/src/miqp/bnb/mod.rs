@@ -59,7 +59,7 @@ use ctx::Ctx;
 use heuristics::RoundScratch;
 use node::{root_fixings, Root, RootState};
 use propagate::PropScratch;
-use relax::RegScale;
+use relax::{LoadedP, RegScale};
 use search::{Flow, Search};
 use std::time::Instant;
 
@@ -89,6 +89,10 @@ pub struct MiqpSolver {
     /// The binaries without quadratic cost (those `c` applies to), and the least `c` the
     /// scaling may reach; rescalings left.
     reg: RegScale,
+    /// What the QP's `H` was built from.
+    loaded_p: LoadedP,
+    /// The presolving solver of the searches that pass `presolve_after_nodes`.
+    escalated: Option<Box<MiqpSolver>>,
 }
 
 impl MiqpSolver {
@@ -105,6 +109,8 @@ impl MiqpSolver {
             f: Vec::new(),
             c_reg: 0.0,
             reg: RegScale::default(),
+            loaded_p: LoadedP::default(),
+            escalated: None,
         }
     }
 
@@ -130,6 +136,11 @@ impl MiqpSolver {
         p.validate()?;
         if !self.settings.presolve {
             return self.solve_tightened(p, hint, t0);
+        }
+        if let Some(k) = self.settings.presolve_after_nodes {
+            if k > 0 && k < self.settings.node_limit {
+                return self.solve_escalating(p, hint, k, t0);
+            }
         }
         let pre = match presolve_validated(p, &self.settings.presolve_settings, false)? {
             PresolveOutcome::Infeasible { .. } => {
@@ -170,6 +181,61 @@ impl MiqpSolver {
             res.x = Some(x);
         }
         res.presolve = Some(pre.stats.clone());
+        res.solve_time_s = t0.elapsed().as_secs_f64();
+        Ok(res)
+    }
+
+    /// `MiqpSettings::presolve_after_nodes`: the search on `p` as given, within `k` nodes; past
+    /// them, the presolved search by the second solver, warm-started from the incumbent.
+    fn solve_escalating(
+        &mut self,
+        p: &Miqp,
+        hint: Option<&[f64]>,
+        k: usize,
+        t0: Instant,
+    ) -> Result<MiqpResult, MiqpError> {
+        let limit = self.settings.node_limit;
+        self.settings.node_limit = k;
+        let first = self.solve_tightened(p, hint, t0);
+        self.settings.node_limit = limit;
+        let first = first?;
+        if first.status != MiqpStatus::NodeLimit {
+            return Ok(first);
+        }
+        let mut s = self.settings.clone();
+        s.presolve_after_nodes = None;
+        s.node_limit = limit.saturating_sub(first.nodes).max(1);
+        s.time_limit_s = (s.time_limit_s - t0.elapsed().as_secs_f64()).max(0.0);
+        let esc = self
+            .escalated
+            .get_or_insert_with(|| Box::new(MiqpSolver::new(s.clone())));
+        esc.settings = s;
+        let bins = p.binaries();
+        let from_incumbent: Option<Vec<f64>> = first
+            .x
+            .as_ref()
+            .map(|x| bins.iter().map(|&j| x[j]).collect());
+        let mut res = esc.solve(p, from_incumbent.as_deref().or(hint))?;
+        res.nodes += first.nodes;
+        res.qp_solves += first.qp_solves;
+        res.qp_iterations += first.qp_iterations;
+        res.propagated_fixings += first.propagated_fixings;
+        res.reduced_cost_fixings += first.reduced_cost_fixings;
+        res.fallback_solves += first.fallback_solves;
+        if first.x.is_some() && (res.x.is_none() || first.objective < res.objective) {
+            // the second search stopped (a limit) before it had the first one's incumbent
+            if res.status == MiqpStatus::Infeasible {
+                // contradicts the first search's point: not a verdict
+                res.status = MiqpStatus::NumericalError;
+            }
+            res.objective = first.objective;
+            res.x = first.x;
+        }
+        if res.x.is_some() {
+            // both bounds are valid
+            res.best_bound = res.best_bound.max(first.best_bound).min(res.objective);
+            res.gap = (res.objective - res.best_bound) / res.objective.abs().max(1.0);
+        }
         res.solve_time_s = t0.elapsed().as_secs_f64();
         Ok(res)
     }
@@ -243,6 +309,7 @@ impl MiqpSolver {
         let Some(root) = self.root(ctx, sc, root_fix, root_state, &mut res) else {
             return Ok(self.finish_with(res, None, f64::INFINITY, t0));
         };
+        self.restrict_to_root(ctx, &root);
         let mut srch = Search::new(p.n(), &root, hint, &self.settings, res);
         self.qp.clear_working_set();
         let mut rs = std::mem::take(&mut self.round);

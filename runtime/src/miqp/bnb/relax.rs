@@ -55,12 +55,73 @@ impl RegScale {
     }
 }
 
+/// The sparse `P`, binaries and regularization behind the dense `P` last loaded into the QP:
+/// a receding-horizon solve whose problem repeats them reloads only `q` and the rows (building
+/// and comparing the dense `n x n` matrix cost about 0.1 ms per solve on the UAV MPC).
+#[derive(Debug, Clone, Default)]
+pub(super) struct LoadedP {
+    /// The record describes the QP's current `H`.
+    pub(super) valid: bool,
+    n: usize,
+    c_reg: f64,
+    quad: Vec<((usize, usize), f64)>,
+    bins: Vec<usize>,
+    /// Per variable: `c_reg` added to its diagonal (and `-c_reg/2` to its linear cost).
+    pub(super) reg: Vec<bool>,
+}
+
+impl LoadedP {
+    /// The QP's `H` is that of `p` with these binaries and regularization.
+    fn repeats(&self, p: &Miqp, bins: &[usize], c_reg: f64) -> bool {
+        self.valid
+            && self.n == p.n()
+            && self.c_reg.to_bits() == c_reg.to_bits()
+            && self.bins == bins
+            && self.quad.len() == p.quad.len()
+            && self
+                .quad
+                .iter()
+                .zip(&p.quad)
+                .all(|(a, (k, v))| a.0 == *k && a.1.to_bits() == v.to_bits())
+    }
+
+    fn record(&mut self, p: &Miqp, bins: &[usize], c_reg: f64, reg: Vec<bool>) {
+        self.valid = true;
+        self.n = p.n();
+        self.c_reg = c_reg;
+        self.quad.clear();
+        self.quad.extend(p.quad.iter().map(|(k, v)| (*k, *v)));
+        self.bins.clear();
+        self.bins.extend_from_slice(bins);
+        self.reg = reg;
+    }
+}
+
 impl MiqpSolver {
     /// Load `P` (dense, with the binary regularization where a binary has no quadratic cost;
     /// on every binary when the QP still needs regularizing) and the merged rows into the QP.
     pub(super) fn load_relaxation(&mut self, p: &Miqp, ctx: &Ctx) -> Result<(), MiqpError> {
         let n = p.n();
         let bins = &ctx.bins[..];
+        if self.loaded_p.repeats(p, bins, self.c_reg) {
+            // the dense P (here and in the QP) is the last one: only q and the rows are new
+            let f = &mut self.f;
+            f.clear();
+            f.extend_from_slice(&p.q);
+            for (fj, &r) in f.iter_mut().zip(&self.loaded_p.reg) {
+                if r {
+                    *fj -= 0.5 * self.c_reg;
+                }
+            }
+            if !self.qp.load_sparse_same_h(n, f, &ctx.rows) {
+                self.loaded_p.valid = false;
+                return Err(MiqpError::NotFinite {
+                    context: "problem data".into(),
+                });
+            }
+            return Ok(());
+        }
+        self.loaded_p.valid = false;
         let P = &mut self.h;
         P.clear();
         P.resize(n * n, 0.0);
@@ -94,6 +155,7 @@ impl MiqpSolver {
                 if !regularized[j] {
                     P[j * n + j] += c_reg;
                     f[j] -= 0.5 * c_reg;
+                    regularized[j] = true;
                 }
             }
             self.qp.load_sparse(n, P, f, &ctx.rows);
@@ -101,6 +163,7 @@ impl MiqpSolver {
         if self.qp.is_nonconvex() {
             return Err(MiqpError::NotConvex);
         }
+        self.loaded_p.record(p, bins, c_reg, regularized);
         Ok(())
     }
 
@@ -112,7 +175,13 @@ impl MiqpSolver {
     /// scaled like the condensed MPCs keeps its `c`; one whose curvatures are far below 1 (the
     /// sparse form's 0.02 to 0.4) gets a `c` that no longer costs more than its objective.
     /// True when `c` changed.
-    pub(super) fn rescale_regularization(&mut self, p: &Miqp, ctx: &Ctx, x: &[f64]) -> bool {
+    pub(super) fn rescale_regularization(
+        &mut self,
+        p: &Miqp,
+        ctx: &Ctx,
+        root: &Root,
+        x: &[f64],
+    ) -> bool {
         if self.reg.left == 0 || self.c_reg <= 0.0 {
             return false;
         }
@@ -146,7 +215,16 @@ impl MiqpSolver {
             self.reg.left = 0;
         }
         self.qp.clear_working_set();
+        self.restrict_to_root(ctx, root);
         true
+    }
+
+    /// Set the root's bounds and leave the rows that the root's box satisfies out of the node
+    /// QPs (`ActiveSetSolver::restrict_rows`): every node's box lies inside the root's. After
+    /// root fixings (obstacles out of reach, in an MPC without presolve) that is most rows.
+    pub(super) fn restrict_to_root(&mut self, ctx: &Ctx, root: &Root) {
+        self.apply_bounds(ctx, &root.fix, &root.base_lo, &root.base_hi);
+        self.qp.restrict_rows();
     }
 
     /// Set the QP's bounds for the binaries' fixings `fix` (free binaries and the rest at
@@ -402,5 +480,68 @@ impl MiqpSolver {
             }
         }
         moved
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::miqp::MiqpSettings;
+
+    /// Two continuous variables with a coupled cost, three binaries (two without cost, which
+    /// get the regularization), big-M rows.
+    fn problem() -> Miqp {
+        let mut p = Miqp::new("t");
+        let x = p.add_var("x", -5.0, 5.0);
+        let y = p.add_var("y", -5.0, 5.0);
+        let d: Vec<usize> = (0..3).map(|k| p.add_binary(format!("d{k}"))).collect();
+        p.quad.insert((x, x), 2.0);
+        p.quad.insert((x, y), 0.5);
+        p.quad.insert((y, y), 1.0);
+        p.quad.insert((d[2], d[2]), 0.3);
+        p.q[x] = -1.0;
+        p.q[y] = 0.5;
+        p.add_row("m0", vec![(x, 1.0), (d[0], -4.0)], f64::NEG_INFINITY, 1.0);
+        p.add_row("m1", vec![(y, 1.0), (d[1], 4.0)], -1.0, f64::INFINITY);
+        p.add_row("card", d.iter().map(|&j| (j, 1.0)).collect(), 1.0, 2.0);
+        p
+    }
+
+    /// A problem repeating the loaded `P` takes the short load, and loads the same costs as
+    /// the full one; a changed `P` does not repeat.
+    #[test]
+    fn repeated_p_loads_the_costs_of_a_full_load() {
+        let p = problem();
+        let mut s = MiqpSolver::new(MiqpSettings::default());
+        let mut ctx = Ctx::default();
+        ctx.build(&p);
+        s.c_reg = 0.5;
+        s.load_relaxation(&p, &ctx).unwrap();
+        assert!(s.loaded_p.valid);
+        assert_eq!(s.loaded_p.reg, vec![false, false, true, true, false]);
+        let mut p2 = p.clone();
+        p2.q = vec![0.3, -0.2, 0.7, -0.1, 0.4];
+        p2.rows[0].hi = 2.0;
+        ctx.build(&p2);
+        assert!(s.loaded_p.repeats(&p2, &ctx.bins, s.c_reg));
+        s.load_relaxation(&p2, &ctx).unwrap();
+        let short = (
+            s.f.clone(),
+            s.qp.solve_rows(f64::INFINITY),
+            s.qp.x().to_vec(),
+        );
+        s.loaded_p.valid = false;
+        s.load_relaxation(&p2, &ctx).unwrap();
+        assert_eq!(short.0, s.f);
+        s.qp.clear_working_set();
+        let full = (s.qp.solve_rows(f64::INFINITY), s.qp.x().to_vec());
+        assert_eq!(short.1, full.0);
+        for (a, b) in short.2.iter().zip(&full.1) {
+            assert!((a - b).abs() <= 1e-9, "{a} {b}");
+        }
+        let mut p3 = p2.clone();
+        p3.quad.insert((1, 1), 1.5);
+        assert!(!s.loaded_p.repeats(&p3, &ctx.bins, s.c_reg));
+        assert!(!s.loaded_p.repeats(&p2, &ctx.bins, 0.25));
     }
 }

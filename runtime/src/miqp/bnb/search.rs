@@ -165,7 +165,7 @@ impl MiqpSolver {
                     return Flow::Continue;
                 }
             };
-        if node.depth == 0 && !node.hint && self.rescale_regularization(p, ctx, &srch.x) {
+        if node.depth == 0 && !node.hint && self.rescale_regularization(p, ctx, root, &srch.x) {
             // the root again, with the smaller regularization
             srch.queue.next = Some(node);
             return Flow::Continue;

@@ -109,6 +109,12 @@ use condense::{du_aff, mat_nonfinite, Aff, CheckRow, Condenser, ParamRow, StepVa
 use config::{check_vec, pick};
 use pose::{add_quadratic_costs, cost_terms, regularize, CostTerm};
 
+/// `MiqpSettings::presolve_after_nodes` of the condensed form. On the UAV MPC, 95 % of the
+/// trees close within 2 to 4 nodes and the rest need 13 to 170; a presolve and a
+/// refactorization (about 1.1 ms) cost about as much as 6 nodes of the problem as posed, and
+/// save a third of each later node. 4, 6 and 8 measured alike; 2 and 24 worse (docs/solvers.md).
+const PRESOLVE_AFTER_NODES: usize = 6;
+
 /// The solution of one hybrid MPC step.
 #[derive(Debug, Clone)]
 pub struct HybridSolution {
@@ -221,6 +227,11 @@ impl HybridMpc {
             // no state is left to aggregate, only z definitions; with it on the mission's
             // median solve doubled (docs/solvers.md)
             settings.presolve_settings.aggregate = None;
+            // the posed rows stay the same from step to step (the factorization too); a tree
+            // past a few nodes is finished presolved (docs/solvers.md)
+            settings
+                .presolve_after_nodes
+                .get_or_insert(PRESOLVE_AFTER_NODES);
         }
         miqp.q = q_const.clone();
         let bins = miqp.binaries();
@@ -561,9 +572,14 @@ mod tests {
         let c = mpc(Formulation::Condensed, None);
         assert_eq!(c.solver_settings().tighten_big_m, Some(false));
         assert!(c.solver_settings().presolve_settings.aggregate.is_none());
+        assert_eq!(
+            c.solver_settings().presolve_after_nodes,
+            Some(PRESOLVE_AFTER_NODES)
+        );
         let s = mpc(Formulation::Sparse, None);
         assert_eq!(s.solver_settings().tighten_big_m, Some(true));
         assert!(s.solver_settings().presolve_settings.aggregate.is_some());
+        assert_eq!(s.solver_settings().presolve_after_nodes, None);
         let c = mpc(Formulation::Condensed, Some(true));
         assert_eq!(c.solver_settings().tighten_big_m, Some(true));
     }

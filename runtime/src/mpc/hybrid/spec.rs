@@ -73,6 +73,9 @@ pub struct SolverSpec {
     /// Root big-M coefficient tightening (`MiqpSettings::tighten_big_m`; off in a hybrid MPC
     /// by default, on for a plain MIQP).
     pub tighten_big_m: Option<bool>,
+    /// Presolve only past this many nodes (`MiqpSettings::presolve_after_nodes`; 0: from the
+    /// start; unset: 6 in the condensed hybrid MPC, from the start otherwise).
+    pub presolve_after_nodes: Option<usize>,
 }
 
 impl SolverSpec {
@@ -98,6 +101,9 @@ impl SolverSpec {
         }
         if let Some(v) = self.tighten_big_m {
             s.tighten_big_m = Some(v);
+        }
+        if let Some(v) = self.presolve_after_nodes {
+            s.presolve_after_nodes = Some(v);
         }
         if let Some(v) = self.bound_rounds {
             s.bound_rounds = v;
@@ -359,6 +365,10 @@ mod tests {
         let s: HybridSpec =
             toml::from_str("horizon = 3\n[solver]\ntighten_big_m = true\n").unwrap();
         assert_eq!(s.to_config().solver.tighten_big_m, Some(true));
+        assert_eq!(s.to_config().solver.presolve_after_nodes, None);
+        let s: HybridSpec =
+            toml::from_str("horizon = 3\n[solver]\npresolve_after_nodes = 0\n").unwrap();
+        assert_eq!(s.to_config().solver.presolve_after_nodes, Some(0));
     }
 
     #[test]

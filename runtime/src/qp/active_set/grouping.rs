@@ -287,7 +287,7 @@ impl ActiveSetSolver {
             gr.ghi[g] = hi;
         }
         gr.cand.clear();
-        for r in 0..n + self.prob.m {
+        for &r in &self.prob.live {
             if self.mask.effz[r] || self.prob.norm[r] == 0.0 {
                 continue;
             }

@@ -46,7 +46,8 @@ impl ActiveSetSolver {
         if !self.work.ws.is_empty() {
             return true;
         }
-        for r in 0..self.prob.n + self.prob.m {
+        let live = std::mem::take(&mut self.prob.live);
+        for &r in &live {
             if !self.work.in_ws[r]
                 && !self.mask.effz[r]
                 && self.prob.norm[r] > 0.0
@@ -55,12 +56,13 @@ impl ActiveSetSolver {
                 self.try_install(r, true);
             }
         }
+        self.prob.live = live;
         true
     }
 
     /// Validate the current bounds; false when they are inconsistent (infeasible).
     pub(super) fn check_bounds(&self) -> Result<(), LdpStatus> {
-        for r in 0..self.prob.n + self.prob.m {
+        for &r in &self.prob.live {
             let (lo, hi) = (self.prob.lo[r], self.prob.hi[r]);
             if lo.is_nan() || hi.is_nan() || lo == f64::INFINITY || hi == f64::NEG_INFINITY {
                 return Err(LdpStatus::NumericalError);
@@ -194,8 +196,6 @@ impl ActiveSetSolver {
     /// The most violated row outside the working set: `(row, upper side)`, or `None` when the
     /// point is primal feasible.
     fn most_violated(&mut self) -> Option<(usize, bool)> {
-        let n = self.prob.n;
-        let nr = n + self.prob.m;
         let primal_tol = self.settings.primal_tol;
         let mut best = primal_tol;
         let mut br = usize::MAX;
@@ -209,7 +209,7 @@ impl ActiveSetSolver {
             br = r;
             bup = up;
         }
-        for r in 0..nr {
+        for &r in &self.prob.live {
             if x_pricing {
                 break;
             }
@@ -326,7 +326,6 @@ impl ActiveSetSolver {
     /// The most violated row outside the working set (violation above `tol` in LDP units),
     /// from `x = R^{-1}(u - v)` and the rows of `A`: `(violation, row, upper side)`.
     pub(super) fn most_violated_x(&mut self, tol: f64) -> (f64, usize, bool) {
-        let n = self.prob.n;
         self.recover_x_fixed();
         let mut best = tol;
         let mut br = usize::MAX;
@@ -334,7 +333,7 @@ impl ActiveSetSolver {
         if self.fac.grp.on {
             return self.most_violated_grouped(tol);
         }
-        for r in 0..n + self.prob.m {
+        for &r in &self.prob.live {
             if self.work.in_ws[r] || self.mask.effz[r] || self.work.waived[r] {
                 continue;
             }

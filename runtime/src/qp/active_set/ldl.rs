@@ -43,13 +43,14 @@ impl ActiveSetSolver {
                     }
                 }
             }
-            for r in 0..n + self.prob.m {
+            for t in 0..self.prob.live.len() {
+                let r = self.prob.live[t];
                 self.sc.mv[r] = self.mdot(r, &self.sc.v);
             }
             self.sc.fk_cached.copy_from_slice(&self.sc.fk);
             self.sc.mv_valid = true;
         }
-        for r in 0..n + self.prob.m {
+        for &r in &self.prob.live {
             let nr = self.prob.norm[r];
             if nr == 0.0 {
                 self.sc.dlo[r] = f64::NEG_INFINITY;

@@ -56,9 +56,10 @@ impl ActiveSetSolver {
             self.mask.ufix[j] = self.sc.dlo[j];
             self.mask.fix_energy += self.mask.ufix[j] * self.mask.ufix[j];
         }
-        let nrow = n + self.prob.m;
         if self.mask.masked_list.is_empty() {
-            self.mask.effz.iter_mut().for_each(|v| *v = false);
+            for &r in &self.prob.live {
+                self.mask.effz[r] = false;
+            }
             return Ok(());
         }
         self.mask.free_cnt.copy_from_slice(&self.fac.nnz_row);
@@ -73,7 +74,7 @@ impl ActiveSetSolver {
             }
         }
         let tol = self.settings.primal_tol;
-        for r in 0..nrow {
+        for &r in &self.prob.live {
             let z = self.mask.free_cnt[r] == 0;
             self.mask.effz[r] = z;
             if z && !(r < n && self.mask.masked[r]) && self.prob.norm[r] > 0.0 {

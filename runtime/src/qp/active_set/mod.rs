@@ -94,6 +94,9 @@ struct Problem {
     hi: Vec<f64>,
     /// Norm of each unscaled row (0 for a zero row of A).
     norm: Vec<f64>,
+    /// The rows the per-solve passes look at, increasing: all `n + m` unless
+    /// [`ActiveSetSolver::restrict_rows`] left out rows that the variable box satisfies.
+    live: Vec<usize>,
 }
 
 /// The factorization of `H = R'R` and the scaled rows `M = [I; A] R^{-1}`, with their
@@ -303,6 +306,53 @@ impl ActiveSetSolver {
     pub fn set_row_bounds(&mut self, row: usize, lo: f64, hi: f64) {
         self.prob.lo[row] = lo;
         self.prob.hi[row] = hi;
+    }
+
+    /// Leave out of every later solve, until the next load, the rows of `A` that every point
+    /// of the current variable box satisfies with a margin (`1e-9` of their activity range's
+    /// magnitude; rows of the working set stay). Valid while the later solves' bounds stay
+    /// inside the current ones, as in a branch-and-bound below its root: those rows can then
+    /// never be violated, and the per-solve passes (bounds, substitution, pricing candidates)
+    /// skip them. Returns the number of rows left out.
+    pub fn restrict_rows(&mut self) -> usize {
+        let n = self.prob.n;
+        let nr = n + self.prob.m;
+        let mut live = std::mem::take(&mut self.prob.live);
+        live.clear();
+        for r in 0..nr {
+            if r < n || self.work.in_ws[r] || !self.box_satisfies(r - n) {
+                live.push(r);
+            }
+        }
+        self.prob.live = live;
+        nr - self.prob.live.len()
+    }
+
+    /// Every point of the variable box meets row `i` of `A` with a margin (a zero row never
+    /// counts: `check_bounds` must keep seeing its bounds).
+    fn box_satisfies(&self, i: usize) -> bool {
+        let r = self.prob.n + i;
+        if self.prob.norm[r] == 0.0 {
+            return false;
+        }
+        let (lo, hi) = (self.prob.lo[r], self.prob.hi[r]);
+        let (mut amin, mut amax) = (0.0, 0.0);
+        for t in self.prob.a.ptr[i]..self.prob.a.ptr[i + 1] {
+            let (j, a) = (self.prob.a.idx[t], self.prob.a.val[t]);
+            let (l, h) = (a * self.prob.lo[j], a * self.prob.hi[j]);
+            amin += l.min(h);
+            amax += l.max(h);
+        }
+        // NaN (inf - inf) fails both tests
+        let scale = 1.0 + f64::abs(amin).max(f64::abs(amax));
+        let ok_hi = hi == f64::INFINITY || amax <= hi - 1e-9 * scale;
+        let ok_lo = lo == f64::NEG_INFINITY || amin >= lo + 1e-9 * scale;
+        ok_hi && ok_lo
+    }
+
+    /// Rows the solves look at (all of them unless [`restrict_rows`](Self::restrict_rows)).
+    pub fn live_rows(&self) -> usize {
+        self.prob.live.len()
     }
 
     /// The current working set, in factorization order.

@@ -16,8 +16,10 @@ impl ActiveSetSolver {
             return s;
         }
         let mut budget = self.settings.max_iter;
-        self.work.adds.iter_mut().for_each(|a| *a = 0);
-        self.work.waived.iter_mut().for_each(|w| *w = false);
+        for &r in &self.prob.live {
+            self.work.adds[r] = 0;
+            self.work.waived[r] = false;
+        }
         self.work.last_refactor = 0;
         if self.update_mask_lazy() {
             // the factors were built for another set of substituted variables

@@ -24,6 +24,7 @@ impl ActiveSetSolver {
             }
             self.prob.f.copy_from_slice(f);
             self.sc.bound_f.clear();
+            self.all_rows_live();
             return true;
         }
         let mut a = Csr::default();
@@ -52,8 +53,24 @@ impl ActiveSetSolver {
     /// of `H` only (variables with off-diagonal entries), then O(nnz) per row of `A` times the
     /// length of the `R^{-1}` rows it touches.
     pub fn load_sparse(&mut self, n: usize, H: &[f64], f: &[f64], a: &Csr) -> bool {
+        self.load_parts(n, Some(H), f, a)
+    }
+
+    /// [`load_sparse`](Self::load_sparse) with the `H` of the last successful load (the caller
+    /// knows it has not changed, e.g. from its sparse form): saves building and comparing a
+    /// dense `n x n` matrix. False, loading nothing, when no data is loaded or `n` differs.
+    pub fn load_sparse_same_h(&mut self, n: usize, f: &[f64], a: &Csr) -> bool {
+        self.prob.have_data && self.prob.n == n && self.load_parts(n, None, f, a)
+    }
+
+    /// `load_sparse` (`H: None`: the loaded one).
+    fn load_parts(&mut self, n: usize, H: Option<&[f64]>, f: &[f64], a: &Csr) -> bool {
         let (ap, ai, ax) = (&a.ptr[..], &a.idx[..], &a.val[..]);
-        if H.len() != n * n || f.len() != n || ap.is_empty() || ai.len() != ax.len() {
+        if H.is_some_and(|H| H.len() != n * n)
+            || f.len() != n
+            || ap.is_empty()
+            || ai.len() != ax.len()
+        {
             return false;
         }
         let m = ap.len() - 1;
@@ -64,18 +81,21 @@ impl ActiveSetSolver {
             return false;
         }
         // data equal to the loaded (checked) data needs no check again: NaN never compares equal
-        let same = self.prob.have_data
-            && self.prob.n == n
-            && self.prob.m == m
-            && self.prob.h == H
-            && self.prob.a == *a;
-        if !same && (ai.iter().any(|&j| j >= n) || !H.iter().chain(ax).all(|v| v.is_finite())) {
+        let same_h = H.is_none_or(|H| self.prob.have_data && self.prob.n == n && self.prob.h == H);
+        let same = same_h && self.prob.have_data && self.prob.m == m && self.prob.a == *a;
+        if !same
+            && (ai.iter().any(|&j| j >= n)
+                || !ax.iter().all(|v| v.is_finite())
+                || !H.is_none_or(|H| H.iter().all(|v| v.is_finite())))
+        {
             return false;
         }
         if !same {
             self.resize(n, m);
-            self.prob.h.clear();
-            self.prob.h.extend_from_slice(H);
+            if let Some(H) = H {
+                self.prob.h.clear();
+                self.prob.h.extend_from_slice(H);
+            }
             self.prob.a.clone_from(a);
             self.prob.a_dense.clear();
             self.factor();
@@ -83,7 +103,20 @@ impl ActiveSetSolver {
         }
         self.prob.f.copy_from_slice(f);
         self.sc.bound_f.clear();
+        self.all_rows_live();
         true
+    }
+
+    /// After a load (new bounds follow): every row counts again, and the cached `M v` of rows
+    /// that `restrict_rows` left out is stale.
+    fn all_rows_live(&mut self) {
+        let nr = self.prob.n + self.prob.m;
+        // increasing and distinct: nr of them ending at nr - 1 are all of them
+        if self.prob.live.len() != nr || self.prob.live.last() != nr.checked_sub(1).as_ref() {
+            self.sc.mv_valid = false;
+            self.prob.live.clear();
+            self.prob.live.extend(0..nr);
+        }
     }
 
     /// Set all row bounds from variable bounds `lb, ub` (n) and row bounds `bl, bu` (m).
