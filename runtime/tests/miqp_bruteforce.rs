@@ -434,16 +434,18 @@ fn miqp_zero_width_node_is_not_pruned() {
 /// One solver reused over receding-horizon-like sequences: the same `P` and rows with new
 /// costs and row bounds (the solver then reloads only `q` and the rows, keeping its dense `P`),
 /// then a changed `P`, then that one again; every solve gives the brute-force optimum, with
-/// presolve on and off.
+/// presolve on, off, and past 2 nodes (`presolve_after_nodes`: the solver switches between
+/// the posed and the presolved problem along the sequence).
 #[test]
 fn miqp_reused_solver_over_changing_costs_and_p() {
     let mut rng = SmallRng::seed_from_u64(23);
     let mut solves = 0;
     for case in 0..24 {
         let base = random_miqp(&mut rng, 3, 5, Options::default());
-        for presolve in [true, false] {
+        for (presolve, after) in [(true, None), (false, None), (true, Some(2))] {
             let s = MiqpSettings {
                 presolve,
+                presolve_after_nodes: after,
                 ..tight_settings()
             };
             let mut solver = miqp::MiqpSolver::new(s.clone());
@@ -468,7 +470,7 @@ fn miqp_reused_solver_over_changing_costs_and_p() {
                     let j = (0..p.n()).find(|&j| !p.vars[j].binary).unwrap();
                     *p.quad.entry((j, j)).or_insert(0.0) += 0.7;
                 }
-                let label = format!("case {case} presolve {presolve} step {step}");
+                let label = format!("case {case} presolve {presolve} {after:?} step {step}");
                 let reference = brute_force(&p, Qp::OursThenClarabel).map(|(v, _)| v);
                 let r = solver.solve(&p, None).expect("valid problem");
                 let fresh = miqp::solve(&p, &s).expect("valid problem");
@@ -489,7 +491,7 @@ fn miqp_reused_solver_over_changing_costs_and_p() {
             }
         }
     }
-    assert_eq!(solves, 24 * 2 * 6);
+    assert_eq!(solves, 24 * 3 * 6);
 }
 
 /// `presolve_after_nodes`: a search that passes its node budget is restarted presolved from

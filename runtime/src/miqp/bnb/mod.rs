@@ -93,6 +93,9 @@ pub struct MiqpSolver {
     loaded_p: LoadedP,
     /// The presolving solver of the searches that pass `presolve_after_nodes`.
     escalated: Option<Box<MiqpSolver>>,
+    /// With `presolve_after_nodes`: the last solve passed it, so the next presolves from the
+    /// start.
+    presolve_first: bool,
 }
 
 impl MiqpSolver {
@@ -111,6 +114,7 @@ impl MiqpSolver {
             reg: RegScale::default(),
             loaded_p: LoadedP::default(),
             escalated: None,
+            presolve_first: false,
         }
     }
 
@@ -137,11 +141,31 @@ impl MiqpSolver {
         if !self.settings.presolve {
             return self.solve_tightened(p, hint, t0);
         }
-        if let Some(k) = self.settings.presolve_after_nodes {
-            if k > 0 && k < self.settings.node_limit {
-                return self.solve_escalating(p, hint, k, t0);
-            }
+        let limit = self.settings.node_limit;
+        if let Some(k) = self
+            .settings
+            .presolve_after_nodes
+            .filter(|&k| k > 0 && k < limit)
+        {
+            let res = if self.presolve_first {
+                self.solve_presolved(p, hint, t0)?
+            } else {
+                self.solve_escalating(p, hint, k, t0)?
+            };
+            // receding horizon: the next problem is much like this one
+            self.presolve_first = res.nodes > k;
+            return Ok(res);
         }
+        self.solve_presolved(p, hint, t0)
+    }
+
+    /// Presolve, branch-and-bound on the reduced problem, postsolve.
+    fn solve_presolved(
+        &mut self,
+        p: &Miqp,
+        hint: Option<&[f64]>,
+        t0: Instant,
+    ) -> Result<MiqpResult, MiqpError> {
         let pre = match presolve_validated(p, &self.settings.presolve_settings, false)? {
             PresolveOutcome::Infeasible { .. } => {
                 let res = MiqpResult::empty();

@@ -97,13 +97,14 @@ pub struct MiqpSettings {
     pub presolve: bool,
     /// Settings of that presolve.
     pub presolve_settings: PresolveSettings,
-    /// Presolve only once the tree needs it: `Some(k)` solves the problem as given first and,
+    /// Presolve only once the trees need it: `Some(k)` solves the problem as given first and,
     /// when that search passes `k` nodes, restarts it presolved (a second solver, which keeps
-    /// its own factorization; the first search's incumbent is its warm start). `None`
-    /// (default) or `Some(0)`: presolve from the start. The receding-horizon case: a presolved
-    /// problem's rows change with every step whose fixings change (a refactorization each
-    /// time), the problem as posed keeps its rows; the presolved one is smaller per node. On in
-    /// the condensed hybrid MPC (`HybridMpc`, 6 nodes); measured in docs/solvers.md.
+    /// its own factorization; the first search's incumbent is its warm start); a solver whose
+    /// last solve took more than `k` nodes presolves the next problem from the start. `None`
+    /// (default) or `Some(0)`: always presolve from the start. The receding-horizon case: a
+    /// presolved problem's rows change with every step whose fixings change (a refactorization
+    /// each time), the problem as posed keeps its rows; the presolved one is smaller per node.
+    /// On in the condensed hybrid MPC (`HybridMpc`, 6 nodes); measured in docs/solvers.md.
     pub presolve_after_nodes: Option<usize>,
     /// Root big-M coefficient tightening from the propagated bounds. `None` (default): on,
     /// except in a condensed hybrid MPC (`HybridMpc` turns it off there). It tightens the
