@@ -123,6 +123,16 @@ impl MiqpSolver {
         &self.settings
     }
 
+    /// Forget what the last solves decide for the next (`presolve_after_nodes`' choice to
+    /// presolve from the start): the next solve takes the path a new solver would. The
+    /// factorizations stay (they only save time).
+    pub fn forget_history(&mut self) {
+        self.presolve_first = false;
+        if let Some(e) = self.escalated.as_mut() {
+            e.forget_history();
+        }
+    }
+
     /// Change the time limit of the next solves (s; NaN or negative is ignored, as
     /// [`MiqpSettings::validate`] would refuse it).
     pub fn set_time_limit(&mut self, seconds: f64) {

@@ -304,9 +304,11 @@ impl HybridMpc {
         self.solver.set_time_limit(seconds);
     }
 
-    /// Forget the warm-start hint.
+    /// Forget the warm-start hint and the solver's choices from the last solves
+    /// ([`MiqpSolver::forget_history`]): the next solves run as those of a new controller.
     pub fn reset_hint(&mut self) {
         self.last_hint = None;
+        self.solver.forget_history();
     }
 
     /// Pose and solve one step from the measured `x0` and the previous input `u_prev`. An
