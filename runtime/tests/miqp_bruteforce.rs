@@ -494,9 +494,10 @@ fn miqp_reused_solver_over_changing_costs_and_p() {
     assert_eq!(solves, 24 * 3 * 6);
 }
 
-/// `presolve_after_nodes`: a search that passes its node budget is restarted presolved from
-/// its incumbent; the result is the brute-force optimum either way, with the nodes of both
-/// searches counted (random MIQPs with what presolve looks for, hints half the time).
+/// `presolve_after_nodes`: a search on the problem as given that passes its node budget is
+/// restarted presolved from its incumbent; the result is the brute-force optimum either way,
+/// with the nodes of both searches counted (random MIQPs with what presolve looks for, hints
+/// half the time).
 #[test]
 fn miqp_presolve_after_nodes_vs_brute_force() {
     let mut rng = SmallRng::seed_from_u64(31);
@@ -527,9 +528,14 @@ fn miqp_presolve_after_nodes_vs_brute_force() {
                 ..tight_settings()
             };
             let label = format!("case {case} presolve after {k} nodes");
-            let r = miqp::MiqpSolver::new(s)
-                .solve(p, hint.as_deref())
-                .expect("valid problem");
+            let mut solver = miqp::MiqpSolver::new(s);
+            // a first solve presolves from the start; one of at most k nodes before it makes
+            // this one start on the problem as given
+            let mut trivial = Miqp::new("one binary");
+            let d = trivial.add_binary("d");
+            trivial.q[d] = 1.0;
+            assert!(solver.solve(&trivial, None).unwrap().nodes <= k);
+            let r = solver.solve(p, hint.as_deref()).expect("valid problem");
             match reference {
                 None => assert_eq!(r.status, MiqpStatus::Infeasible, "{label}"),
                 Some(b) => {

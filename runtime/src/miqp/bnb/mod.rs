@@ -93,8 +93,8 @@ pub struct MiqpSolver {
     loaded_p: LoadedP,
     /// The presolving solver of the searches that pass `presolve_after_nodes`.
     escalated: Option<Box<MiqpSolver>>,
-    /// With `presolve_after_nodes`: the last solve passed it, so the next presolves from the
-    /// start.
+    /// With `presolve_after_nodes`: the next solve presolves from the start (the last one passed
+    /// the budget, or there was none: a first solve would factor twice when it escalates).
     presolve_first: bool,
 }
 
@@ -114,7 +114,7 @@ impl MiqpSolver {
             reg: RegScale::default(),
             loaded_p: LoadedP::default(),
             escalated: None,
-            presolve_first: false,
+            presolve_first: true,
         }
     }
 
@@ -127,7 +127,7 @@ impl MiqpSolver {
     /// presolve from the start): the next solve takes the path a new solver would. The
     /// factorizations stay (they only save time).
     pub fn forget_history(&mut self) {
-        self.presolve_first = false;
+        self.presolve_first = true;
         if let Some(e) = self.escalated.as_mut() {
             e.forget_history();
         }
