@@ -104,7 +104,7 @@ pub struct MiqpSettings {
     /// (default) or `Some(0)`: always presolve from the start. The receding-horizon case: a
     /// presolved problem's rows change with every step whose fixings change (a refactorization
     /// each time), the problem as posed keeps its rows; the presolved one is smaller per node.
-    /// On in the condensed hybrid MPC (`HybridMpc`, 6 nodes); measured in docs/solvers.md.
+    /// On in the condensed hybrid MPC (`HybridMpc`, 4 nodes); measured in docs/solvers.md.
     pub presolve_after_nodes: Option<usize>,
     /// Root big-M coefficient tightening from the propagated bounds. `None` (default): on,
     /// except in a condensed hybrid MPC (`HybridMpc` turns it off there). It tightens the

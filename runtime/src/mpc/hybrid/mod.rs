@@ -112,8 +112,9 @@ use pose::{add_quadratic_costs, cost_terms, regularize, CostTerm};
 /// `MiqpSettings::presolve_after_nodes` of the condensed form. On the UAV MPC, 95 % of the
 /// trees close within 2 to 4 nodes and the rest need 13 to 170; a presolve and a
 /// refactorization (about 1.1 ms) cost about as much as 6 nodes of the problem as posed, and
-/// save a third of each later node. 4, 6 and 8 measured alike; 2 and 24 worse (docs/solvers.md).
-const PRESOLVE_AFTER_NODES: usize = 6;
+/// save a third of each later node. Per vehicle 4, 6 and 8 measured alike, 2 and 24 worse; the
+/// centralized MPC's p95 was lowest with 4 (docs/solvers.md).
+const PRESOLVE_AFTER_NODES: usize = 4;
 
 /// The solution of one hybrid MPC step.
 #[derive(Debug, Clone)]

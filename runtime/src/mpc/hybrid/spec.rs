@@ -74,7 +74,7 @@ pub struct SolverSpec {
     /// by default, on for a plain MIQP).
     pub tighten_big_m: Option<bool>,
     /// Presolve only past this many nodes (`MiqpSettings::presolve_after_nodes`; 0: from the
-    /// start; unset: 6 in the condensed hybrid MPC, from the start otherwise).
+    /// start; unset: 4 in the condensed hybrid MPC, from the start otherwise).
     pub presolve_after_nodes: Option<usize>,
 }
 
