@@ -56,8 +56,14 @@ pub(super) struct Ctx {
 }
 
 impl Ctx {
-    /// Rebuild from `p` (rows merged; columns and locks over the propagation rows).
+    /// Rebuild from `p` (rows merged; columns and locks over the propagation rows). When `p`'s
+    /// variables and row coefficients are those built last (a receding-horizon problem re-posed
+    /// with new bounds), only the bounds are taken over.
     pub(super) fn build(&mut self, p: &Miqp) {
+        if self.same_structure(p) {
+            self.take_bounds(p);
+            return;
+        }
         let n = p.n();
         let m = p.m();
         self.bins.clear();
@@ -137,30 +143,118 @@ impl Ctx {
         self.cols.idx.resize(nnz, 0);
         self.cols.val.clear();
         self.cols.val.resize(nnz, 0.0);
-        self.locks.clear();
-        self.locks.resize(n, (0, 0));
         // fill positions: `cols.ptr[j]` is advanced while filling, then shifted back
         for r in 0..m {
             if !self.rprop[r] {
                 continue;
             }
-            let (lo, hi) = (self.rlo[r], self.rhi[r]);
             for e in self.rows.ptr[r]..self.rows.ptr[r + 1] {
                 let (j, a) = (self.rows.idx[e], self.rows.val[e]);
                 let pos = self.cols.ptr[j];
                 self.cols.idx[pos] = r;
                 self.cols.val[pos] = a;
                 self.cols.ptr[j] += 1;
-                let (up_hi, up_lo) = (a > 0.0, a < 0.0);
+            }
+        }
+        for j in (1..=n).rev() {
+            self.cols.ptr[j] = self.cols.ptr[j - 1];
+        }
+        self.cols.ptr[0] = 0;
+        self.count_locks();
+    }
+
+    /// `p` has the built variables (binary or not) and exactly the built row coefficients
+    /// (merged, zeros dropped; compared bit for bit, so a big-M tightening of the last solve
+    /// counts as a change).
+    fn same_structure(&mut self, p: &Miqp) -> bool {
+        let n = p.n();
+        if self.rows.ptr.len() != p.m() + 1
+            || self.lb.len() != n
+            || p.vars.iter().zip(&self.is_bin).any(|(v, &b)| v.binary != b)
+        {
+            return false;
+        }
+        let same = |built: (&[usize], &[f64]), c: &mut dyn Iterator<Item = (usize, f64)>| {
+            let mut k = 0;
+            for (j, a) in c {
+                if k >= built.0.len() || built.0[k] != j || built.1[k].to_bits() != a.to_bits() {
+                    return false;
+                }
+                k += 1;
+            }
+            k == built.0.len()
+        };
+        for (r, row) in p.rows.iter().enumerate() {
+            if self.rprop[r] == row.coeffs.is_empty() {
+                return false;
+            }
+            let built = self.rows.row(r);
+            let plain = row.coeffs.windows(2).all(|w| w[0].0 < w[1].0);
+            let ok = if plain {
+                same(
+                    built,
+                    &mut row.coeffs.iter().copied().filter(|e| e.1 != 0.0),
+                )
+            } else {
+                merge_into(&row.coeffs, &mut self.tmp);
+                let tmp = std::mem::take(&mut self.tmp);
+                let ok = same(built, &mut tmp.iter().copied());
+                self.tmp = tmp;
+                ok
+            };
+            if !ok {
+                return false;
+            }
+        }
+        true
+    }
+
+    /// The variable and row bounds of `p` (same structure as built); the locks again where a
+    /// row side turned finite or infinite.
+    fn take_bounds(&mut self, p: &Miqp) {
+        for (j, v) in p.vars.iter().enumerate() {
+            if v.binary {
+                self.lb[j] = v.lb.max(0.0);
+                self.ub[j] = v.ub.min(1.0);
+            } else {
+                self.lb[j] = v.lb;
+                self.ub[j] = v.ub;
+            }
+        }
+        self.slack_skip = self.lb.iter().zip(&self.ub).all(|(l, u)| l <= u);
+        let mut sides_changed = false;
+        for (r, row) in p.rows.iter().enumerate() {
+            sides_changed |= (self.rlo[r] > f64::NEG_INFINITY) != (row.lo > f64::NEG_INFINITY)
+                || (self.rhi[r] < f64::INFINITY) != (row.hi < f64::INFINITY);
+            self.rlo[r] = row.lo;
+            self.rhi[r] = row.hi;
+        }
+        if sides_changed {
+            self.count_locks();
+        }
+    }
+
+    /// The locks from the rows and their finite sides.
+    fn count_locks(&mut self) {
+        self.locks.clear();
+        self.locks.resize(self.lb.len(), (0, 0));
+        for r in 0..self.m() {
+            if !self.rprop[r] {
+                continue;
+            }
+            let (lo, hi) = (self.rlo[r], self.rhi[r]);
+            for e in self.rows.ptr[r]..self.rows.ptr[r + 1] {
+                let (j, a) = (self.rows.idx[e], self.rows.val[e]);
+                // merged rows hold no zeros: a > 0 or a < 0
                 if hi < f64::INFINITY {
-                    if up_hi {
+                    if a > 0.0 {
                         self.locks[j].0 += 1;
                     } else {
                         self.locks[j].1 += 1;
                     }
                 }
                 if lo > f64::NEG_INFINITY {
-                    if up_lo {
+                    if a < 0.0 {
                         self.locks[j].0 += 1;
                     } else {
                         self.locks[j].1 += 1;
@@ -168,10 +262,6 @@ impl Ctx {
                 }
             }
         }
-        for j in (1..=n).rev() {
-            self.cols.ptr[j] = self.cols.ptr[j - 1];
-        }
-        self.cols.ptr[0] = 0;
     }
 
     /// Refresh the column coefficients `cx` from the rows (after `rx` changed; the pattern and
@@ -253,4 +343,80 @@ impl Ctx {
 pub(super) fn merge_into(coeffs: &[(usize, f64)], out: &mut Vec<(usize, f64)>) {
     crate::miqp::merge_coeffs(coeffs, out);
     out.retain(|e| e.1 != 0.0);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn assert_same(a: &Ctx, b: &Ctx, label: &str) {
+        assert_eq!(a.bins, b.bins, "{label}");
+        assert_eq!(a.bin_of_var, b.bin_of_var, "{label}");
+        assert_eq!(a.is_bin, b.is_bin, "{label}");
+        assert_eq!(a.lb, b.lb, "{label}");
+        assert_eq!(a.ub, b.ub, "{label}");
+        assert_eq!(a.rows, b.rows, "{label}");
+        assert_eq!(a.rlo, b.rlo, "{label}");
+        assert_eq!(a.rhi, b.rhi, "{label}");
+        assert_eq!(a.rprop, b.rprop, "{label}");
+        assert_eq!(a.nprop, b.nprop, "{label}");
+        assert_eq!(a.cols, b.cols, "{label}");
+        assert_eq!(a.locks, b.locks, "{label}");
+        assert_eq!(a.slack_skip, b.slack_skip, "{label}");
+        assert_eq!(a.wide_rows, b.wide_rows, "{label}");
+    }
+
+    fn problem() -> Miqp {
+        let mut p = Miqp::new("t");
+        let x = p.add_var("x", -3.0, 3.0);
+        let d = p.add_binary("d");
+        let e = p.add_binary("e");
+        p.add_row("r0", vec![(x, 1.0), (d, -5.0)], f64::NEG_INFINITY, 1.0);
+        // unsorted, repeated and zero entries: merged
+        p.add_row(
+            "r1",
+            vec![(e, 1.0), (x, 2.0), (e, 1.0), (d, 0.0)],
+            -1.0,
+            4.0,
+        );
+        p.add_row("empty", vec![], 0.0, 0.0);
+        p
+    }
+
+    /// A re-posed problem with new bounds takes the built rows; with a new coefficient, a new
+    /// variable kind or row sides turned infinite it is rebuilt; every time the result equals
+    /// a context built from scratch.
+    #[test]
+    fn rebuilt_or_reused_equals_a_fresh_build() {
+        let mut reused = Ctx::default();
+        let p = problem();
+        reused.build(&p);
+        let mut p2 = p.clone();
+        p2.vars[0].lb = -1.0;
+        p2.vars[1].ub = 0.0;
+        p2.rows[0].hi = 2.5;
+        p2.rows[1].lo = f64::NEG_INFINITY; // locks change
+        let mut p3 = p2.clone();
+        p3.rows[1].coeffs[1].1 = 2.5;
+        let mut p4 = p3.clone();
+        p4.vars[0].binary = true;
+        for (q, label) in [
+            (&p2, "bounds"),
+            (&p3, "coefficient"),
+            (&p4, "binary"),
+            (&p, "back"),
+        ] {
+            reused.build(q);
+            let mut fresh = Ctx::default();
+            fresh.build(q);
+            assert_same(&reused, &fresh, label);
+        }
+        // after a big-M tightening of the built rows the same problem is rebuilt
+        reused.build(&p);
+        reused.rows.val[1] = -4.0;
+        reused.build(&p);
+        let mut fresh = Ctx::default();
+        fresh.build(&p);
+        assert_same(&reused, &fresh, "tightened");
+    }
 }
