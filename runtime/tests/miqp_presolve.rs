@@ -283,6 +283,30 @@ fn singleton_and_duplicate_rows() {
     check_identity(&p, &pre, &[1.0, 1.0], "single");
 }
 
+/// A singleton row whose bound overflows (`1e-300 x >= 1e10`, so `x >= 1e310`) is kept as a
+/// row, never a variable fixed at infinity; the solve ends in a status, never in an incumbent
+/// with a NaN objective (fuzz finding 15). A huge but finite fixing takes the midpoint
+/// without overflow.
+#[test]
+fn overflowing_singleton_bound_is_not_a_fixing() {
+    let mut p = Miqp::new("overflow");
+    let x = p.add_var("x", 0.0, INF);
+    let y = p.add_var("y", -1e308, 1e308);
+    p.add_row("tiny", vec![(x, 1e-300)], 1e10, INF);
+    p.add_row("huge", vec![(y, 1.0)], 1e308 * (1.0 - 1e-16), INF);
+    let pre = reduced(&p, &PresolveSettings::default());
+    assert!(
+        pre.value.iter().flatten().all(|v| v.is_finite()),
+        "{:?}",
+        pre.value
+    );
+    assert_eq!(pre.value[x], None);
+    let r = runtime::miqp::solve(&p, &Default::default()).unwrap();
+    if r.x.is_some() {
+        assert!(r.objective.is_finite(), "{r:?}");
+    }
+}
+
 #[test]
 fn dual_fixing() {
     // d appears only in x - 5 d <= 1 (raising d only relaxes it) and costs -1: d = 1.

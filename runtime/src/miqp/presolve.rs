@@ -760,11 +760,11 @@ impl<'a> Work<'a> {
                     hi: u,
                 });
             }
-            self.fix(j, 0.5 * (l + u));
+            self.fix(j, 0.5 * l + 0.5 * u);
             return Ok(());
         }
         if u - l <= self.s.tol * scale {
-            self.fix(j, if l == u { l } else { 0.5 * (l + u) });
+            self.fix(j, if l == u { l } else { 0.5 * l + 0.5 * u });
             return Ok(());
         }
         if l != ol || u != ou {
@@ -823,7 +823,7 @@ impl<'a> Work<'a> {
                     });
                 }
                 if u - l <= self.s.tol * scale {
-                    self.fix(j, if l == u { l } else { 0.5 * (l + u) });
+                    self.fix(j, if l == u { l } else { 0.5 * l + 0.5 * u });
                 }
             }
         }
@@ -998,6 +998,11 @@ impl<'a> Work<'a> {
             };
             let nl = if nl.is_nan() { -INF } else { nl };
             let nu = if nu.is_nan() { INF } else { nu };
+            if nl == INF || nu == -INF {
+                // the bound overflows (a tiny coefficient): no finite value can carry it, so
+                // the row stays for the branch-and-bound to judge
+                return Ok(());
+            }
             self.kill(r);
             self.stats.singleton_rows += 1;
             return self.set_bounds(j, nl, nu, tol / a.abs());

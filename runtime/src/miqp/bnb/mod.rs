@@ -212,7 +212,15 @@ impl MiqpSolver {
         if let Some(xr) = res.x.take() {
             let x = pre.postsolve(&xr);
             res.objective = p.objective(&x);
-            res.x = Some(x);
+            if x.iter().all(|v| v.is_finite()) && res.objective.is_finite() {
+                res.x = Some(x);
+            } else {
+                // a value presolve removed overflowed (coefficients near the float range):
+                // no verdict rather than an incumbent that is not one
+                res.status = MiqpStatus::NumericalError;
+                res.objective = f64::NAN;
+                res.gap = f64::INFINITY;
+            }
         }
         res.presolve = Some(pre.stats.clone());
         res.solve_time_s = t0.elapsed().as_secs_f64();
