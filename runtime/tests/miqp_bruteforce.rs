@@ -9,7 +9,7 @@ use common::random::{random_miqp, Options};
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
-use runtime::miqp::{self, Branching, Miqp, MiqpSettings, MiqpStatus};
+use runtime::miqp::{self, Branching, Miqp, MiqpResult, MiqpSettings, MiqpStatus};
 
 fn tight_settings() -> MiqpSettings {
     MiqpSettings {
@@ -21,6 +21,12 @@ fn tight_settings() -> MiqpSettings {
 
 fn check(p: &Miqp, s: &MiqpSettings, reference: Option<f64>, label: &str) -> MiqpStatus {
     let r = miqp::solve(p, s).expect("valid problem");
+    check_result(p, &r, reference, label)
+}
+
+/// `r` against the brute-force optimum `reference` (`None`: infeasible): status, objective,
+/// feasibility, the objective at the point, the gap.
+fn check_result(p: &Miqp, r: &MiqpResult, reference: Option<f64>, label: &str) -> MiqpStatus {
     match reference {
         None => assert_eq!(
             r.status,
@@ -475,18 +481,7 @@ fn miqp_reused_solver_over_changing_costs_and_p() {
                 let r = solver.solve(&p, None).expect("valid problem");
                 let fresh = miqp::solve(&p, &s).expect("valid problem");
                 assert_eq!(r.status, fresh.status, "{label}");
-                match reference {
-                    None => assert_eq!(r.status, MiqpStatus::Infeasible, "{label}"),
-                    Some(b) => {
-                        assert_eq!(r.status, MiqpStatus::Optimal, "{label}");
-                        assert!(
-                            (r.objective - b).abs() <= 1e-6 * b.abs().max(1.0),
-                            "{label}: reused {} brute force {b}",
-                            r.objective
-                        );
-                        assert!(p.max_violation(r.x.as_ref().unwrap()) <= 1e-6, "{label}");
-                    }
-                }
+                check_result(&p, &r, reference, &label);
                 solves += 1;
             }
         }
@@ -536,21 +531,7 @@ fn miqp_presolve_after_nodes_vs_brute_force() {
             trivial.q[d] = 1.0;
             assert!(solver.solve(&trivial, None).unwrap().nodes <= k);
             let r = solver.solve(p, hint.as_deref()).expect("valid problem");
-            match reference {
-                None => assert_eq!(r.status, MiqpStatus::Infeasible, "{label}"),
-                Some(b) => {
-                    assert_eq!(r.status, MiqpStatus::Optimal, "{label}");
-                    assert!(
-                        (r.objective - b).abs() <= 1e-6 * b.abs().max(1.0),
-                        "{label}: {} brute force {b}",
-                        r.objective
-                    );
-                    let x = r.x.as_ref().expect("incumbent");
-                    assert!(p.max_violation(x) <= 1e-6, "{label}");
-                    assert!((p.objective(x) - r.objective).abs() <= 1e-9 * b.abs().max(1.0));
-                    assert!(r.gap <= 1e-8, "{label}: gap {}", r.gap);
-                }
-            }
+            check_result(p, &r, reference, &label);
             // presolve statistics only from a presolved (restarted) search
             if r.presolve.is_some() {
                 assert!(r.nodes >= k, "{label}: nodes {}", r.nodes);
