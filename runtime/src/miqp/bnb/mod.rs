@@ -158,7 +158,11 @@ impl MiqpSolver {
             .filter(|&k| k > 0 && k < limit)
         {
             let res = if self.presolve_first {
-                self.solve_presolved(p, hint, t0)?
+                // on the presolving solver: this one keeps the posed problem's factorization
+                let rest = self.settings.time_limit_s - t0.elapsed().as_secs_f64();
+                let mut r = self.presolving(limit, rest).solve(p, hint)?;
+                r.solve_time_s = t0.elapsed().as_secs_f64();
+                r
             } else {
                 self.solve_escalating(p, hint, k, t0)?
             };
@@ -227,6 +231,21 @@ impl MiqpSolver {
         Ok(res)
     }
 
+    /// The second solver of `presolve_after_nodes`, which presolves from the start (its own
+    /// factorization, of the presolved problems), with this one's settings but `node_limit`
+    /// nodes and `seconds` left.
+    fn presolving(&mut self, node_limit: usize, seconds: f64) -> &mut MiqpSolver {
+        let mut s = self.settings.clone();
+        s.presolve_after_nodes = None;
+        s.node_limit = node_limit;
+        s.time_limit_s = seconds.max(0.0);
+        let esc = self
+            .escalated
+            .get_or_insert_with(|| Box::new(MiqpSolver::new(s.clone())));
+        esc.settings = s;
+        esc
+    }
+
     /// `MiqpSettings::presolve_after_nodes`: the search on `p` as given, within `k` nodes; past
     /// them, the presolved search by the second solver, warm-started from the incumbent.
     fn solve_escalating(
@@ -244,14 +263,8 @@ impl MiqpSolver {
         if first.status != MiqpStatus::NodeLimit {
             return Ok(first);
         }
-        let mut s = self.settings.clone();
-        s.presolve_after_nodes = None;
-        s.node_limit = limit.saturating_sub(first.nodes).max(1);
-        s.time_limit_s = (s.time_limit_s - t0.elapsed().as_secs_f64()).max(0.0);
-        let esc = self
-            .escalated
-            .get_or_insert_with(|| Box::new(MiqpSolver::new(s.clone())));
-        esc.settings = s;
+        let rest = self.settings.time_limit_s - t0.elapsed().as_secs_f64();
+        let esc = self.presolving(limit.saturating_sub(first.nodes).max(1), rest);
         let bins = p.binaries();
         let from_incumbent: Option<Vec<f64>> = first
             .x

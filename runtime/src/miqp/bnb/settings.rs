@@ -100,7 +100,8 @@ pub struct MiqpSettings {
     /// Presolve only once the trees need it: `Some(k)` solves the problem as given first and,
     /// when that search passes `k` nodes, restarts it presolved (a second solver, which keeps
     /// its own factorization; the first search's incumbent is its warm start); a solver's first
-    /// solve, and a solve after one that took more than `k` nodes, presolve from the start. `None`
+    /// solve, and a solve after one that took more than `k` nodes, presolve from the start (on
+    /// that second solver, so that each keeps the factorization of its own kind of problem). `None`
     /// (default) or `Some(0)`: always presolve from the start. The receding-horizon case: a
     /// presolved problem's rows change with every step whose fixings change (a refactorization
     /// each time), the problem as posed keeps its rows; the presolved one is smaller per node.
