@@ -253,6 +253,9 @@ impl ActiveSetSolver {
             dk = self.ldl_candidate(br);
         }
         let k = self.work.ws.len();
+        if self.work.adds[br] == 0 {
+            self.work.touched.push(br);
+        }
         self.work.adds[br] += 1;
         if self.work.adds[br] > 50 {
             // the same row keeps coming back: numerical cycling

@@ -3,6 +3,10 @@
 
 use super::*;
 
+/// Incremental updates of the cached `M v` (`update_v_decoupled`) between two full
+/// computations.
+const MV_UPDATES: usize = 64;
+
 impl ActiveSetSolver {
     /// Dimension of the LDP after substitution: a working set never holds more rows (a further
     /// row is dependent, whatever its rounded pivot says).
@@ -32,7 +36,7 @@ impl ActiveSetSolver {
         if self.fac.prox == 0.0 {
             self.sc.fk.copy_from_slice(&self.prob.f);
         }
-        if !self.sc.mv_valid || self.sc.fk_cached != self.sc.fk {
+        if (!self.sc.mv_valid || self.sc.fk_cached != self.sc.fk) && !self.update_v_decoupled() {
             // v = R^{-T} fk, by the rows of R^{-1}
             self.sc.v.iter_mut().for_each(|v| *v = 0.0);
             for i in 0..n {
@@ -49,6 +53,7 @@ impl ActiveSetSolver {
             }
             self.sc.fk_cached.copy_from_slice(&self.sc.fk);
             self.sc.mv_valid = true;
+            self.sc.mv_updates = 0;
         }
         for &r in &self.prob.live {
             let nr = self.prob.norm[r];
@@ -58,12 +63,43 @@ impl ActiveSetSolver {
                 continue;
             }
             let mv = self.sc.mv[r];
-            let inv = 1.0 / nr;
+            let inv = self.fac.inv_norm[r];
             self.sc.slo[r] = self.prob.lo[r] * inv;
             self.sc.shi[r] = self.prob.hi[r] * inv;
             self.sc.dlo[r] = self.sc.slo[r] + mv;
             self.sc.dhi[r] = self.sc.shi[r] + mv;
         }
+    }
+
+    /// `v` and `M v` after a change of `fk` on decoupled variables only (the re-centered
+    /// binaries of a branch-and-bound node): `v_j = R^{-1}_jj fk_j`, and each row's `M v`
+    /// moves by its column-`j` entry times the change. False, changing nothing, when `M v` is
+    /// not valid, a coupled entry changed, after [`MV_UPDATES`] updates (their rounding
+    /// stays that of a few sums), or in proximal iterations (every entry changes there).
+    fn update_v_decoupled(&mut self) -> bool {
+        if !self.sc.mv_valid || self.sc.mv_updates >= MV_UPDATES || self.fac.prox > 0.0 {
+            return false;
+        }
+        let n = self.prob.n;
+        if (0..n).any(|j| self.fac.coupled[j] && self.sc.fk[j] != self.sc.fk_cached[j]) {
+            return false;
+        }
+        for j in 0..n {
+            let fj = self.sc.fk[j];
+            if fj.to_bits() == self.sc.fk_cached[j].to_bits() {
+                continue;
+            }
+            // a decoupled variable's row of R^{-1} is its diagonal entry alone
+            let vj = self.fac.rinv.val[self.fac.rinv.ptr[j]] * fj;
+            let dv = vj - self.sc.v[j];
+            self.sc.v[j] = vj;
+            self.sc.fk_cached[j] = fj;
+            for t in self.fac.mcols.ptr[j]..self.fac.mcols.ptr[j + 1] {
+                self.sc.mv[self.fac.mcols.idx[t]] += self.fac.mcols.val[t] * dv;
+            }
+        }
+        self.sc.mv_updates += 1;
+        true
     }
 
     /// Compute the new L row (into t1, length k) and pivot for appending `row`.

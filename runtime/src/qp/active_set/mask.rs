@@ -38,6 +38,10 @@ impl ActiveSetSolver {
             if mk != self.mask.masked[j] {
                 changed = true;
                 self.mask.masked[j] = mk;
+                // its rows' `effz` may change: the next pack redoes them
+                if self.fac.grp.pk.valid {
+                    self.fac.grp.pk.flipped.push(j);
+                }
             }
             if mk {
                 self.mask.masked_list.push(j);

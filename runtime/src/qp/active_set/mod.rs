@@ -94,6 +94,9 @@ struct Problem {
     hi: Vec<f64>,
     /// Norm of each unscaled row (0 for a zero row of A).
     norm: Vec<f64>,
+    /// Bumped by every change of the row bounds, the live rows or the factors: a solve whose
+    /// bounds were checked at this value needs no new check (a node's second solve).
+    epoch: u64,
     /// The rows the per-solve passes look at, increasing: all `n + m` unless
     /// [`ActiveSetSolver::restrict_rows`] left out rows that the variable box satisfies.
     live: Vec<usize>,
@@ -150,6 +153,10 @@ struct WorkingSet {
     waived: Vec<bool>,
     /// Iteration count at the last refactorization of L D.
     last_refactor: usize,
+    /// The rows whose `adds` or `waived` the current solve set (reset at the next solve).
+    touched: Vec<usize>,
+    /// `Problem::epoch` at the last bounds check and mask update.
+    checked_epoch: Option<u64>,
 }
 
 /// Substituted variables (decoupled, with equal bounds) and the rows they empty.
@@ -194,6 +201,8 @@ struct Scratch {
     mv: Vec<f64>,
     fk_cached: Vec<f64>,
     mv_valid: bool,
+    /// Incremental updates of `mv` since its last full computation.
+    mv_updates: usize,
     /// Per variable: reduced cost of a free decoupled binary from `linearized_binary_bound`.
     lin_cost: Vec<f64>,
     /// The loaded `f` while the binaries are re-centered (`recenter_binaries`; else empty).
@@ -304,8 +313,13 @@ impl ActiveSetSolver {
 
     /// Set both bounds of constraint row `row` (in x units). Takes effect at the next solve.
     pub fn set_row_bounds(&mut self, row: usize, lo: f64, hi: f64) {
-        self.prob.lo[row] = lo;
-        self.prob.hi[row] = hi;
+        if lo.to_bits() != self.prob.lo[row].to_bits()
+            || hi.to_bits() != self.prob.hi[row].to_bits()
+        {
+            self.prob.lo[row] = lo;
+            self.prob.hi[row] = hi;
+            self.prob.epoch += 1;
+        }
     }
 
     /// Leave out of every later solve, until the next load, the rows of `A` that every point
@@ -325,6 +339,7 @@ impl ActiveSetSolver {
             }
         }
         self.prob.live = live;
+        self.fac.grp.pk.valid = false;
         nr - self.prob.live.len()
     }
 

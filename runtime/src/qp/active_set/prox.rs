@@ -12,19 +12,28 @@ impl ActiveSetSolver {
         if !self.prob.have_data || self.fac.nonconvex {
             return LdpStatus::NumericalError;
         }
-        if let Err(s) = self.check_bounds() {
-            return s;
+        // bounds unchanged since the last check (a node's second solve): checked, and the
+        // mask is up to date
+        let fresh = self.work.checked_epoch != Some(self.prob.epoch);
+        if fresh {
+            if let Err(s) = self.check_bounds() {
+                return s;
+            }
         }
         let mut budget = self.settings.max_iter;
-        for &r in &self.prob.live {
+        let touched = std::mem::take(&mut self.work.touched);
+        for &r in &touched {
             self.work.adds[r] = 0;
             self.work.waived[r] = false;
         }
+        self.work.touched = touched;
+        self.work.touched.clear();
         self.work.last_refactor = 0;
-        if self.update_mask_lazy() {
+        if fresh && self.update_mask_lazy() {
             // the factors were built for another set of substituted variables
             self.refactor();
         }
+        self.work.checked_epoch = Some(self.prob.epoch);
         if self.fac.prox == 0.0 {
             self.refresh_d();
             if let Err(st) = self.apply_mask() {
