@@ -416,16 +416,25 @@ impl ActiveSetSolver {
         }
     }
 
-    /// x = R^{-1} (u - v).
+    /// x = R^{-1} (u - v): the decoupled variables by their diagonal, the coupled block by a
+    /// dense triangular product (the rows of `rinv` in the same order).
     pub(super) fn recover_x(&mut self) {
-        let n = self.prob.n;
-        for i in 0..n {
+        let f = &self.fac;
+        let (u, v, x) = (&self.sc.u, &self.sc.v, &mut self.sc.x);
+        for (((xi, &d), &ui), &vi) in x.iter_mut().zip(&f.rdiag).zip(u).zip(v) {
+            *xi = d * (ui - vi);
+        }
+        let c = f.rcidx.len();
+        let w = &mut self.sc.wc;
+        for (wq, &j) in w.iter_mut().zip(&f.rcidx) {
+            *wq = u[j] - v[j];
+        }
+        for (p, &i) in f.rcidx.iter().enumerate() {
             let mut s = 0.0;
-            for t in self.fac.rinv.ptr[i]..self.fac.rinv.ptr[i + 1] {
-                let j = self.fac.rinv.idx[t];
-                s += self.fac.rinv.val[t] * (self.sc.u[j] - self.sc.v[j]);
+            for (&r, &wq) in f.rcc[p * c + p..(p + 1) * c].iter().zip(&w[p..]) {
+                s += r * wq;
             }
-            self.sc.x[i] = s;
+            x[i] = s;
         }
     }
 }

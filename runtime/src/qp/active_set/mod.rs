@@ -113,6 +113,12 @@ struct Factors {
     /// R^{-1} (upper triangular) in sparse rows: a variable whose H row and column are zero
     /// off the diagonal has the single entry `1/sqrt(H_ii)`.
     rinv: Csr,
+    /// `R^{-1}` split for `recover_x`: per variable its diagonal entry where it is decoupled
+    /// (0 where coupled), the coupled variables, and their block (dense upper triangular,
+    /// row-major), all from `rinv`.
+    rdiag: Vec<f64>,
+    rcidx: Vec<usize>,
+    rcc: Vec<f64>,
     /// Scaled rows M = [I; A] R^{-1} ((n+m) rows, unit norm).
     mrows: Csr,
     /// M by columns (`ptr` per column, `idx` the rows), for the substitution of fixed
@@ -182,6 +188,8 @@ struct Mask {
 struct Scratch {
     /// Dense scratch of length n (kept all-zero between uses).
     w: Vec<f64>,
+    /// Scratch: `u - v` on the coupled variables.
+    wc: Vec<f64>,
     /// Row bounds divided by the row norm (x-space pricing), refreshed per solve.
     slo: Vec<f64>,
     shi: Vec<f64>,

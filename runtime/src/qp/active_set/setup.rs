@@ -293,6 +293,25 @@ impl ActiveSetSolver {
             }
             self.fac.rinv.ptr.push(self.fac.rinv.idx.len());
         }
+        self.fac.rdiag.clear();
+        self.fac.rdiag.resize(n, 0.0);
+        self.fac.rcidx.clear();
+        self.fac.rcidx.extend_from_slice(cidx);
+        self.fac.rcc.clear();
+        self.fac.rcc.resize(c * c, 0.0);
+        self.sc.wc.clear();
+        self.sc.wc.resize(c, 0.0);
+        for i in 0..n {
+            let (s0, s1) = (self.fac.rinv.ptr[i], self.fac.rinv.ptr[i + 1]);
+            if coupled[i] {
+                let p = pos[i];
+                for t in s0..s1 {
+                    self.fac.rcc[p * c + pos[self.fac.rinv.idx[t]]] = self.fac.rinv.val[t];
+                }
+            } else {
+                self.fac.rdiag[i] = self.fac.rinv.val[s0];
+            }
+        }
     }
 
     /// The rows of `M`, scaled to unit norm: bound rows are rows of `R^{-1}`; general rows
