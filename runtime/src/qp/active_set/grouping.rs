@@ -385,18 +385,26 @@ impl ActiveSetSolver {
             return false;
         }
         pk.redo.clear();
-        for r in 0..nr {
+        // the rows whose bounds differ from the last pack's: among those listed as changed
+        // since then, or among all
+        let all = self.prob.changed_all;
+        let listed = if all { nr } else { self.prob.changed.len() };
+        for p in 0..listed {
+            let r = if all { p } else { self.prob.changed[p] };
             let (lo, hi) = (self.prob.lo[r], self.prob.hi[r]);
-            if lo.to_bits() != pk.lo[r].to_bits() || hi.to_bits() != pk.hi[r].to_bits() {
+            if !pk.mark[r]
+                && (lo.to_bits() != pk.lo[r].to_bits() || hi.to_bits() != pk.hi[r].to_bits())
+            {
                 if r < n && self.fac.coupled[r] {
+                    for &q in &pk.redo {
+                        pk.mark[q] = false;
+                    }
                     self.fac.grp.pk = pk;
                     return false;
                 }
+                pk.mark[r] = true;
                 pk.redo.push(r);
             }
-        }
-        for &r in &pk.redo {
-            pk.mark[r] = true;
         }
         for p in 0..pk.flipped.len() {
             let j = pk.flipped[p];
@@ -588,9 +596,10 @@ mod tests {
         (n, h, f, a)
     }
 
-    /// The incremental pack equals a full one after every solve of a sequence that changes the
-    /// bounds of decoupled and coupled variables and of rows, fixes binaries (which changes
-    /// the substitution mask) and restricts the rows.
+    /// The incremental pack (and the scaled bounds of the changed rows) equals a full one after
+    /// every solve of a sequence that changes the bounds of decoupled and coupled variables and
+    /// of rows (a few, or more than the change list holds), fixes binaries (which changes the
+    /// substitution mask) and restricts the rows.
     #[test]
     fn incremental_pack_equals_a_full_pack() {
         let mut rng = SmallRng::seed_from_u64(11);
@@ -633,6 +642,13 @@ mod tests {
                 if step == 20 {
                     s.restrict_rows();
                 }
+                if step == 30 {
+                    // more changes than the list holds
+                    for r in n..n + m {
+                        let (l, u) = (s.prob.lo[r], s.prob.hi[r]);
+                        s.set_row_bounds(r, l - 0.1, u + 0.1);
+                    }
+                }
                 if (step == 10 || step == 11) && d >= 20 {
                     // ten fixings stay pending (equality rows); ten more turn them all into
                     // substitutions, the first ten without a change of their bounds
@@ -649,7 +665,10 @@ mod tests {
                 if !s.fac.grp.on || !s.fac.grp.pk.valid {
                     continue;
                 }
+                // from scratch: every row's scaled bounds, then a full pack
                 let mut full = s.clone();
+                full.prob.changed_all = true;
+                full.refresh_d();
                 full.fac.grp.pk.valid = false;
                 full.pack_candidates();
                 assert_eq!(s.fac.grp.cand, full.fac.grp.cand, "step {step}");

@@ -55,17 +55,27 @@ impl ActiveSetSolver {
             self.sc.mv_valid = true;
             self.sc.mv_updates = 0;
         }
+        // the scaled bounds of the rows whose bounds changed (all rows after a load)
+        let rows = if self.prob.changed_all {
+            &self.prob.live
+        } else {
+            &self.prob.changed
+        };
+        for &r in rows {
+            if self.prob.norm[r] == 0.0 {
+                continue;
+            }
+            let inv = self.fac.inv_norm[r];
+            self.sc.slo[r] = self.prob.lo[r] * inv;
+            self.sc.shi[r] = self.prob.hi[r] * inv;
+        }
         for &r in &self.prob.live {
-            let nr = self.prob.norm[r];
-            if nr == 0.0 {
+            if self.prob.norm[r] == 0.0 {
                 self.sc.dlo[r] = f64::NEG_INFINITY;
                 self.sc.dhi[r] = f64::INFINITY;
                 continue;
             }
             let mv = self.sc.mv[r];
-            let inv = self.fac.inv_norm[r];
-            self.sc.slo[r] = self.prob.lo[r] * inv;
-            self.sc.shi[r] = self.prob.hi[r] * inv;
             self.sc.dlo[r] = self.sc.slo[r] + mv;
             self.sc.dhi[r] = self.sc.shi[r] + mv;
         }

@@ -97,6 +97,11 @@ struct Problem {
     /// Bumped by every change of the row bounds, the live rows or the factors: a solve whose
     /// bounds were checked at this value needs no new check (a node's second solve).
     epoch: u64,
+    /// The rows whose bounds `set_row_bounds` changed since the last solve's set-up (a row may
+    /// repeat), unless `changed_all`: then any row may have changed (a load, new factors, more
+    /// live rows, or too many changes to list).
+    changed: Vec<usize>,
+    changed_all: bool,
     /// The rows the per-solve passes look at, increasing: all `n + m` unless
     /// [`ActiveSetSolver::restrict_rows`] left out rows that the variable box satisfies.
     live: Vec<usize>,
@@ -327,6 +332,13 @@ impl ActiveSetSolver {
             self.prob.lo[row] = lo;
             self.prob.hi[row] = hi;
             self.prob.epoch += 1;
+            if !self.prob.changed_all {
+                if self.prob.changed.len() >= (self.prob.n + self.prob.m) / 4 {
+                    self.prob.changed_all = true;
+                } else {
+                    self.prob.changed.push(row);
+                }
+            }
         }
     }
 

@@ -42,6 +42,7 @@ impl ActiveSetSolver {
             if self.fac.grp.on {
                 self.pack_candidates();
             }
+            self.bounds_seen();
             self.prepare_ws();
             let cut = if cutoff.is_finite() {
                 cutoff + 0.5 * dot(&self.sc.v, &self.sc.v)
@@ -74,6 +75,7 @@ impl ActiveSetSolver {
             if self.fac.grp.on {
                 self.pack_candidates();
             }
+            self.bounds_seen();
             if first {
                 self.prepare_ws();
                 first = false;
@@ -103,6 +105,13 @@ impl ActiveSetSolver {
         }
         self.sc.xprev = xk;
         status
+    }
+
+    /// The per-solve caches (scaled bounds, pricing candidates) have seen every bound change:
+    /// the next solve lists its changes afresh.
+    fn bounds_seen(&mut self) {
+        self.prob.changed.clear();
+        self.prob.changed_all = false;
     }
 
     /// True when `d = x - xk` is a certified unbounded ray: `H d = 0`, `f'd < 0` and no row

@@ -115,16 +115,24 @@ impl ActiveSetSolver {
         if self.prob.live.len() != nr || self.prob.live.last() != nr.checked_sub(1).as_ref() {
             self.sc.mv_valid = false;
             self.fac.grp.pk.valid = false;
-            self.prob.epoch += 1;
+            self.any_bound_changed();
             self.prob.live.clear();
             self.prob.live.extend(0..nr);
         }
     }
 
+    /// Any row's bounds (or their scaling, or the live rows) may have changed: the per-solve
+    /// caches redo every row.
+    fn any_bound_changed(&mut self) {
+        self.prob.epoch += 1;
+        self.prob.changed_all = true;
+        self.prob.changed.clear();
+    }
+
     /// Set all row bounds from variable bounds `lb, ub` (n) and row bounds `bl, bu` (m).
     pub fn load_bounds(&mut self, lb: &[f64], ub: &[f64], bl: &[f64], bu: &[f64]) {
         let n = self.prob.n;
-        self.prob.epoch += 1;
+        self.any_bound_changed();
         self.prob.lo[..n].copy_from_slice(lb);
         self.prob.hi[..n].copy_from_slice(ub);
         self.prob.lo[n..].copy_from_slice(bl);
@@ -169,7 +177,7 @@ impl ActiveSetSolver {
         self.sc.xprev = vec![0.0; n];
         self.work.adds = vec![0; nr];
         self.work.touched.clear();
-        self.prob.epoch += 1;
+        self.any_bound_changed();
         self.work.waived = vec![false; nr];
         self.sc.mv = vec![0.0; nr];
         self.sc.fk_cached = vec![0.0; n];
@@ -181,7 +189,7 @@ impl ActiveSetSolver {
     /// block) by a dense Cholesky in index order. This is exact: such a variable's row and column
     /// of `R` are zero off the diagonal, so `R^{-1}` and `M` keep the sparsity of `A`.
     pub(super) fn factor(&mut self) {
-        self.prob.epoch += 1;
+        self.any_bound_changed();
         let (cidx, rinv_c, ok) = self.factor_h();
         self.rinv_rows(&cidx, &rinv_c, ok);
         self.scaled_rows();
