@@ -325,6 +325,7 @@ impl ActiveSetSolver {
     }
 
     /// Set both bounds of constraint row `row` (in x units). Takes effect at the next solve.
+    #[inline]
     pub fn set_row_bounds(&mut self, row: usize, lo: f64, hi: f64) {
         if lo.to_bits() != self.prob.lo[row].to_bits()
             || hi.to_bits() != self.prob.hi[row].to_bits()
