@@ -596,6 +596,28 @@ mod tests {
         (n, h, f, a)
     }
 
+    /// A solver with a [`grouped_problem`] loaded, the coupled variables in `[-2, 2]`, the
+    /// decoupled ones in `[0, 1]`, the rows in about `[-3, 3]`: `(solver, n, m)`.
+    fn loaded(
+        rng: &mut SmallRng,
+        c: usize,
+        d: usize,
+        settings: ActiveSetSettings,
+    ) -> (ActiveSetSolver, usize, usize) {
+        let (n, h, f, a) = grouped_problem(rng, c, d);
+        let m = a.rows();
+        let mut s = ActiveSetSolver::new(settings);
+        assert!(s.load_sparse(n, &h, &f, &a));
+        for j in 0..n {
+            let (l, u) = if j < c { (-2.0, 2.0) } else { (0.0, 1.0) };
+            s.set_row_bounds(j, l, u);
+        }
+        for r in n..n + m {
+            s.set_row_bounds(r, -3.0 - rng.random::<f64>(), 3.0 + rng.random::<f64>());
+        }
+        (s, n, m)
+    }
+
     /// The incremental pack (and the scaled bounds of the changed rows) equals a full one after
     /// every solve of a sequence that changes the bounds of decoupled and coupled variables and
     /// of rows (a few, or more than the change list holds), fixes binaries (which changes the
@@ -606,20 +628,11 @@ mod tests {
         let mut incremental = 0;
         for _ in 0..30 {
             let (c, d) = (rng.random_range(2..6), rng.random_range(4..40));
-            let (n, h, f, a) = grouped_problem(&mut rng, c, d);
-            let m = a.rows();
-            let mut s = ActiveSetSolver::new(ActiveSetSettings {
+            let settings = ActiveSetSettings {
                 row_grouping: RowGrouping::Always,
                 ..Default::default()
-            });
-            assert!(s.load_sparse(n, &h, &f, &a));
-            for j in 0..n {
-                let (l, u) = if j < c { (-2.0, 2.0) } else { (0.0, 1.0) };
-                s.set_row_bounds(j, l, u);
-            }
-            for r in n..n + m {
-                s.set_row_bounds(r, -3.0 - rng.random::<f64>(), 3.0 + rng.random::<f64>());
-            }
+            };
+            let (mut s, n, m) = loaded(&mut rng, c, d, settings);
             for step in 0..40 {
                 for _ in 0..rng.random_range(0..6) {
                     let r = rng.random_range(0..n + m);
@@ -685,18 +698,8 @@ mod tests {
         let mut updates = 0;
         for _ in 0..30 {
             let (c, d) = (rng.random_range(1..5), rng.random_range(2..30));
-            let (n, h, f, a) = grouped_problem(&mut rng, c, d);
-            let m = a.rows();
+            let (mut s, n, _) = loaded(&mut rng, c, d, ActiveSetSettings::default());
             let binary: Vec<bool> = (0..n).map(|j| j >= c).collect();
-            let mut s = ActiveSetSolver::default();
-            assert!(s.load_sparse(n, &h, &f, &a));
-            for j in 0..n {
-                let (l, u) = if j < c { (-2.0, 2.0) } else { (0.0, 1.0) };
-                s.set_row_bounds(j, l, u);
-            }
-            for r in n..n + m {
-                s.set_row_bounds(r, -3.0, 3.0);
-            }
             for _ in 0..100 {
                 let j = rng.random_range(c..n);
                 let v = f64::from(u8::from(rng.random_bool(0.5)));
