@@ -94,12 +94,10 @@ struct Problem {
     hi: Vec<f64>,
     /// Norm of each unscaled row (0 for a zero row of A).
     norm: Vec<f64>,
-    /// Bumped by every change of the row bounds, the live rows or the factors: a solve whose
-    /// bounds were checked at this value needs no new check (a node's second solve).
-    epoch: u64,
     /// The rows whose bounds `set_row_bounds` changed since the last solve's set-up (a row may
     /// repeat), unless `changed_all`: then any row may have changed (a load, new factors, more
-    /// live rows, or too many changes to list).
+    /// live rows, or too many changes to list). Both empty: the bounds are those the last
+    /// set-up checked (a node's second solve).
     changed: Vec<usize>,
     changed_all: bool,
     /// The rows the per-solve passes look at, increasing: all `n + m` unless
@@ -166,8 +164,6 @@ struct WorkingSet {
     last_refactor: usize,
     /// The rows whose `adds` or `waived` the current solve set (reset at the next solve).
     touched: Vec<usize>,
-    /// `Problem::epoch` at the last bounds check and mask update.
-    checked_epoch: Option<u64>,
 }
 
 /// Substituted variables (decoupled, with equal bounds) and the rows they empty.
@@ -332,7 +328,6 @@ impl ActiveSetSolver {
         {
             self.prob.lo[row] = lo;
             self.prob.hi[row] = hi;
-            self.prob.epoch += 1;
             if !self.prob.changed_all {
                 if self.prob.changed.len() >= (self.prob.n + self.prob.m) / 4 {
                     self.prob.changed_all = true;

@@ -12,9 +12,9 @@ impl ActiveSetSolver {
         if !self.prob.have_data || self.fac.nonconvex {
             return LdpStatus::NumericalError;
         }
-        // bounds unchanged since the last check (a node's second solve): checked, and the
-        // mask is up to date
-        let fresh = self.work.checked_epoch != Some(self.prob.epoch);
+        // no bound changed since the last set-up, which checked them (a node's second solve):
+        // checked, and the mask is up to date; a set-up that failed keeps its list
+        let fresh = self.prob.changed_all || !self.prob.changed.is_empty();
         if fresh {
             if let Err(s) = self.check_bounds() {
                 return s;
@@ -33,7 +33,6 @@ impl ActiveSetSolver {
             // the factors were built for another set of substituted variables
             self.refactor();
         }
-        self.work.checked_epoch = Some(self.prob.epoch);
         if self.fac.prox == 0.0 {
             self.refresh_d();
             if let Err(st) = self.apply_mask() {

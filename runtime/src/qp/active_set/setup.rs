@@ -124,7 +124,6 @@ impl ActiveSetSolver {
     /// Any row's bounds (or their scaling, or the live rows) may have changed: the per-solve
     /// caches redo every row.
     fn any_bound_changed(&mut self) {
-        self.prob.epoch += 1;
         self.prob.changed_all = true;
         self.prob.changed.clear();
     }
