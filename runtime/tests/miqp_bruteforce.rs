@@ -437,6 +437,27 @@ fn miqp_zero_width_node_is_not_pruned() {
     assert!(p.max_violation(x) <= 1e-6);
 }
 
+/// Stock variables bounded only from below, defined by equality rows: aggregation took
+/// `s0 >= 0` as implied by `s0 = x0 - 59 >= -59`, because the implied test's tolerance was
+/// relative to the bounds' magnitude with the infinite one counted as 1e12 (1e3 of slack), and
+/// dropped the row: `hysc solve` answered "optimal" at -421 where 675 is the optimum.
+#[test]
+fn miqp_one_sided_stocks_keep_their_bounds() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/lot_sizing_2.lp"
+    ))
+    .unwrap();
+    let p = miqp::lp_format::read_lp(&text).expect("valid").miqp;
+    let r = miqp::solve(&p, &MiqpSettings::default()).expect("valid problem");
+    assert_eq!(r.status, MiqpStatus::Optimal);
+    assert!((r.objective - 675.0).abs() < 1e-6, "{}", r.objective);
+    let x = r.x.as_ref().expect("incumbent");
+    assert!(p.max_violation(x) <= 1e-6);
+    let (reference, _) = brute_force(&p, Qp::Clarabel).expect("feasible");
+    assert!((reference - 675.0).abs() < 1e-6, "{reference}");
+}
+
 /// One solver reused over receding-horizon-like sequences: the same `P` and rows with new
 /// costs and row bounds (the solver then reloads only `q` and the rows, keeping its dense `P`),
 /// then a changed `P`, then that one again; every solve gives the brute-force optimum, with

@@ -714,7 +714,7 @@ fn uav_hybrid_mpc_reduction() {
 
 /// Random MIQPs with "states" on top: continuous variables defined by equality chains
 /// `s_{k+1} = a s_k + sum b x`, some boxed tightly (their bounds bind: kept as rows), some
-/// loosely (implied: the row goes), in the cost and in big-M rows with the binaries. Presolve
+/// loosely (implied: the row goes), some only from below, in the cost and in big-M rows with the binaries. Presolve
 /// aggregates them; the reduced problem has the original's optimum and postsolved points
 /// satisfy the original rows.
 #[test]
@@ -730,10 +730,12 @@ fn random_state_chains_are_aggregated_exactly() {
         let bins = p.binaries();
         let mut prev: Option<usize> = None;
         for k in 0..rng.random_range(1..=4) {
-            let (lo, hi) = if rng.random_bool(0.5) {
-                (-1.5, 1.5)
-            } else {
-                (-1e3, 1e3)
+            // tight, loose, or one-sided as inventories are (an infinite bound once made the
+            // implied test's tolerance 1e3, and `s >= 0` was dropped)
+            let (lo, hi) = match rng.random_range(0..3) {
+                0 => (-1.5, 1.5),
+                1 => (-1e3, 1e3),
+                _ => (0.0, INF),
             };
             let s = p.add_var(format!("s{k}"), lo, hi);
             let mut coeffs = vec![(s, 1.0)];

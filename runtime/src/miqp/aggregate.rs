@@ -342,7 +342,13 @@ fn pick(
             }
             (None, None) => (f64::NEG_INFINITY, f64::INFINITY),
         };
-        let tol = 1e-9 * (1.0 + lb[j].abs().max(ub[j].abs()).min(1e12));
+        // relative to the finite bounds only: an infinite one made this 1e3 (`x >= 0` taken
+        // as implied by `x >= -59`)
+        let bmag = [lb[j], ub[j]]
+            .iter()
+            .filter(|v| v.is_finite())
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        let tol = 1e-9 * (1.0 + bmag.min(1e12));
         let implied = xlo >= lb[j] - tol && xhi <= ub[j] + tol;
         let width = ub[j] - lb[j];
         // how much of the explicit range the implied one fills: small = the bound matters less
