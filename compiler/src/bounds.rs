@@ -541,7 +541,12 @@ pub fn not_tight_warnings(model: &Model, b: &mut Bounds) -> Vec<Diagnostic> {
         let Some(der) = b.derived_range(v) else {
             continue;
         };
-        let tol = 1e-9 * (1.0 + der.lo.abs().max(der.hi.abs()).min(1e12));
+        // relative to the finite ends only (an infinite one would make this 1e3)
+        let mag = [der.lo, der.hi]
+            .iter()
+            .filter(|v| v.is_finite())
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        let tol = 1e-9 * (1.0 + mag.min(1e12));
         let cut_lo = var.lo > der.lo + tol;
         let cut_hi = var.hi < der.hi - tol;
         if cut_lo || cut_hi {

@@ -384,6 +384,70 @@ fn qp_semidefinite_and_lp() {
     assert_eq!(a.status, QpStatus::Unbounded);
 }
 
+/// Transportation LPs (`H = 0`) with costs from 1 to 1e4: demands met by capacitated
+/// sources, as the node LPs of a facility-location MILP. With the proximal `eps` at 1e-6
+/// whatever the costs, those in the hundreds never met the proximal stopping test (2,000 outer
+/// iterations; `x` rounds at `1e-16 |f| / eps`) and their points missed rows by 5e-4.
+#[test]
+fn qp_lp_with_large_costs_vs_clarabel() {
+    let mut rng = SmallRng::seed_from_u64(11);
+    let mut ours = ActiveSetSolver::default();
+    for case in 0..12 {
+        let (nf, nc) = (rng.random_range(2..=4), rng.random_range(3..=8));
+        let n = nf * nc;
+        let scale = [1.0, 100.0, 1e4][case % 3];
+        let demand: Vec<f64> = (0..nc).map(|_| rng.random_range(5.0..35.0)).collect();
+        let total: f64 = demand.iter().sum();
+        let mut A = DMatrix::zeros(nc + nf, n);
+        let (mut bl, mut bu) = (DVector::zeros(nc + nf), DVector::zeros(nc + nf));
+        for c in 0..nc {
+            for f in 0..nf {
+                A[(c, f * nc + c)] = 1.0;
+            }
+            bl[c] = 1.0;
+            bu[c] = 1.0;
+        }
+        for f in 0..nf {
+            for c in 0..nc {
+                A[(nc + f, f * nc + c)] = demand[c];
+            }
+            bl[nc + f] = -INF;
+            bu[nc + f] = 1.5 * total / nf as f64;
+        }
+        let qp = DenseQp {
+            H: DMatrix::zeros(n, n),
+            f: DVector::from_fn(n, |_, _| scale * rng.random_range(1.0..10.0)),
+            A,
+            bl,
+            bu,
+            lb: DVector::zeros(n),
+            ub: DVector::from_element(n, 1.0),
+        };
+        let a = ours.solve(&qp);
+        let c = ClarabelQp::new().solve(&qp);
+        assert_eq!(a.status, QpStatus::Optimal, "case {case} (costs x{scale})");
+        assert_eq!(c.status, QpStatus::Optimal, "case {case}");
+        assert!(
+            (a.objective - c.objective).abs() <= 1e-7 * c.objective.abs(),
+            "case {case} (costs x{scale}): {} against clarabel {}",
+            a.objective,
+            c.objective
+        );
+        let ax = &qp.A * &a.x;
+        for r in 0..nc + nf {
+            let mag: f64 = (0..n).map(|j| (qp.A[(r, j)] * a.x[j]).abs()).sum();
+            let tol = 1e-7 * (1.0 + mag);
+            assert!(
+                ax[r] >= qp.bl[r] - tol && ax[r] <= qp.bu[r] + tol,
+                "case {case} (costs x{scale}): row {r} at {} outside [{}, {}]",
+                ax[r],
+                qp.bl[r],
+                qp.bu[r]
+            );
+        }
+    }
+}
+
 #[test]
 fn qp_degenerate_vertex() {
     // many rows through one vertex (x = (1, 1)), minimizer pulled beyond it

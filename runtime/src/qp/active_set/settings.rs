@@ -13,8 +13,15 @@ pub struct ActiveSetSettings {
     pub dual_tol: f64,
     /// A new row is linearly dependent on the working set when its pivot is below `sing_tol`.
     pub sing_tol: f64,
-    /// Relative proximal regularization for a semidefinite `H`: `eps = prox_eps * max(1, max H_ii)`.
+    /// Relative proximal regularization for a semidefinite `H`:
+    /// `eps = max(prox_eps * max(1, max H_ii), prox_eps_f * ||f||_inf)` (`f` as loaded with
+    /// `H` and `A`).
     pub prox_eps: f64,
+    /// The part of the proximal `eps` scaled by the linear term (see `prox_eps`). The LDP's
+    /// tolerances, in unit rows of `A R^{-1}`, allow `1 / sqrt(eps)` times more in `x`, and
+    /// `x = R^{-1}(u - v)` rounds at `1e-16 ||f|| / eps`: with `eps = 1e-6` an LP whose costs
+    /// are in the hundreds missed its rows by 5e-4 (measured on facility-location MILPs).
+    pub prox_eps_f: f64,
     /// Maximum proximal outer iterations.
     pub prox_max_outer: usize,
     /// Proximal convergence: `||x_{k+1} - x_k||_inf <= prox_tol * (1 + ||x||_inf)`.
@@ -68,6 +75,7 @@ impl Default for ActiveSetSettings {
             dual_tol: 1e-12,
             sing_tol: 1e-9,
             prox_eps: 1e-6,
+            prox_eps_f: 1e-4,
             prox_max_outer: 2_000,
             prox_tol: 1e-9,
             warm_start: true,
@@ -84,6 +92,7 @@ impl ActiveSetSettings {
             ("dual_tol", self.dual_tol),
             ("sing_tol", self.sing_tol),
             ("prox_eps", self.prox_eps),
+            ("prox_eps_f", self.prox_eps_f),
             ("prox_tol", self.prox_tol),
         ];
         for (name, v) in pos {
@@ -104,7 +113,7 @@ pub enum ActiveSetSettingsError {
     /// A tolerance that is not finite and positive.
     #[error("{name} must be finite and positive, got {value}")]
     NotPositive {
-        /// The field (`primal_tol`, `dual_tol`, `sing_tol`, `prox_eps`, `prox_tol`).
+        /// The field (`primal_tol`, `dual_tol`, `sing_tol`, `prox_eps`, `prox_eps_f`, `prox_tol`).
         name: &'static str,
         /// Its value.
         value: f64,

@@ -98,6 +98,8 @@ impl ActiveSetSolver {
             }
             self.prob.a.clone_from(a);
             self.prob.a_dense.clear();
+            // the proximal `eps` is scaled by `f` (see `factor_h`)
+            self.prob.f.copy_from_slice(f);
             self.factor();
             self.prob.have_data = true;
         }
@@ -231,7 +233,10 @@ impl ActiveSetSolver {
                 .all(|i| h[i * n + i] + eps > tiny.max(eps * 1e-3))
         };
         let mut eps = 0.0;
-        let eps0 = self.settings.prox_eps * maxdiag.max(1.0);
+        // scaled by `f` too: the LDP's tolerances mean `1 / sqrt(eps)` times more in `x`, and
+        // `x = R^{-1}(u - v)` rounds at `1e-16 |f| / eps`
+        let fmax = self.prob.f.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let eps0 = (self.settings.prox_eps * maxdiag.max(1.0)).max(self.settings.prox_eps_f * fmax);
         let mut r = vec![0.0; c * c];
         let mut ok = false;
         for attempt in 0..12 {
