@@ -128,6 +128,47 @@ end
     assert!((f(x[0], x[1]) - ours).abs() < 1e-9);
 }
 
+/// Names with brackets as gurobipy writes them (`addVars` names `w[0]`, `p[0,1]`): before, the
+/// reader stopped at the `[` and refused every such file. A `[` at a token's start still opens
+/// the quadratic part, and a `]` without its `[` in the name still closes it (`y]`).
+#[test]
+fn lp_reads_bracketed_names_as_gurobi_writes_them() {
+    let text = r"Minimize
+ obj: 2 w[0] + p[0,1] + [ 2 w[0] ^2 + 2 w[0] * p[0,1] + 2 p[0,1] ^2
+  + 2 y^2 + 2 p[0,1]*y] / 2
+Subject To
+ budget[0]: w[0] + p[0,1] + y >= 1
+ link[0,1]: p[0,1] - z[1] <= 0
+Bounds
+ w[0] <= 1
+Binaries
+ z[1]
+End
+";
+    let lp = read_lp(text).unwrap();
+    let p = &lp.miqp;
+    let names: Vec<&str> = p.vars.iter().map(|v| v.name.as_str()).collect();
+    assert_eq!(names, ["w[0]", "p[0,1]", "y", "z[1]"]);
+    assert_eq!(p.rows[0].name, "budget[0]");
+    assert_eq!(p.rows[1].name, "link[0,1]");
+    assert_eq!((p.vars[0].lb, p.vars[0].ub), (0.0, 1.0));
+    assert_eq!(p.binaries(), vec![3]);
+    // `P` of `1/2 x'Px`: the squares twice, the products once
+    assert_eq!(p.quad.get(&(0, 0)), Some(&2.0));
+    assert_eq!(p.quad.get(&(0, 1)), Some(&1.0));
+    assert_eq!(p.quad.get(&(1, 2)), Some(&1.0));
+    assert_eq!(p.quad.get(&(2, 2)), Some(&2.0));
+    // min 2a + b + a^2 + ab + b^2 + y^2 + by, a + b + y >= 1, b <= z: at the optimum the
+    // row binds; written back (names sanitized) and read again: the same optimum
+    let r = miqp::solve(p, &settings()).unwrap();
+    assert_eq!(r.status, MiqpStatus::Optimal);
+    let again = read_lp(&write_lp(p)).unwrap().miqp;
+    let r2 = miqp::solve(&again, &settings()).unwrap();
+    assert!((r.objective - r2.objective).abs() < 1e-9);
+    let x = r.x.unwrap();
+    assert!(x[0] + x[1] + x[2] >= 1.0 - 1e-9);
+}
+
 #[test]
 fn lp_minimal_and_alternative_keywords() {
     let lp = read_lp("min\n obj: x\nst\n x >= 1\nEnd\n").unwrap();

@@ -16,7 +16,10 @@
 //! `End`. Expressions may span lines; the objective may hold `[ ... ] / 2` (`x ^2`, `x ^ 2`,
 //! `x * y`; without `/ 2` the bracket is the plain quadratic) and a constant; rows use `<=`,
 //! `=<`, `<`, `>=`, `=>`, `>`, `=`; bounds like `-2 <= x <= 2`, `x >= 0`, `x free`, `x = 3`,
-//! with `-inf`, `+inf`, `infinity`. Variables without bounds are in `[0, +inf)`. A malformed
+//! with `-inf`, `+inf`, `infinity`. Names may hold brackets as Gurobi writes them (`x[0]`,
+//! `p[0,1]`): a `[` opens a quadratic part only where a name cannot continue, and a `]` belongs
+//! to a name only when it closes a `[` of that name. Variables without bounds are in `[0, +inf)`.
+//! A malformed
 //! file gives an `LpError` with the line number, the byte span of the offending token and what
 //! was expected; [`LpError::render`] shows it like a `.hys` diagnostic. Numbers that overflow to
 //! infinity are accepted only where CPLEX reads infinity (right-hand sides and bounds, in the
@@ -497,7 +500,18 @@ impl LineScanner {
             {
                 self.number()?
             } else if is_name_start(c) || c == '.' {
-                while self.chars.get(self.i).is_some_and(|&d| is_name_char(d)) {
+                // brackets inside a name, as Gurobi writes `x[0]` and `p[0,1]`: a `[` never
+                // starts one (it opens a quadratic part) and a `]` closes only a `[` of the
+                // name (`[ x * y]` keeps its `]`)
+                let mut depth = 0usize;
+                while let Some(&d) = self.chars.get(self.i) {
+                    if d == '[' {
+                        depth += 1;
+                    } else if d == ']' && depth > 0 {
+                        depth -= 1;
+                    } else if !is_name_char(d) {
+                        break;
+                    }
                     self.i += 1;
                 }
                 Tok::Name(self.chars[st..self.i].iter().collect())
