@@ -169,6 +169,21 @@ End
     assert!(x[0] + x[1] + x[2] >= 1.0 - 1e-9);
 }
 
+/// HiGHS ends every LP file it writes with an empty `semi` section: an unsupported section
+/// without entries is read (and one with entries still refused, above).
+#[test]
+fn lp_empty_unsupported_sections_are_read() {
+    let text = "\\ File written by HiGHS .lp file handler\nmin\n obj: +2 c0 +1 c1\nst\n r0: +1 c0 +1 c1 >= 1\nbounds\n c0 <= 4\nbin\n c1\nsemi\nsos2\nend\n";
+    let p = read_lp(text).unwrap().miqp;
+    assert_eq!(p.n(), 2);
+    assert_eq!(p.binaries(), vec![1]);
+    let r = miqp::solve(&p, &settings()).unwrap();
+    assert_eq!(r.status, MiqpStatus::Optimal);
+    assert!((r.objective - 1.0).abs() < 1e-9, "{}", r.objective);
+    let e = read_lp("min\n obj: x\nsemi\n x\nend\n").expect_err("a semi-continuous x");
+    assert_eq!(e.line, 3, "{e}");
+}
+
 #[test]
 fn lp_minimal_and_alternative_keywords() {
     let lp = read_lp("min\n obj: x\nst\n x >= 1\nEnd\n").unwrap();
@@ -355,7 +370,10 @@ fn lp_errors_carry_the_token_span() {
             "Minimize\r\n obj: x\r\nSubject To\r\n c: x y >= 1\r\nEnd\r\n",
             "y",
         ),
-        ("Minimize\n obj: x\nSubject To\n c: x >= 1\nSOS\n", "SOS"),
+        (
+            "Minimize\n obj: x\nSubject To\n c: x >= 1\nSOS\n s1: x:1\n",
+            "SOS",
+        ),
     ];
     for (text, token) in cases {
         let e = read_lp(text).expect_err(text);

@@ -19,7 +19,8 @@
 //! with `-inf`, `+inf`, `infinity`. Names may hold brackets as Gurobi writes them (`x[0]`,
 //! `p[0,1]`): a `[` opens a quadratic part only where a name cannot continue, and a `]` belongs
 //! to a name only when it closes a `[` of that name. Variables without bounds are in `[0, +inf)`.
-//! A malformed
+//! Sections of other kinds (`semi`, `sos`, `pwl`, ...) are refused with their location when
+//! they have entries; empty ones, as HiGHS writes, are skipped. A malformed
 //! file gives an `LpError` with the line number, the byte span of the offending token and what
 //! was expected; [`LpError::render`] shows it like a `.hys` diagnostic. Numbers that overflow to
 //! infinity are accepted only where CPLEX reads infinity (right-hand sides and bounds, in the
@@ -435,13 +436,28 @@ struct Lexeme {
 
 fn tokenize(text: &str) -> Result<Vec<Lexeme>, LpError> {
     let mut toks = Vec::new();
+    // an unsupported section is refused only when it has entries (HiGHS writes an empty
+    // `semi` section into every file)
+    let mut unsupported: Option<LpError> = None;
     for (ln0, raw) in text.lines().enumerate() {
         let ln = ln0 + 1;
         let line = raw.split('\\').next().unwrap_or("");
         // `raw` is a slice of `text`: its offset is where the line starts
         let base = raw.as_ptr() as usize - text.as_ptr() as usize;
         let mut line_toks = LineScanner::new(ln, line, base).tokens()?;
-        if let Some((sec, consumed)) = section_keyword(ln, &line_toks)? {
+        let section = match section_keyword(ln, &line_toks) {
+            Ok(s) => s,
+            Err(e) => {
+                unsupported = Some(e);
+                continue;
+            }
+        };
+        if section.is_some() {
+            unsupported = None;
+        } else if let Some(e) = unsupported.take().filter(|_| !line_toks.is_empty()) {
+            return Err(e);
+        }
+        if let Some((sec, consumed)) = section {
             let span = line_toks[0].1.join(line_toks[consumed - 1].1);
             toks.push(Lexeme {
                 tok: Tok::Section(sec),
