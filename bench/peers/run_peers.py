@@ -46,7 +46,11 @@ def scip(path, tl):
         return None
     m = pyscipopt.Model()
     m.hideOutput()
-    m.readProblem(path)
+    try:
+        m.readProblem(path)
+    except OSError as e:
+        # e.g. names with brackets as Gurobi writes them
+        return {"status": f"read error: {e}"}
     m.setParam("limits/time", tl)
     m.setParam("limits/gap", 1e-6)
     # one thread, as ours: SCIP's search is sequential; its LP solver and concurrent mode too

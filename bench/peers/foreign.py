@@ -1,0 +1,211 @@
+#!/usr/bin/env python3
+"""Write MILPs and MIQPs of common textbook classes as other tools write them, to check `hysc
+solve` on files it did not produce (names, sections, scaling, continuous variables). Not run in CI.
+
+Classes, a few seeds each:
+- written by SCIP (pyscipopt): multi-dimensional knapsack, set cover, capacitated facility location
+  (300 continuous variables, costs in the hundreds; also with its costs times 1e-3 and 1e3), lot
+  sizing (production and stock in [0, inf), big-M set-ups);
+- written by Gurobi (gurobipy, its `x[0]` names): portfolio with a cardinality limit (factor-model
+  risk), best-subset regression (big-M), unit commitment (quadratic fuel costs, start-ups);
+- the Gurobi files again as CPLEX writes them (`cplex/`, from Gurobi's MPS) and as HiGHS writes
+  them (`highs/`), when those packages are present.
+
+Setup: the venv of run_peers.py. Usage:
+    bench/peers/.venv/bin/python bench/peers/foreign.py OUT_DIR
+    bench/peers/.venv/bin/python bench/peers/run_peers.py OUT_DIR/scip OUT_DIR/gurobi ...
+"""
+import os
+import random
+import sys
+
+
+def scip_models():
+    import pyscipopt as ps
+
+    def model():
+        m = ps.Model()
+        m.hideOutput()
+        return m
+
+    def knap(seed, n=40, k=5):
+        r, m = random.Random(seed), model()
+        x = [m.addVar(f"x{i}", vtype="B") for i in range(n)]
+        for c in range(k):
+            w = [r.randint(5, 60) for _ in range(n)]
+            m.addCons(ps.quicksum(w[i] * x[i] for i in range(n)) <= sum(w) // 2, name=f"c{c}")
+        p = [r.randint(10, 100) for _ in range(n)]
+        m.setObjective(ps.quicksum(p[i] * x[i] for i in range(n)), "maximize")
+        return m
+
+    def cover(seed, rows=50, n=100):
+        r, m = random.Random(seed), model()
+        x = [m.addVar(f"x{j}", vtype="B") for j in range(n)]
+        for i in range(rows):
+            m.addCons(ps.quicksum(x[j] for j in r.sample(range(n), r.randint(3, 8))) >= 1,
+                      name=f"r{i}")
+        m.setObjective(ps.quicksum(r.randint(1, 20) * x[j] for j in range(n)))
+        return m
+
+    def facility(seed, scale=1.0, F=10, C=30):
+        r, m = random.Random(seed), model()
+        y = [m.addVar(f"y{f}", vtype="B") for f in range(F)]
+        x = {(f, c): m.addVar(f"x{f}_{c}", lb=0, ub=1) for f in range(F) for c in range(C)}
+        d = [r.randint(5, 35) for _ in range(C)]
+        cap = [r.randint(80, 160) for _ in range(F)]
+        fixed = [r.randint(200, 600) for _ in range(F)]
+        pf = [(r.random(), r.random()) for _ in range(F)]
+        pc = [(r.random(), r.random()) for _ in range(C)]
+
+        def cost(f, c):
+            return 10 * d[c] * ((pf[f][0] - pc[c][0]) ** 2 + (pf[f][1] - pc[c][1]) ** 2) ** 0.5
+
+        for c in range(C):
+            m.addCons(ps.quicksum(x[f, c] for f in range(F)) == 1, name=f"dem{c}")
+        for f in range(F):
+            m.addCons(ps.quicksum(d[c] * x[f, c] for c in range(C)) <= cap[f] * y[f], name=f"cap{f}")
+            for c in range(C):
+                m.addCons(x[f, c] <= y[f], name=f"vub{f}_{c}")
+        m.setObjective(scale * (ps.quicksum(fixed[f] * y[f] for f in range(F))
+                                + ps.quicksum(cost(f, c) * x[f, c] for f in range(F) for c in range(C))))
+        return m
+
+    def lotsize(seed, T=12):
+        r, m = random.Random(seed), model()
+        x = [m.addVar(f"x{t}", lb=0) for t in range(T)]
+        s = [m.addVar(f"s{t}", lb=0) for t in range(T)]
+        y = [m.addVar(f"y{t}", vtype="B") for t in range(T)]
+        d = [r.randint(10, 90) for _ in range(T)]
+        for t in range(T):
+            m.addCons((s[t - 1] if t > 0 else 0) + x[t] - s[t] == d[t], name=f"bal{t}")
+            m.addCons(x[t] <= sum(d) * y[t], name=f"su{t}")
+        m.setObjective(ps.quicksum(r.randint(100, 400) * y[t] + r.randint(1, 5) * x[t]
+                                   + r.randint(1, 3) * s[t] for t in range(T)))
+        return m
+
+    for s in range(3):
+        yield f"knap{s}", knap(s)
+        yield f"cover{s}", cover(s)
+        yield f"facility{s}", facility(s)
+        yield f"lotsize{s}", lotsize(s)
+    yield "facility0_costs_1e-3", facility(0, 1e-3)
+    yield "facility0_costs_1e3", facility(0, 1e3)
+
+
+def gurobi_models():
+    import gurobipy as gp
+    from gurobipy import GRB
+
+    env = gp.Env(empty=True)
+    env.setParam("OutputFlag", 0)
+    env.start()
+
+    def portfolio(seed, n=25, K=5):
+        r, m = random.Random(seed), gp.Model(env=env)
+        x = m.addVars(n, lb=0, ub=1, name="w")
+        z = m.addVars(n, vtype=GRB.BINARY, name="z")
+        F = [[r.gauss(0, 1) for _ in range(3)] for _ in range(n)]
+        mu = [r.uniform(0.02, 0.15) for _ in range(n)]
+        m.addConstr(x.sum() == 1, "budget")
+        m.addConstr(z.sum() <= K, "card")
+        for i in range(n):
+            m.addConstr(x[i] <= z[i], f"l{i}")
+            m.addConstr(x[i] >= 0.05 * z[i], f"m{i}")
+        m.addConstr(gp.quicksum(mu[i] * x[i] for i in range(n)) >= 0.09, "ret")
+        f = m.addVars(3, lb=-GRB.INFINITY, name="f")
+        for k in range(3):
+            m.addConstr(f[k] == gp.quicksum(F[i][k] * x[i] for i in range(n)), f"fac{k}")
+        m.setObjective(gp.quicksum(f[k] * f[k] for k in range(3))
+                       + gp.quicksum(0.1 * x[i] * x[i] for i in range(n)))
+        return m
+
+    def subset(seed, n=20, p=40, k=4):
+        r, m = random.Random(seed), gp.Model(env=env)
+        X = [[r.gauss(0, 1) for _ in range(n)] for _ in range(p)]
+        beta = [0.0] * n
+        for j in r.sample(range(n), k):
+            beta[j] = r.uniform(1, 3) * r.choice([-1, 1])
+        y = [sum(X[i][j] * beta[j] for j in range(n)) + r.gauss(0, 0.5) for i in range(p)]
+        b = m.addVars(n, lb=-10, ub=10, name="b")
+        z = m.addVars(n, vtype=GRB.BINARY, name="z")
+        res = m.addVars(p, lb=-GRB.INFINITY, name="r")
+        for i in range(p):
+            m.addConstr(res[i] == y[i] - gp.quicksum(X[i][j] * b[j] for j in range(n)), f"res{i}")
+        for j in range(n):
+            m.addConstr(b[j] <= 10 * z[j], f"u{j}")
+            m.addConstr(b[j] >= -10 * z[j], f"d{j}")
+        m.addConstr(z.sum() <= k, "k")
+        m.setObjective(gp.quicksum(res[i] * res[i] for i in range(p)))
+        return m
+
+    def uc(seed, G=5, T=8):
+        r, m = random.Random(seed), gp.Model(env=env)
+        D = [r.uniform(150, 350) for _ in range(T)]
+        pmax = [r.uniform(60, 150) for _ in range(G)]
+        a = [r.uniform(0.002, 0.02) for _ in range(G)]
+        b = [r.uniform(10, 30) for _ in range(G)]
+        fc = [r.uniform(50, 200) for _ in range(G)]
+        su = [r.uniform(50, 300) for _ in range(G)]
+        p = m.addVars(G, T, lb=0, name="p")
+        u = m.addVars(G, T, vtype=GRB.BINARY, name="u")
+        s = m.addVars(G, T, vtype=GRB.BINARY, name="s")
+        for t in range(T):
+            m.addConstr(p.sum("*", t) == D[t], f"dem{t}")
+            for g in range(G):
+                m.addConstr(p[g, t] <= pmax[g] * u[g, t], f"mx{g}_{t}")
+                m.addConstr(p[g, t] >= 0.3 * pmax[g] * u[g, t], f"mn{g}_{t}")
+                m.addConstr(s[g, t] >= u[g, t] - (u[g, t - 1] if t > 0 else 0), f"su{g}_{t}")
+        m.setObjective(gp.quicksum(a[g] * p[g, t] * p[g, t] + b[g] * p[g, t] + fc[g] * u[g, t]
+                                   + su[g] * s[g, t] for g in range(G) for t in range(T)))
+        return m
+
+    for s in range(3):
+        yield f"portfolio{s}", portfolio(s)
+        yield f"subset{s}", subset(s)
+        yield f"uc{s}", uc(s)
+
+
+def main():
+    if len(sys.argv) != 2:
+        sys.exit(__doc__)
+    out = sys.argv[1]
+    for d in ("scip", "gurobi", "cplex", "highs"):
+        os.makedirs(os.path.join(out, d), exist_ok=True)
+    try:
+        for name, m in scip_models():
+            m.writeProblem(os.path.join(out, "scip", name + ".lp"), verbose=False)
+    except ImportError:
+        print("pyscipopt missing: no SCIP files")
+    try:
+        gurobi = list(gurobi_models())
+    except ImportError:
+        gurobi = []
+        print("gurobipy missing: no Gurobi files")
+    for name, m in gurobi:
+        m.write(os.path.join(out, "gurobi", name + ".lp"))
+        mps = os.path.join(out, "gurobi", name + ".mps")
+        m.write(mps)
+        try:
+            import cplex
+            c = cplex.Cplex()
+            for stream in (c.set_log_stream, c.set_results_stream, c.set_warning_stream,
+                           c.set_error_stream):
+                stream(None)
+            c.read(mps)
+            c.write(os.path.join(out, "cplex", name + ".lp"))
+        except ImportError:
+            pass
+        try:
+            import highspy
+            h = highspy.Highs()
+            h.setOptionValue("output_flag", False)
+            h.readModel(mps)
+            h.writeModel(os.path.join(out, "highs", name + ".lp"))
+        except ImportError:
+            pass
+        os.remove(mps)
+    print(f"written under {out}/")
+
+
+if __name__ == "__main__":
+    main()
