@@ -160,17 +160,57 @@ impl ActiveSetSolver {
                     dk += self.fac.mrows.val[t] * self.fac.mrows.val[t];
                 }
             }
-            for i in 0..k {
-                let wi = self.work.ws[i];
-                self.sc.t1[i] = self.mdot(wi, &self.sc.w);
+            // the products with the working set by its rows, or by the new row's columns
+            // where those are shorter (an LP's bound rows against a vertex's working set)
+            let by_cols = self.fac.mdense.is_empty() && {
+                let col_cost: usize = (s0..s1)
+                    .map(|t| self.fac.mrows.idx[t])
+                    .filter(|&j| !self.mask.masked[j])
+                    .map(|j| self.fac.mcols.ptr[j + 1] - self.fac.mcols.ptr[j])
+                    .sum();
+                let row_cost: usize = self
+                    .work
+                    .ws
+                    .iter()
+                    .map(|&r| self.fac.nnz_row[r] as usize)
+                    .sum();
+                2 * col_cost < row_cost
+            };
+            if by_cols {
+                for t in s0..s1 {
+                    let j = self.fac.mrows.idx[t];
+                    if self.mask.masked[j] {
+                        continue;
+                    }
+                    let a = self.fac.mrows.val[t];
+                    for q in self.fac.mcols.ptr[j]..self.fac.mcols.ptr[j + 1] {
+                        self.sc.racc[self.fac.mcols.idx[q]] += a * self.fac.mcols.val[q];
+                    }
+                }
+                for i in 0..k {
+                    self.sc.t1[i] = self.sc.racc[self.work.ws[i]];
+                }
+                for t in s0..s1 {
+                    let j = self.fac.mrows.idx[t];
+                    for q in self.fac.mcols.ptr[j]..self.fac.mcols.ptr[j + 1] {
+                        self.sc.racc[self.fac.mcols.idx[q]] = 0.0;
+                    }
+                }
+            } else {
+                for i in 0..k {
+                    let wi = self.work.ws[i];
+                    self.sc.t1[i] = self.mdot(wi, &self.sc.w);
+                }
             }
             for t in s0..s1 {
                 self.sc.w[self.fac.mrows.idx[t]] = 0.0;
             }
         }
-        // forward solve L y = l (in place), then y ./ D
-        for i in 0..k {
-            let s = self.sc.t1[i] - dot(&self.work.l[i * ln..i * ln + i], &self.sc.t1[..i]);
+        // forward solve L y = l (in place), then y ./ D; y is zero before l's first nonzero
+        // (a sparse row against a large working set: the bounds of an LP's vertex)
+        let p = self.sc.t1[..k].iter().position(|&v| v != 0.0).unwrap_or(k);
+        for i in p..k {
+            let s = self.sc.t1[i] - dot(&self.work.l[i * ln + p..i * ln + i], &self.sc.t1[p..i]);
             self.sc.t1[i] = s;
         }
         for i in 0..k {

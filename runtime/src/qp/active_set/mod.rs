@@ -189,6 +189,9 @@ struct Mask {
 struct Scratch {
     /// Dense scratch of length n (kept all-zero between uses).
     w: Vec<f64>,
+    /// Per row: its product with a new working-set row, by the new row's columns (kept
+    /// all-zero between uses).
+    racc: Vec<f64>,
     /// Scratch: `u - v` on the coupled variables.
     wc: Vec<f64>,
     /// Row bounds divided by the row norm (x-space pricing), refreshed per solve.

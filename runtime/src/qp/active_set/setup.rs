@@ -181,6 +181,7 @@ impl ActiveSetSolver {
         self.any_bound_changed();
         self.work.waived = vec![false; nr];
         self.sc.mv = vec![0.0; nr];
+        self.sc.racc = vec![0.0; nr];
         self.sc.fk_cached = vec![0.0; n];
         self.sc.mv_valid = false;
     }
