@@ -184,6 +184,23 @@ fn lp_empty_unsupported_sections_are_read() {
     assert_eq!(e.line, 3, "{e}");
 }
 
+/// Bounds and right-hand sides from 1e20 on are infinite, as CPLEX, Gurobi, SCIP and HiGHS read
+/// them (each stores `y <= 1e20` as its infinity). The reader took 1e30 as the threshold and
+/// `min -x - y, y <= 1e20` ended "optimal" at -1e20 where every peer says unbounded.
+#[test]
+fn lp_bounds_from_1e20_are_infinite() {
+    let text = "Minimize\n obj: - x - y\nSubject To\n c: x - y <= 1\n d: x + y >= -1e20\nBounds\n x <= 5e19\n y <= 1e20\nEnd\n";
+    let p = read_lp(text).unwrap().miqp;
+    assert_eq!(p.vars[0].ub, 5e19);
+    assert_eq!(p.vars[1].ub, INF);
+    assert_eq!(p.rows[1].lo, -INF);
+    let text =
+        "Minimize\n obj: - x - y\nSubject To\n c: x - y <= 1\nBounds\n x <= 5\n y <= 1e20\nEnd\n";
+    let p = read_lp(text).unwrap().miqp;
+    let r = miqp::solve(&p, &settings()).unwrap();
+    assert_eq!(r.status, MiqpStatus::Unbounded, "{:?}", r.status);
+}
+
 #[test]
 fn lp_minimal_and_alternative_keywords() {
     let lp = read_lp("min\n obj: x\nst\n x >= 1\nEnd\n").unwrap();

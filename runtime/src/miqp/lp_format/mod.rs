@@ -19,7 +19,8 @@
 //! with `-inf`, `+inf`, `infinity`. Names may hold brackets as Gurobi writes them (`x[0]`,
 //! `p[0,1]`): a `[` opens a quadratic part only where a name cannot continue, and a `]` belongs
 //! to a name only when it closes a `[` of that name. Variables without bounds are in `[0, +inf)`.
-//! Sections of other kinds (`semi`, `sos`, `pwl`, ...) are refused with their location when
+//! Bounds and right-hand sides of magnitude 1e20 or more are infinite, as CPLEX, Gurobi, SCIP and
+//! HiGHS read them. Sections of other kinds (`semi`, `sos`, `pwl`, ...) are refused with their location when
 //! they have entries; empty ones, as HiGHS writes, are skipped. A malformed
 //! file gives an `LpError` with the line number, the byte span of the offending token and what
 //! was expected; [`LpError::render`] shows it like a `.hys` diagnostic. Numbers that overflow to

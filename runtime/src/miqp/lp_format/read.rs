@@ -6,6 +6,9 @@ use super::{LpError, LpProblem, Miqp};
 use dsl::ast::Span;
 use std::collections::HashMap;
 
+/// Numbers of at least this magnitude in bounds and right-hand sides are infinite.
+const INF_THRESHOLD: f64 = 1e20;
+
 struct Parser {
     toks: Vec<Lexeme>,
     pos: usize,
@@ -117,8 +120,9 @@ impl Parser {
         match self.peek().cloned() {
             Some(Tok::Num(v)) => {
                 self.pos += 1;
-                // CPLEX convention: 1e30 and beyond mean infinity
-                Ok(if v >= 1e30 {
+                // 1e20 and beyond mean infinity, as CPLEX, Gurobi, SCIP and HiGHS read it
+                // (measured: each stores `y <= 1e20` as its infinity)
+                Ok(if v >= INF_THRESHOLD {
                     sign * f64::INFINITY
                 } else {
                     sign * v
@@ -455,10 +459,10 @@ impl Parser {
             }
         };
         let (value, at) = self.value_at()?;
-        // The 1e30 convention applies to the right-hand side the row ends up with, so that a
+        // The 1e20 convention applies to the right-hand side the row ends up with, so that a
         // constant moved across (`1e92 - x = 1`) reads as the written row (`- x = -1e92`) does.
         let rhs = value - e.constant;
-        let rhs = if rhs.is_finite() && rhs.abs() >= 1e30 {
+        let rhs = if rhs.is_finite() && rhs.abs() >= INF_THRESHOLD {
             rhs.signum() * f64::INFINITY
         } else {
             rhs
