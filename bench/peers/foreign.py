@@ -6,8 +6,10 @@ Classes, a few seeds each:
 - written by SCIP (pyscipopt): multi-dimensional knapsack, set cover, capacitated facility location
   (300 continuous variables, costs in the hundreds; also with its costs times 1e-3 and 1e3), lot
   sizing (production and stock in [0, inf), big-M set-ups);
-- written by Gurobi (gurobipy, its `x[0]` names): portfolio with a cardinality limit (factor-model
-  risk), best-subset regression (big-M), unit commitment (quadratic fuel costs, start-ups);
+- written by Gurobi (gurobipy, its `x[0]` names): hybrid MPC as a YALMIP user poses it (states as
+  variables with equality dynamics: a two-mode PWA system with big-M mode logic, a double
+  integrator around box obstacles), portfolio with a cardinality limit (factor-model risk),
+  best-subset regression (big-M), unit commitment (quadratic fuel costs, start-ups);
 - the Gurobi files again as CPLEX writes them (`cplex/`, from Gurobi's MPS) and as HiGHS writes
   them (`highs/`), when those packages are present.
 
@@ -15,6 +17,7 @@ Setup: the venv of run_peers.py. Usage:
     bench/peers/.venv/bin/python bench/peers/foreign.py OUT_DIR
     bench/peers/.venv/bin/python bench/peers/run_peers.py OUT_DIR/scip OUT_DIR/gurobi ...
 """
+import math
 import os
 import random
 import sys
@@ -159,7 +162,49 @@ def gurobi_models():
                                    + su[g] * s[g, t] for g in range(G) for t in range(T)))
         return m
 
+    def pwa_mpc(seed, N=10):
+        r=random.Random(seed); m=gp.Model(env=env)
+        th=0.3
+        A1=[[0.8*math.cos(th),-0.8*math.sin(th)],[0.8*math.sin(th),0.8*math.cos(th)]]
+        A2=[[0.8*math.cos(-th),-0.8*math.sin(-th)],[0.8*math.sin(-th),0.8*math.cos(-th)]]
+        B=[0,1]; M=40
+        x=m.addVars(N+1,2,lb=-10,ub=10,name="x"); u=m.addVars(N,lb=-1,ub=1,name="u"); d=m.addVars(N,vtype=GRB.BINARY,name="d")
+        z1=m.addVars(N,2,lb=-20,ub=20,name="z1"); z2=m.addVars(N,2,lb=-20,ub=20,name="z2")
+        x0=[r.uniform(-8,8), r.uniform(-8,8)]
+        for i in range(2): m.addConstr(x[0,i]==x0[i], f"init{i}")
+        for k in range(N):
+            # d=1 <-> x1 >= 0
+            m.addConstr(x[k,0] >= -M*(1-d[k]), f"da{k}"); m.addConstr(x[k,0] <= M*d[k] - 1e-6, f"db{k}")
+            for i in range(2):
+                f1=gp.quicksum(A1[i][j]*x[k,j] for j in range(2))+B[i]*u[k]; f2=gp.quicksum(A2[i][j]*x[k,j] for j in range(2))+B[i]*u[k]
+                m.addConstr(z1[k,i] <= M*d[k], f"z1u{k}_{i}"); m.addConstr(z1[k,i] >= -M*d[k], f"z1l{k}_{i}")
+                m.addConstr(z1[k,i] <= f1 + M*(1-d[k]), f"z1a{k}_{i}"); m.addConstr(z1[k,i] >= f1 - M*(1-d[k]), f"z1b{k}_{i}")
+                m.addConstr(z2[k,i] <= M*(1-d[k]), f"z2u{k}_{i}"); m.addConstr(z2[k,i] >= -M*(1-d[k]), f"z2l{k}_{i}")
+                m.addConstr(z2[k,i] <= f2 + M*d[k], f"z2a{k}_{i}"); m.addConstr(z2[k,i] >= f2 - M*d[k], f"z2b{k}_{i}")
+                m.addConstr(x[k+1,i] == z1[k,i]+z2[k,i], f"dyn{k}_{i}")
+        m.setObjective(gp.quicksum(x[k,i]*x[k,i] for k in range(1,N+1) for i in range(2)) + gp.quicksum(0.1*u[k]*u[k] for k in range(N)))
+        return m
+    def obstacle_mpc(seed, N=8, nobs=3):
+        r=random.Random(seed); m=gp.Model(env=env)
+        p=m.addVars(N+1,2,lb=-50,ub=50,name="p"); v=m.addVars(N+1,2,lb=-5,ub=5,name="v"); a=m.addVars(N,2,lb=-1,ub=1,name="a")
+        p0=[r.uniform(-20,-10), r.uniform(-5,5)]; goal=[15, r.uniform(-3,3)]
+        for i in range(2): m.addConstr(p[0,i]==p0[i], f"p0{i}"); m.addConstr(v[0,i]==0, f"v0{i}")
+        for k in range(N):
+            for i in range(2):
+                m.addConstr(p[k+1,i]==p[k,i]+v[k,i]+0.5*a[k,i], f"pd{k}_{i}"); m.addConstr(v[k+1,i]==v[k,i]+a[k,i], f"vd{k}_{i}")
+        obs=[(r.uniform(-8,8), r.uniform(-4,4), r.uniform(2,4)) for _ in range(nobs)]; M=200
+        for o,(cx,cy,h) in enumerate(obs):
+            for k in range(1,N+1):
+                b=m.addVars(4,vtype=GRB.BINARY,name=f"b{o}_{k}")
+                m.addConstr(p[k,0] <= cx-h + M*(1-b[0]), f"o{o}_{k}_0"); m.addConstr(p[k,0] >= cx+h - M*(1-b[1]), f"o{o}_{k}_1")
+                m.addConstr(p[k,1] <= cy-h + M*(1-b[2]), f"o{o}_{k}_2"); m.addConstr(p[k,1] >= cy+h - M*(1-b[3]), f"o{o}_{k}_3")
+                m.addConstr(b.sum()>=1, f"o{o}_{k}_or")
+        m.setObjective(gp.quicksum((p[k,i]-goal[i])*(p[k,i]-goal[i]) for k in range(1,N+1) for i in range(2)) + gp.quicksum(a[k,i]*a[k,i] for k in range(N) for i in range(2)))
+        return m
+
     for s in range(3):
+        yield f"pwa_mpc{s}", pwa_mpc(s)
+        yield f"obstacle_mpc{s}", obstacle_mpc(s)
         yield f"portfolio{s}", portfolio(s)
         yield f"subset{s}", subset(s)
         yield f"uc{s}", uc(s)
