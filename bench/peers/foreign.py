@@ -17,6 +17,7 @@ Setup: the venv of run_peers.py. Usage:
     bench/peers/.venv/bin/python bench/peers/foreign.py OUT_DIR
     bench/peers/.venv/bin/python bench/peers/run_peers.py OUT_DIR/scip OUT_DIR/gurobi ...
 """
+
 import math
 import os
 import random
@@ -45,8 +46,9 @@ def scip_models():
         r, m = random.Random(seed), model()
         x = [m.addVar(f"x{j}", vtype="B") for j in range(n)]
         for i in range(rows):
-            m.addCons(ps.quicksum(x[j] for j in r.sample(range(n), r.randint(3, 8))) >= 1,
-                      name=f"r{i}")
+            m.addCons(
+                ps.quicksum(x[j] for j in r.sample(range(n), r.randint(3, 8))) >= 1, name=f"r{i}"
+            )
         m.setObjective(ps.quicksum(r.randint(1, 20) * x[j] for j in range(n)))
         return m
 
@@ -66,11 +68,18 @@ def scip_models():
         for c in range(C):
             m.addCons(ps.quicksum(x[f, c] for f in range(F)) == 1, name=f"dem{c}")
         for f in range(F):
-            m.addCons(ps.quicksum(d[c] * x[f, c] for c in range(C)) <= cap[f] * y[f], name=f"cap{f}")
+            m.addCons(
+                ps.quicksum(d[c] * x[f, c] for c in range(C)) <= cap[f] * y[f], name=f"cap{f}"
+            )
             for c in range(C):
                 m.addCons(x[f, c] <= y[f], name=f"vub{f}_{c}")
-        m.setObjective(scale * (ps.quicksum(fixed[f] * y[f] for f in range(F))
-                                + ps.quicksum(cost(f, c) * x[f, c] for f in range(F) for c in range(C))))
+        m.setObjective(
+            scale
+            * (
+                ps.quicksum(fixed[f] * y[f] for f in range(F))
+                + ps.quicksum(cost(f, c) * x[f, c] for f in range(F) for c in range(C))
+            )
+        )
         return m
 
     def lotsize(seed, T=12):
@@ -82,8 +91,12 @@ def scip_models():
         for t in range(T):
             m.addCons((s[t - 1] if t > 0 else 0) + x[t] - s[t] == d[t], name=f"bal{t}")
             m.addCons(x[t] <= sum(d) * y[t], name=f"su{t}")
-        m.setObjective(ps.quicksum(r.randint(100, 400) * y[t] + r.randint(1, 5) * x[t]
-                                   + r.randint(1, 3) * s[t] for t in range(T)))
+        m.setObjective(
+            ps.quicksum(
+                r.randint(100, 400) * y[t] + r.randint(1, 5) * x[t] + r.randint(1, 3) * s[t]
+                for t in range(T)
+            )
+        )
         return m
 
     for s in range(3):
@@ -118,8 +131,10 @@ def gurobi_models():
         f = m.addVars(3, lb=-GRB.INFINITY, name="f")
         for k in range(3):
             m.addConstr(f[k] == gp.quicksum(F[i][k] * x[i] for i in range(n)), f"fac{k}")
-        m.setObjective(gp.quicksum(f[k] * f[k] for k in range(3))
-                       + gp.quicksum(0.1 * x[i] * x[i] for i in range(n)))
+        m.setObjective(
+            gp.quicksum(f[k] * f[k] for k in range(3))
+            + gp.quicksum(0.1 * x[i] * x[i] for i in range(n))
+        )
         return m
 
     def subset(seed, n=20, p=40, k=4):
@@ -158,48 +173,87 @@ def gurobi_models():
                 m.addConstr(p[g, t] <= pmax[g] * u[g, t], f"mx{g}_{t}")
                 m.addConstr(p[g, t] >= 0.3 * pmax[g] * u[g, t], f"mn{g}_{t}")
                 m.addConstr(s[g, t] >= u[g, t] - (u[g, t - 1] if t > 0 else 0), f"su{g}_{t}")
-        m.setObjective(gp.quicksum(a[g] * p[g, t] * p[g, t] + b[g] * p[g, t] + fc[g] * u[g, t]
-                                   + su[g] * s[g, t] for g in range(G) for t in range(T)))
+        m.setObjective(
+            gp.quicksum(
+                a[g] * p[g, t] * p[g, t] + b[g] * p[g, t] + fc[g] * u[g, t] + su[g] * s[g, t]
+                for g in range(G)
+                for t in range(T)
+            )
+        )
         return m
 
     def pwa_mpc(seed, N=10):
-        r=random.Random(seed); m=gp.Model(env=env)
-        th=0.3
-        A1=[[0.8*math.cos(th),-0.8*math.sin(th)],[0.8*math.sin(th),0.8*math.cos(th)]]
-        A2=[[0.8*math.cos(-th),-0.8*math.sin(-th)],[0.8*math.sin(-th),0.8*math.cos(-th)]]
-        B=[0,1]; M=40
-        x=m.addVars(N+1,2,lb=-10,ub=10,name="x"); u=m.addVars(N,lb=-1,ub=1,name="u"); d=m.addVars(N,vtype=GRB.BINARY,name="d")
-        z1=m.addVars(N,2,lb=-20,ub=20,name="z1"); z2=m.addVars(N,2,lb=-20,ub=20,name="z2")
-        x0=[r.uniform(-8,8), r.uniform(-8,8)]
-        for i in range(2): m.addConstr(x[0,i]==x0[i], f"init{i}")
+        r = random.Random(seed)
+        m = gp.Model(env=env)
+        th = 0.3
+        A1 = [[0.8 * math.cos(th), -0.8 * math.sin(th)], [0.8 * math.sin(th), 0.8 * math.cos(th)]]
+        A2 = [
+            [0.8 * math.cos(-th), -0.8 * math.sin(-th)],
+            [0.8 * math.sin(-th), 0.8 * math.cos(-th)],
+        ]
+        B = [0, 1]
+        M = 40
+        x = m.addVars(N + 1, 2, lb=-10, ub=10, name="x")
+        u = m.addVars(N, lb=-1, ub=1, name="u")
+        d = m.addVars(N, vtype=GRB.BINARY, name="d")
+        z1 = m.addVars(N, 2, lb=-20, ub=20, name="z1")
+        z2 = m.addVars(N, 2, lb=-20, ub=20, name="z2")
+        x0 = [r.uniform(-8, 8), r.uniform(-8, 8)]
+        for i in range(2):
+            m.addConstr(x[0, i] == x0[i], f"init{i}")
         for k in range(N):
             # d=1 <-> x1 >= 0
-            m.addConstr(x[k,0] >= -M*(1-d[k]), f"da{k}"); m.addConstr(x[k,0] <= M*d[k] - 1e-6, f"db{k}")
+            m.addConstr(x[k, 0] >= -M * (1 - d[k]), f"da{k}")
+            m.addConstr(x[k, 0] <= M * d[k] - 1e-6, f"db{k}")
             for i in range(2):
-                f1=gp.quicksum(A1[i][j]*x[k,j] for j in range(2))+B[i]*u[k]; f2=gp.quicksum(A2[i][j]*x[k,j] for j in range(2))+B[i]*u[k]
-                m.addConstr(z1[k,i] <= M*d[k], f"z1u{k}_{i}"); m.addConstr(z1[k,i] >= -M*d[k], f"z1l{k}_{i}")
-                m.addConstr(z1[k,i] <= f1 + M*(1-d[k]), f"z1a{k}_{i}"); m.addConstr(z1[k,i] >= f1 - M*(1-d[k]), f"z1b{k}_{i}")
-                m.addConstr(z2[k,i] <= M*(1-d[k]), f"z2u{k}_{i}"); m.addConstr(z2[k,i] >= -M*(1-d[k]), f"z2l{k}_{i}")
-                m.addConstr(z2[k,i] <= f2 + M*d[k], f"z2a{k}_{i}"); m.addConstr(z2[k,i] >= f2 - M*d[k], f"z2b{k}_{i}")
-                m.addConstr(x[k+1,i] == z1[k,i]+z2[k,i], f"dyn{k}_{i}")
-        m.setObjective(gp.quicksum(x[k,i]*x[k,i] for k in range(1,N+1) for i in range(2)) + gp.quicksum(0.1*u[k]*u[k] for k in range(N)))
+                f1 = gp.quicksum(A1[i][j] * x[k, j] for j in range(2)) + B[i] * u[k]
+                f2 = gp.quicksum(A2[i][j] * x[k, j] for j in range(2)) + B[i] * u[k]
+                m.addConstr(z1[k, i] <= M * d[k], f"z1u{k}_{i}")
+                m.addConstr(z1[k, i] >= -M * d[k], f"z1l{k}_{i}")
+                m.addConstr(z1[k, i] <= f1 + M * (1 - d[k]), f"z1a{k}_{i}")
+                m.addConstr(z1[k, i] >= f1 - M * (1 - d[k]), f"z1b{k}_{i}")
+                m.addConstr(z2[k, i] <= M * (1 - d[k]), f"z2u{k}_{i}")
+                m.addConstr(z2[k, i] >= -M * (1 - d[k]), f"z2l{k}_{i}")
+                m.addConstr(z2[k, i] <= f2 + M * d[k], f"z2a{k}_{i}")
+                m.addConstr(z2[k, i] >= f2 - M * d[k], f"z2b{k}_{i}")
+                m.addConstr(x[k + 1, i] == z1[k, i] + z2[k, i], f"dyn{k}_{i}")
+        m.setObjective(
+            gp.quicksum(x[k, i] * x[k, i] for k in range(1, N + 1) for i in range(2))
+            + gp.quicksum(0.1 * u[k] * u[k] for k in range(N))
+        )
         return m
+
     def obstacle_mpc(seed, N=8, nobs=3):
-        r=random.Random(seed); m=gp.Model(env=env)
-        p=m.addVars(N+1,2,lb=-50,ub=50,name="p"); v=m.addVars(N+1,2,lb=-5,ub=5,name="v"); a=m.addVars(N,2,lb=-1,ub=1,name="a")
-        p0=[r.uniform(-20,-10), r.uniform(-5,5)]; goal=[15, r.uniform(-3,3)]
-        for i in range(2): m.addConstr(p[0,i]==p0[i], f"p0{i}"); m.addConstr(v[0,i]==0, f"v0{i}")
+        r = random.Random(seed)
+        m = gp.Model(env=env)
+        p = m.addVars(N + 1, 2, lb=-50, ub=50, name="p")
+        v = m.addVars(N + 1, 2, lb=-5, ub=5, name="v")
+        a = m.addVars(N, 2, lb=-1, ub=1, name="a")
+        p0 = [r.uniform(-20, -10), r.uniform(-5, 5)]
+        goal = [15, r.uniform(-3, 3)]
+        for i in range(2):
+            m.addConstr(p[0, i] == p0[i], f"p0{i}")
+            m.addConstr(v[0, i] == 0, f"v0{i}")
         for k in range(N):
             for i in range(2):
-                m.addConstr(p[k+1,i]==p[k,i]+v[k,i]+0.5*a[k,i], f"pd{k}_{i}"); m.addConstr(v[k+1,i]==v[k,i]+a[k,i], f"vd{k}_{i}")
-        obs=[(r.uniform(-8,8), r.uniform(-4,4), r.uniform(2,4)) for _ in range(nobs)]; M=200
-        for o,(cx,cy,h) in enumerate(obs):
-            for k in range(1,N+1):
-                b=m.addVars(4,vtype=GRB.BINARY,name=f"b{o}_{k}")
-                m.addConstr(p[k,0] <= cx-h + M*(1-b[0]), f"o{o}_{k}_0"); m.addConstr(p[k,0] >= cx+h - M*(1-b[1]), f"o{o}_{k}_1")
-                m.addConstr(p[k,1] <= cy-h + M*(1-b[2]), f"o{o}_{k}_2"); m.addConstr(p[k,1] >= cy+h - M*(1-b[3]), f"o{o}_{k}_3")
-                m.addConstr(b.sum()>=1, f"o{o}_{k}_or")
-        m.setObjective(gp.quicksum((p[k,i]-goal[i])*(p[k,i]-goal[i]) for k in range(1,N+1) for i in range(2)) + gp.quicksum(a[k,i]*a[k,i] for k in range(N) for i in range(2)))
+                m.addConstr(p[k + 1, i] == p[k, i] + v[k, i] + 0.5 * a[k, i], f"pd{k}_{i}")
+                m.addConstr(v[k + 1, i] == v[k, i] + a[k, i], f"vd{k}_{i}")
+        obs = [(r.uniform(-8, 8), r.uniform(-4, 4), r.uniform(2, 4)) for _ in range(nobs)]
+        M = 200
+        for o, (cx, cy, h) in enumerate(obs):
+            for k in range(1, N + 1):
+                b = m.addVars(4, vtype=GRB.BINARY, name=f"b{o}_{k}")
+                m.addConstr(p[k, 0] <= cx - h + M * (1 - b[0]), f"o{o}_{k}_0")
+                m.addConstr(p[k, 0] >= cx + h - M * (1 - b[1]), f"o{o}_{k}_1")
+                m.addConstr(p[k, 1] <= cy - h + M * (1 - b[2]), f"o{o}_{k}_2")
+                m.addConstr(p[k, 1] >= cy + h - M * (1 - b[3]), f"o{o}_{k}_3")
+                m.addConstr(b.sum() >= 1, f"o{o}_{k}_or")
+        m.setObjective(
+            gp.quicksum(
+                (p[k, i] - goal[i]) * (p[k, i] - goal[i]) for k in range(1, N + 1) for i in range(2)
+            )
+            + gp.quicksum(a[k, i] * a[k, i] for k in range(N) for i in range(2))
+        )
         return m
 
     for s in range(3):
@@ -232,9 +286,14 @@ def main():
         m.write(mps)
         try:
             import cplex
+
             c = cplex.Cplex()
-            for stream in (c.set_log_stream, c.set_results_stream, c.set_warning_stream,
-                           c.set_error_stream):
+            for stream in (
+                c.set_log_stream,
+                c.set_results_stream,
+                c.set_warning_stream,
+                c.set_error_stream,
+            ):
                 stream(None)
             c.read(mps)
             c.write(os.path.join(out, "cplex", name + ".lp"))
@@ -242,6 +301,7 @@ def main():
             pass
         try:
             import highspy
+
             h = highspy.Highs()
             h.setOptionValue("output_flag", False)
             h.readModel(mps)
