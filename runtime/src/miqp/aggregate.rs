@@ -18,6 +18,7 @@
 //! of `x_j` times the row's length) exceeds `max_fill`, and aggregation stops when the rows'
 //! nonzeros would exceed `max_growth` times the original ones.
 
+use super::presolve::finite_max;
 use super::{Miqp, Row};
 use std::collections::BTreeMap;
 
@@ -344,11 +345,7 @@ fn pick(
         };
         // relative to the finite bounds only: an infinite one made this 1e3 (`x >= 0` taken
         // as implied by `x >= -59`)
-        let bmag = [lb[j], ub[j]]
-            .iter()
-            .filter(|v| v.is_finite())
-            .fold(0.0f64, |m, v| m.max(v.abs()));
-        let tol = 1e-9 * (1.0 + bmag.min(1e12));
+        let tol = 1e-9 * (1.0 + finite_max(lb[j], ub[j]).min(1e12));
         let implied = xlo >= lb[j] - tol && xhi <= ub[j] + tol;
         let width = ub[j] - lb[j];
         // how much of the explicit range the implied one fills: small = the bound matters less

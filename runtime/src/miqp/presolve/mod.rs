@@ -571,7 +571,7 @@ mod rows;
 mod work;
 
 /// The larger magnitude of the finite ones of `a`, `b` (0 if none).
-fn finite_max(a: f64, b: f64) -> f64 {
+pub(super) fn finite_max(a: f64, b: f64) -> f64 {
     let f = |v: f64| if v.is_finite() { v.abs() } else { 0.0 };
     f(a).max(f(b))
 }
