@@ -119,6 +119,12 @@ fn miqp_random_vs_brute_force() {
                     );
                 }
             }
+            // root cuts before the first node (by default they wait for a larger tree)
+            if case % 4 == 2 {
+                let mut sc = tight_settings();
+                sc.cuts.after_nodes = 0;
+                check(p, &sc, reference, &format!("case {case} (cuts at once)"));
+            }
             // variants: other branching, no propagation, a (random) warm-start hint
             if case % 4 == 0 {
                 let s2 = MiqpSettings {

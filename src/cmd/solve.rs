@@ -17,6 +17,9 @@ pub struct Args {
     /// Wall-clock limit of the branch-and-bound in seconds.
     #[arg(long, value_name = "S")]
     time_limit: Option<f64>,
+    /// No root cuts (`MiqpSettings::cuts`), to compare with the default.
+    #[arg(long)]
+    no_cuts: bool,
 }
 
 /// A JSON number, or `null` for NaN and infinities.
@@ -35,6 +38,9 @@ pub fn run(a: Args) -> Result<(), Failure> {
             return Err(Failure { code: 2 });
         }
         settings.time_limit_s = t;
+    }
+    if a.no_cuts {
+        settings.cuts.rounds = 0;
     }
     let bytes = read_file(&a.file)?;
     let text = String::from_utf8(bytes)
@@ -85,6 +91,16 @@ pub fn run(a: Args) -> Result<(), Failure> {
                 ps.fixed_continuous,
                 ps.aggregated,
                 ps.removed_rows
+            )?;
+        }
+        if let Some(cs) = &r.cuts {
+            outln!(
+                "cuts:       {} kept of {} in {} rounds, root bound {:.6e} -> {:.6e}",
+                cs.kept,
+                cs.separated,
+                cs.rounds,
+                lp.file_objective(cs.root_bound_before),
+                lp.file_objective(cs.root_bound_after)
             )?;
         }
         outln!("propagated: {} fixings", r.propagated_fixings)?;

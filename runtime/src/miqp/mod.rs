@@ -11,6 +11,7 @@
 
 pub mod aggregate;
 pub mod bnb;
+pub mod cuts;
 pub mod lp_format;
 pub mod presolve;
 mod propagation;

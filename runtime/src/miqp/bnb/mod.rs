@@ -52,7 +52,8 @@ pub use settings::{
     Branching, MiqpResult, MiqpSettings, MiqpSettingsError, MiqpStatus, PropagationSettings,
 };
 
-use super::presolve::{presolve_validated, PresolveOutcome};
+use super::cuts::{with_root_cuts, Origin};
+use super::presolve::{presolve_validated, PresolveOutcome, Presolved};
 use super::{Miqp, MiqpError};
 use crate::qp::ActiveSetSolver;
 use ctx::Ctx;
@@ -149,7 +150,7 @@ impl MiqpSolver {
         self.settings.validate().map_err(MiqpError::Settings)?;
         p.validate()?;
         if !self.settings.presolve {
-            return self.solve_tightened(p, hint, t0);
+            return self.solve_tightened(p, hint, t0, None);
         }
         let limit = self.settings.node_limit;
         if let Some(k) = self
@@ -211,7 +212,7 @@ impl MiqpSolver {
                 ..MiqpResult::empty()
             }
         } else {
-            self.solve_tightened(q, rhint.as_deref(), t0)?
+            self.solve_with_cuts(p, &pre, rhint.as_deref(), t0)?
         };
         if let Some(xr) = res.x.take() {
             let x = pre.postsolve(&xr);
@@ -257,7 +258,7 @@ impl MiqpSolver {
     ) -> Result<MiqpResult, MiqpError> {
         let limit = self.settings.node_limit;
         self.settings.node_limit = k;
-        let first = self.solve_tightened(p, hint, t0);
+        let first = self.solve_tightened(p, hint, t0, None);
         self.settings.node_limit = limit;
         let first = first?;
         if first.status != MiqpStatus::NodeLimit {
@@ -270,29 +271,62 @@ impl MiqpSolver {
             .x
             .as_ref()
             .map(|x| bins.iter().map(|&j| x[j]).collect());
-        let mut res = esc.solve(p, from_incumbent.as_deref().or(hint))?;
-        res.nodes += first.nodes;
-        res.qp_solves += first.qp_solves;
-        res.qp_iterations += first.qp_iterations;
-        res.propagated_fixings += first.propagated_fixings;
-        res.reduced_cost_fixings += first.reduced_cost_fixings;
-        res.fallback_solves += first.fallback_solves;
-        if first.x.is_some() && (res.x.is_none() || first.objective < res.objective) {
-            // the second search stopped (a limit) before it had the first one's incumbent
-            if res.status == MiqpStatus::Infeasible {
-                // contradicts the first search's point: not a verdict
-                res.status = MiqpStatus::NumericalError;
-            }
-            res.objective = first.objective;
-            res.x = first.x;
+        let res = esc.solve(p, from_incumbent.as_deref().or(hint))?;
+        Ok(self.finish(after_first(first, res), t0))
+    }
+
+    /// The presolved problem `pre` of `p`, with root cuts (`MiqpSettings::cuts`, separated on
+    /// `pre` and on `p` itself). With `cuts.after_nodes = k > 0`, the search starts without
+    /// them; when it reaches `k` nodes the cut rounds run beside it, and if they close at least
+    /// `cuts.min_closed` of the gap to its incumbent, the search restarts on the problem with
+    /// the cuts from that incumbent; otherwise it goes on as it was.
+    fn solve_with_cuts(
+        &mut self,
+        p: &Miqp,
+        pre: &Presolved,
+        hint: Option<&[f64]>,
+        t0: Instant,
+    ) -> Result<MiqpResult, MiqpError> {
+        let q = &pre.problem;
+        let cs = self.settings.cuts;
+        let limit = self.settings.node_limit;
+        if cs.rounds == 0 || cs.after_nodes >= limit || !q.vars.iter().any(|v| v.binary) {
+            return self.solve_tightened(q, hint, t0, None);
         }
-        if res.x.is_some() {
-            // both bounds are valid
-            res.best_bound = res.best_bound.max(first.best_bound).min(res.objective);
-            res.gap = (res.objective - res.best_bound) / res.objective.abs().max(1.0);
+        let origin = Some(Origin {
+            problem: p,
+            presolved: pre,
+        });
+        if cs.after_nodes == 0 {
+            let cut = with_root_cuts(q, origin, None, &self.settings, t0);
+            let qc = cut.as_ref().map_or(q, |c| &c.0);
+            let mut res = self.solve_tightened(qc, hint, t0, None)?;
+            res.cuts = cut.map(|c| c.1);
+            return Ok(res);
         }
-        res.solve_time_s = t0.elapsed().as_secs_f64();
-        Ok(res)
+        let settings = self.settings.clone();
+        let mut cut = None;
+        let mut at_k = |incumbent: Option<f64>| {
+            cut = with_root_cuts(q, origin, incumbent, &settings, t0).filter(|(_, st)| {
+                let closed = st.root_bound_after - st.root_bound_before;
+                incumbent.is_none_or(|z| closed >= cs.min_closed * (z - st.root_bound_before))
+            });
+            cut.is_some()
+        };
+        let first = self.solve_tightened(q, hint, t0, Some((cs.after_nodes, &mut at_k)))?;
+        let Some((qc, stats)) = cut else {
+            return Ok(first);
+        };
+        let from_incumbent: Option<Vec<f64>> = first
+            .x
+            .as_ref()
+            .map(|x| q.binaries().iter().map(|&j| x[j]).collect());
+        self.settings.node_limit = limit.saturating_sub(first.nodes).max(1);
+        let res = self.solve_tightened(&qc, from_incumbent.as_deref().or(hint), t0, None);
+        self.settings.node_limit = limit;
+        let mut res = after_first(first, res?);
+        res.cuts = Some(stats);
+        Ok(self.finish(res, t0))
     }
 
     /// Branch-and-bound on `p` after the root big-M coefficient tightening.
@@ -301,6 +335,7 @@ impl MiqpSolver {
         p: &Miqp,
         hint: Option<&[f64]>,
         t0: Instant,
+        probe: Probe<'_>,
     ) -> Result<MiqpResult, MiqpError> {
         let mut ctx = std::mem::take(&mut self.ctx);
         let mut sc = std::mem::take(&mut self.prop);
@@ -338,12 +373,13 @@ impl MiqpSolver {
                 });
             }
         }
-        let res = self.solve_impl(p, &ctx, &mut sc, root_state, hint, t0);
+        let res = self.solve_impl(p, &ctx, &mut sc, root_state, hint, t0, probe);
         self.ctx = ctx;
         self.prop = sc;
         res
     }
 
+    #[allow(clippy::too_many_arguments)] // the search's inputs, passed through from one caller
     fn solve_impl(
         &mut self,
         p: &Miqp,
@@ -352,6 +388,7 @@ impl MiqpSolver {
         root_state: Option<RootState>,
         hint: Option<&[f64]>,
         t0: Instant,
+        mut probe: Probe<'_>,
     ) -> Result<MiqpResult, MiqpError> {
         self.c_reg = self.settings.binary_regularization;
         self.reg
@@ -376,6 +413,16 @@ impl MiqpSolver {
             if srch.res.nodes >= self.settings.node_limit {
                 limit = Some(MiqpStatus::NodeLimit);
                 break;
+            }
+            if let Some((at, f)) = probe.as_mut() {
+                if srch.res.nodes >= *at {
+                    let stop = f(srch.incumbent.as_ref().map(|i| i.0));
+                    probe = None;
+                    if stop {
+                        limit = Some(MiqpStatus::NodeLimit);
+                        break;
+                    }
+                }
             }
             if t0.elapsed().as_secs_f64() > self.settings.time_limit_s {
                 limit = Some(MiqpStatus::TimeLimit);
@@ -481,4 +528,34 @@ impl MiqpSolver {
         }
         self.finish(res, t0)
     }
+}
+
+/// A hook of the search: at `.0` nodes it calls `.1` with the incumbent's objective; `true`
+/// stops the search there (status `NodeLimit`).
+type Probe<'a> = Option<(usize, &'a mut dyn FnMut(Option<f64>) -> bool)>;
+
+/// A second search's result `res` after a first search that stopped at its node limit: the
+/// counts summed, the better incumbent, the better of the two (valid) bounds.
+fn after_first(first: MiqpResult, mut res: MiqpResult) -> MiqpResult {
+    res.nodes += first.nodes;
+    res.qp_solves += first.qp_solves;
+    res.qp_iterations += first.qp_iterations;
+    res.propagated_fixings += first.propagated_fixings;
+    res.reduced_cost_fixings += first.reduced_cost_fixings;
+    res.fallback_solves += first.fallback_solves;
+    if first.x.is_some() && (res.x.is_none() || first.objective < res.objective) {
+        // the second search stopped (a limit) before it had the first one's incumbent
+        if res.status == MiqpStatus::Infeasible {
+            // contradicts the first search's point: not a verdict
+            res.status = MiqpStatus::NumericalError;
+        }
+        res.objective = first.objective;
+        res.x = first.x;
+    }
+    if res.x.is_some() {
+        // both bounds are valid
+        res.best_bound = res.best_bound.max(first.best_bound).min(res.objective);
+        res.gap = (res.objective - res.best_bound) / res.objective.abs().max(1.0);
+    }
+    res
 }

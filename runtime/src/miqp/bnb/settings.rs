@@ -1,5 +1,6 @@
 //! Settings, statuses and results of the branch-and-bound.
 
+use crate::miqp::cuts::{CutSettings, CutStats};
 use crate::miqp::presolve::{PresolveSettings, PresolveSettingsError, PresolveStats};
 use crate::qp::{ActiveSetSettings, ActiveSetSettingsError};
 
@@ -97,6 +98,9 @@ pub struct MiqpSettings {
     pub presolve: bool,
     /// Settings of that presolve.
     pub presolve_settings: PresolveSettings,
+    /// Root cuts (`miqp::cuts`: c-MIR from rows and aggregations of rows) on the presolved
+    /// problem, before the branch-and-bound (`cuts.rounds = 0`: none).
+    pub cuts: CutSettings,
     /// Presolve only once the trees need it: `Some(k)` solves the problem as given first and,
     /// when that search passes `k` nodes, restarts it presolved (a second solver, which keeps
     /// its own factorization; the first search's incumbent is its warm start); a solver's first
@@ -177,6 +181,8 @@ pub struct MiqpResult {
     pub fallback_solves: usize,
     /// What presolve did (`None` when it was off or proved infeasibility).
     pub presolve: Option<PresolveStats>,
+    /// What the root cuts did (`None` when none was kept).
+    pub cuts: Option<CutStats>,
     /// Wall-clock time of the solve in seconds.
     pub solve_time_s: f64,
 }
@@ -198,6 +204,7 @@ impl Default for MiqpSettings {
             incumbent_tol: 1e-6,
             presolve: true,
             presolve_settings: PresolveSettings::default(),
+            cuts: CutSettings::default(),
             presolve_after_nodes: None,
             tighten_big_m: None,
             linearized_bound: true,
@@ -224,6 +231,9 @@ impl MiqpSettings {
                 "propagation.requeue_fraction",
                 self.propagation.requeue_fraction,
             ),
+            ("cuts.min_efficacy", self.cuts.min_efficacy),
+            ("cuts.min_gain", self.cuts.min_gain),
+            ("cuts.min_closed", self.cuts.min_closed),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(MiqpSettingsError::Negative { name, value: v });
@@ -254,7 +264,7 @@ pub enum MiqpSettingsError {
     Negative {
         /// The field (`abs_gap`, `rel_gap`, `int_tol`, `feasibility_tol`,
         /// `binary_regularization`, `incumbent_tol`, `propagation.bound_tol`,
-        /// `propagation.requeue_fraction`).
+        /// `propagation.requeue_fraction`, `cuts.min_efficacy`, `cuts.min_gain`, `cuts.min_closed`).
         name: &'static str,
         /// Its value.
         value: f64,
@@ -310,6 +320,7 @@ impl MiqpResult {
             fallback_solves: 0,
             reduced_cost_fixings: 0,
             presolve: None,
+            cuts: None,
             solve_time_s: 0.0,
         }
     }

@@ -441,6 +441,52 @@ impl Presolved {
         x
     }
 
+    /// An inequality `sum a_j x_j <= rhs` over the original variables (valid for the original
+    /// problem's mixed-binary points) as one over the reduced variables, valid for every
+    /// point whose postsolve is feasible: aggregated variables by their definitions, removed
+    /// ones by their values, indicator binaries (whose value postsolve chooses) relaxed by
+    /// their bounds `[0, 1]`. `None` when an index is out of range or a number overflows.
+    pub fn reduce_row(
+        &self,
+        coeffs: &[(usize, f64)],
+        rhs: f64,
+    ) -> Option<(Vec<(usize, f64)>, f64)> {
+        let n = self.value.len();
+        let mut a = vec![0.0; n];
+        for &(j, v) in coeffs {
+            *a.get_mut(j)? += v;
+        }
+        let mut rhs = rhs;
+        // definitions in elimination order: each one's terms are eliminated later, if at all
+        for d in &self.aggregated {
+            let v = std::mem::take(&mut a[d.var]);
+            if v != 0.0 {
+                rhs -= v * d.c0;
+                for &(k, g) in &d.terms {
+                    a[k] += v * g;
+                }
+            }
+        }
+        for ind in &self.indicators {
+            let v = std::mem::take(&mut a[ind.var]);
+            // v y >= min(0, v) for y in [0, 1]
+            rhs -= v.min(0.0);
+        }
+        for (j, val) in self.value.iter().enumerate() {
+            if let Some(val) = val {
+                rhs -= std::mem::take(&mut a[j]) * val;
+            }
+        }
+        let out: Vec<(usize, f64)> = self
+            .kept
+            .iter()
+            .enumerate()
+            .filter(|(_, &j)| a[j] != 0.0)
+            .map(|(k, &j)| (k, a[j]))
+            .collect();
+        (rhs.is_finite() && out.iter().all(|e| e.1.is_finite())).then_some((out, rhs))
+    }
+
     /// The reduced point of the original point `x_orig` (the kept entries). Entries missing from
     /// a too short `x_orig` are `NaN`.
     pub fn reduce(&self, x_orig: &[f64]) -> Vec<f64> {
