@@ -33,8 +33,10 @@ pub struct CutSettings {
     pub min_efficacy: f64,
     /// Cuts added per round at most (the most efficacious, not nearly parallel). Default 100.
     pub max_per_round: usize,
-    /// Rounds stop when a round raises the root bound by less than this fraction of the gap to
-    /// the incumbent (without one, of `1 + |bound|`). Default 1e-2.
+    /// Rounds stop when a round raises the root bound by less than this fraction of the gap
+    /// between the first relaxation and the incumbent (without one, of `1 + |bound|`). Default
+    /// 0.05: the later rounds of a fixed-charge network closed a few per cent each while their
+    /// cuts made each re-solve longer.
     pub min_gain: f64,
     /// Cuts only for a search that reaches this many nodes without them: the rounds run then,
     /// and the search restarts on the problem with the cuts, from its incumbent, if they pay
@@ -55,7 +57,7 @@ impl Default for CutSettings {
             max_fails: 100,
             min_efficacy: 1e-4,
             max_per_round: 100,
-            min_gain: 1e-2,
+            min_gain: 0.05,
             after_nodes: 100,
             min_closed: 0.1,
         }
@@ -173,7 +175,7 @@ pub fn with_root_cuts(
         bound = b.max(bound);
         x = xn;
         stats.root_bound_after = bound;
-        let scale = incumbent.map_or(1.0 + bound.abs(), |z| (z - bound).max(0.0));
+        let scale = incumbent.map_or(1.0 + bound.abs(), |z| z - stats.root_bound_before);
         if gain < cs.min_gain * scale {
             break;
         }
