@@ -209,7 +209,19 @@ pub struct HybridConfig {
     /// (each step's rows are then the posed rows after presolve, so a step whose presolve fixes
     /// what the previous one fixed reuses the node QP's factorization), on for the sparse form
     /// (whose big-M rows see only the declared state boxes); measured in docs/solvers.md.
+    /// [`HybridConfig::default`] has no root cuts ([`default_solver`]).
     pub solver: MiqpSettings,
+}
+
+/// The branch-and-bound settings of a hybrid MPC by default: `MiqpSettings::default()` without
+/// root cuts. On the formation mission the cut probe (at 100 nodes) ran on the largest trees
+/// and paid nowhere: per vehicle the same trees, 0.85 % more instructions; centralized, the
+/// 217-node step grew to 238 nodes and 140 -> 236 ms (docs/solvers.md). `[solver] cut_rounds`
+/// turns them on.
+pub fn default_solver() -> MiqpSettings {
+    let mut s = MiqpSettings::default();
+    s.cuts.rounds = 0;
+    s
 }
 
 /// How the hybrid MPC poses its MIQP.
@@ -261,7 +273,7 @@ impl Default for HybridConfig {
             binary_regularization: None,
             aux_regularization: None,
             formulation: Formulation::Condensed,
-            solver: MiqpSettings::default(),
+            solver: default_solver(),
         }
     }
 }

@@ -76,6 +76,11 @@ pub struct SolverSpec {
     /// Presolve only past this many nodes (`MiqpSettings::presolve_after_nodes`; 0: from the
     /// start; unset: 4 in the condensed hybrid MPC, from the start otherwise).
     pub presolve_after_nodes: Option<usize>,
+    /// Root cut rounds (`MiqpSettings::cuts.rounds`; 0: no cuts).
+    pub cut_rounds: Option<usize>,
+    /// Cuts only for searches past this many nodes (`MiqpSettings::cuts.after_nodes`; 0: at
+    /// the root of every presolved solve).
+    pub cuts_after_nodes: Option<usize>,
 }
 
 impl SolverSpec {
@@ -108,6 +113,12 @@ impl SolverSpec {
         if let Some(v) = self.bound_rounds {
             s.bound_rounds = v;
         }
+        if let Some(v) = self.cut_rounds {
+            s.cuts.rounds = v;
+        }
+        if let Some(v) = self.cuts_after_nodes {
+            s.cuts.after_nodes = v;
+        }
     }
 }
 
@@ -136,7 +147,7 @@ pub struct HybridSpec {
 impl HybridSpec {
     /// The [`HybridConfig`] this describes (validated later by `HybridMpc::new`).
     pub fn to_config(&self) -> HybridConfig {
-        let mut solver = MiqpSettings::default();
+        let mut solver = super::config::default_solver();
         self.solver.apply(&mut solver);
         HybridConfig {
             horizon: self.horizon,
@@ -369,6 +380,13 @@ mod tests {
         let s: HybridSpec =
             toml::from_str("horizon = 3\n[solver]\npresolve_after_nodes = 0\n").unwrap();
         assert_eq!(s.to_config().solver.presolve_after_nodes, Some(0));
+        // no root cuts in a hybrid MPC unless asked for
+        assert_eq!(s.to_config().solver.cuts.rounds, 0);
+        let s: HybridSpec =
+            toml::from_str("horizon = 3\n[solver]\ncut_rounds = 4\ncuts_after_nodes = 0\n")
+                .unwrap();
+        let c = s.to_config().solver.cuts;
+        assert_eq!((c.rounds, c.after_nodes), (4, 0));
     }
 
     #[test]
