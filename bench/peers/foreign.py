@@ -5,7 +5,8 @@ solve` on files it did not produce (names, sections, scaling, continuous variabl
 Classes, a few seeds each:
 - written by SCIP (pyscipopt): multi-dimensional knapsack, set cover, capacitated facility location
   (300 continuous variables, costs in the hundreds; also with its costs times 1e-3 and 1e3), lot
-  sizing (production and stock in [0, inf), big-M set-ups);
+  sizing over 12 and 30 periods (production and stock in [0, inf), big-M set-ups), capacitated
+  multi-item lot sizing, fixed-charge network flow, generalized assignment;
 - written by Gurobi (gurobipy, its `x[0]` names): hybrid MPC as a YALMIP user poses it (states as
   variables with equality dynamics: a two-mode PWA system with big-M mode logic, a double
   integrator around box obstacles), portfolio with a cardinality limit (factor-model risk),
@@ -99,11 +100,76 @@ def scip_models():
         )
         return m
 
+    def lotsize_cap(seed, T=15, items=3):
+        # multi-item, a shared capacity per period, set-up big-Ms min(capacity, demand left)
+        r, m = random.Random(seed), model()
+        cap = [r.randint(80, 140) for _ in range(T)]
+        x, s, y = {}, {}, {}
+        for i in range(items):
+            d = [r.randint(0, 40) for _ in range(T)]
+            for t in range(T):
+                x[i, t] = m.addVar(f"x{i}_{t}", lb=0)
+                s[i, t] = m.addVar(f"s{i}_{t}", lb=0)
+                y[i, t] = m.addVar(f"y{i}_{t}", vtype="B")
+                prev = s[i, t - 1] if t > 0 else 0
+                m.addCons(prev + x[i, t] - s[i, t] == d[t], name=f"bal{i}_{t}")
+                m.addCons(x[i, t] <= min(cap[t], sum(d[t:])) * y[i, t], name=f"su{i}_{t}")
+        for t in range(T):
+            m.addCons(ps.quicksum(x[i, t] for i in range(items)) <= cap[t], name=f"cap{t}")
+        m.setObjective(ps.quicksum(r.randint(50, 200) * y[k] + r.randint(1, 3) * s[k] for k in y))
+        return m
+
+    def fixed_charge_network(seed, nodes=10, arcs=30):
+        # flows x <= u y on arcs with fixed costs, four commodities' worth of supplies
+        r, m = random.Random(seed), model()
+        a = set()
+        while len(a) < arcs:
+            i, j = r.randrange(nodes), r.randrange(nodes)
+            if i != j:
+                a.add((i, j))
+        a |= {(i, i + 1) for i in range(nodes - 1)}
+        a = sorted(a)
+        bal = [0] * nodes
+        for _ in range(4):
+            src, dst, q = r.randrange(nodes), r.randrange(nodes), r.randint(5, 20)
+            bal[src] += q
+            bal[dst] -= q
+        x, y = {}, {}
+        for i, j in a:
+            u = r.randint(15, 60)
+            x[i, j] = m.addVar(f"x_{i}_{j}", lb=0, ub=u)
+            y[i, j] = m.addVar(f"y_{i}_{j}", vtype="B")
+            m.addCons(x[i, j] <= u * y[i, j], name=f"vub_{i}_{j}")
+        for v in range(nodes):
+            out = ps.quicksum(x[e] for e in a if e[0] == v)
+            m.addCons(out - ps.quicksum(x[e] for e in a if e[1] == v) == bal[v], name=f"node{v}")
+        m.setObjective(ps.quicksum(r.randint(1, 5) * x[e] + r.randint(20, 80) * y[e] for e in a))
+        return m
+
+    def assignment(seed, agents=5, tasks=15):
+        # generalized assignment: each task to one agent within the agents' capacities
+        r, m = random.Random(seed), model()
+        x = {(i, j): m.addVar(f"x{i}_{j}", vtype="B") for i in range(agents) for j in range(tasks)}
+        w = {k: r.randint(5, 25) for k in x}
+        for j in range(tasks):
+            m.addCons(ps.quicksum(x[i, j] for i in range(agents)) == 1, name=f"as{j}")
+        for i in range(agents):
+            load = ps.quicksum(w[i, j] * x[i, j] for j in range(tasks))
+            m.addCons(
+                load <= int(0.8 * sum(w[i, j] for j in range(tasks)) / agents) + 10, name=f"cap{i}"
+            )
+        m.setObjective(ps.quicksum(r.randint(10, 50) * x[k] for k in x))
+        return m
+
     for s in range(3):
         yield f"knap{s}", knap(s)
         yield f"cover{s}", cover(s)
         yield f"facility{s}", facility(s)
         yield f"lotsize{s}", lotsize(s)
+        yield f"lotsize30_{s}", lotsize(s, T=30)
+        yield f"lotsize_cap{s}", lotsize_cap(s)
+        yield f"fcnetwork{s}", fixed_charge_network(s)
+        yield f"assignment{s}", assignment(s)
     yield "facility0_costs_1e-3", facility(0, 1e-3)
     yield "facility0_costs_1e3", facility(0, 1e3)
 

@@ -24,8 +24,9 @@ const MAX_FRAC: f64 = 0.999;
 const MAX_SCALED_RHS: f64 = 1e6;
 /// Complementations tried per cut (each costs a pass over the row).
 const MAX_FLIPS: usize = 10;
-/// Coefficients below this times the largest are removed (relaxed by their bounds).
-const TINY_COEF: f64 = 1e-9;
+/// Coefficients below this times the largest are removed (relaxed by their bounds; without a
+/// finite bound the cut is dropped), so that a cut spans at most 1e6 in magnitude.
+const TINY_COEF: f64 = 1e-6;
 
 /// A cut `sum coeffs <= rhs` and its efficacy at the point it was separated from.
 #[derive(Debug, Clone)]
@@ -524,32 +525,45 @@ impl Separator {
                 }
             }
         }
-        let big = vars.iter().map(|&j| coef[j].abs()).fold(0.0, f64::max);
-        if !(big > 0.0 && big.is_finite() && rhs.is_finite()) {
-            return None;
-        }
-        // tiny coefficients out, relaxed by their bounds
-        let mut coeffs = Vec::with_capacity(vars.len());
-        for &j in &vars {
-            let v = coef[j];
-            if v.abs() <= TINY_COEF * big {
-                let b = if v > 0.0 { self.lb[j] } else { self.ub[j] };
-                if v != 0.0 {
-                    if !b.is_finite() {
-                        return None;
-                    }
-                    rhs -= v * b;
-                }
-            } else {
-                coeffs.push((j, v));
-            }
-        }
-        coeffs.sort_by_key(|e| e.0);
-        // rounding of the sums above
-        let mag: f64 = coeffs.iter().map(|&(j, v)| (v * x[j]).abs()).sum::<f64>() + rhs.abs();
-        rhs += 1e-10 * (1.0 + mag);
+        let coeffs: Vec<(usize, f64)> = vars.iter().map(|&j| (j, coef[j])).collect();
+        let (coeffs, rhs) = tidy(coeffs, rhs, &self.lb, &self.ub, x)?;
         Cut::at(coeffs, rhs, x, min_eff)
     }
+}
+
+/// A cut `coeffs <= rhs` made safe to add: coefficients below `TINY_COEF` times the largest
+/// relaxed away by their bounds (`None` when such a bound is infinite or a number is not
+/// finite), sorted by variable, and the right-hand side raised by `1e-10 (1 + sum |a_j x_j| +
+/// |rhs|)` for the rounding of the sums that made it.
+pub(super) fn tidy(
+    coeffs: Vec<(usize, f64)>,
+    mut rhs: f64,
+    lb: &[f64],
+    ub: &[f64],
+    x: &[f64],
+) -> Option<(Vec<(usize, f64)>, f64)> {
+    let big = coeffs.iter().map(|e| e.1.abs()).fold(0.0, f64::max);
+    if !(big > 0.0 && big.is_finite() && rhs.is_finite()) {
+        return None;
+    }
+    let mut out = Vec::with_capacity(coeffs.len());
+    for (j, v) in coeffs {
+        if v.abs() <= TINY_COEF * big {
+            let b = if v > 0.0 { lb[j] } else { ub[j] };
+            if v != 0.0 {
+                if !b.is_finite() {
+                    return None;
+                }
+                rhs -= v * b;
+            }
+        } else {
+            out.push((j, v));
+        }
+    }
+    out.sort_by_key(|e| e.0);
+    let mag: f64 = out.iter().map(|&(j, v)| (v * x[j]).abs()).sum::<f64>() + rhs.abs();
+    rhs += 1e-10 * (1.0 + mag);
+    rhs.is_finite().then_some((out, rhs))
 }
 
 /// A row after bound substitution: binaries `(var, g, complemented)`, continuous

@@ -15,7 +15,7 @@ use super::{Miqp, Row};
 use crate::qp::active_set::objective_of;
 use crate::qp::{ActiveConstraint, ActiveSetSolver, LdpStatus};
 use crate::sparse::Csr;
-use mir::{Cut, SepLimits, Separator};
+use mir::{tidy, Cut, SepLimits, Separator};
 use std::time::Instant;
 
 /// Settings of the root cuts ([`MiqpSettings::cuts`]).
@@ -120,6 +120,7 @@ pub fn with_root_cuts(
     };
     let mut cuts: Vec<Row> = Vec::new();
     let mut work = p.clone();
+    let (lb, ub) = p.var_bounds();
     // the problem before presolve with its own cuts (the source of rank-2 cuts there)
     let mut work0 = origin.map(|o| o.problem.clone());
     for _ in 0..cs.rounds {
@@ -134,7 +135,11 @@ pub fn with_root_cuts(
         if let (Some(o), Some(w0)) = (origin, work0.as_ref()) {
             let x0 = o.presolved.postsolve(&x);
             for c0 in Separator::new(w0).separate(&x0, lim) {
-                let Some((coeffs, rhs)) = o.presolved.reduce_row(&c0.coeffs, c0.rhs) else {
+                let Some((coeffs, rhs)) = o
+                    .presolved
+                    .reduce_row(&c0.coeffs, c0.rhs)
+                    .and_then(|(c, r)| tidy(c, r, &lb, &ub, &x))
+                else {
                     continue;
                 };
                 if let Some(c) = Cut::at(coeffs, rhs, &x, lim.min_efficacy) {
