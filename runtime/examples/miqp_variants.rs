@@ -83,6 +83,16 @@ fn main() {
                 ..base.clone()
             },
         ),
+        ("no cuts", {
+            let mut s = base.clone();
+            s.cuts.rounds = 0;
+            s
+        }),
+        ("cuts at once", {
+            let mut s = base.clone();
+            s.cuts.after_nodes = 0;
+            s
+        }),
     ];
     for f in &files {
         let text = match std::fs::read_to_string(f) {

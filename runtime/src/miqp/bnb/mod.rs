@@ -53,7 +53,7 @@ pub use settings::{
 };
 
 use super::cuts::{with_root_cuts, Origin};
-use super::presolve::{presolve_validated, PresolveOutcome, Presolved};
+use super::presolve::{presolve_validated, PresolveOutcome};
 use super::{Miqp, MiqpError};
 use crate::qp::ActiveSetSolver;
 use ctx::Ctx;
@@ -150,7 +150,7 @@ impl MiqpSolver {
         self.settings.validate().map_err(MiqpError::Settings)?;
         p.validate()?;
         if !self.settings.presolve {
-            return self.solve_tightened(p, hint, t0, None);
+            return self.solve_with_cuts(p, None, hint, t0);
         }
         let limit = self.settings.node_limit;
         if let Some(k) = self
@@ -212,7 +212,11 @@ impl MiqpSolver {
                 ..MiqpResult::empty()
             }
         } else {
-            self.solve_with_cuts(p, &pre, rhint.as_deref(), t0)?
+            let origin = Origin {
+                problem: p,
+                presolved: &pre,
+            };
+            self.solve_with_cuts(q, Some(origin), rhint.as_deref(), t0)?
         };
         if let Some(xr) = res.x.take() {
             let x = pre.postsolve(&xr);
@@ -275,28 +279,23 @@ impl MiqpSolver {
         Ok(self.finish(after_first(first, res), t0))
     }
 
-    /// The presolved problem `pre` of `p`, with root cuts (`MiqpSettings::cuts`, separated on
-    /// `pre` and on `p` itself). With `cuts.after_nodes = k > 0`, the search starts without
+    /// `q` with root cuts (`MiqpSettings::cuts`; `q` is the presolved problem of `origin`'s, and
+    /// cuts are also separated on that one, or the problem as given without presolve). With `cuts.after_nodes = k > 0`, the search starts without
     /// them; when it reaches `k` nodes the cut rounds run beside it, and if they close at least
     /// `cuts.min_closed` of the gap to its incumbent, the search restarts on the problem with
     /// the cuts from that incumbent; otherwise it goes on as it was.
     fn solve_with_cuts(
         &mut self,
-        p: &Miqp,
-        pre: &Presolved,
+        q: &Miqp,
+        origin: Option<Origin<'_>>,
         hint: Option<&[f64]>,
         t0: Instant,
     ) -> Result<MiqpResult, MiqpError> {
-        let q = &pre.problem;
         let cs = self.settings.cuts;
         let limit = self.settings.node_limit;
         if cs.rounds == 0 || cs.after_nodes >= limit || !q.vars.iter().any(|v| v.binary) {
             return self.solve_tightened(q, hint, t0, None);
         }
-        let origin = Some(Origin {
-            problem: p,
-            presolved: pre,
-        });
         if cs.after_nodes == 0 {
             let cut = with_root_cuts(q, origin, None, &self.settings, t0);
             let qc = cut.as_ref().map_or(q, |c| &c.0);
