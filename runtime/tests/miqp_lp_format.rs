@@ -184,6 +184,24 @@ fn lp_empty_unsupported_sections_are_read() {
     assert_eq!(e.line, 3, "{e}");
 }
 
+/// Row names that are numbers, as SCIP writes the rows of MPS files (MIPLIB's egout: `001:`,
+/// dcmulti: `2:`); SCIP, HiGHS and Gurobi read them, and the reader refused them. A number
+/// glued to a name stays a coefficient (`2y` is 2 y, as CPLEX, SCIP and HiGHS read it).
+#[test]
+fn lp_reads_numeric_row_names() {
+    let text = "Minimize\n obj: x + 2y\nSubject To\n 001: x + y >= 1\n 2: x - y <= 0.5\n c: 2y <= 3\nEnd\n";
+    let p = read_lp(text).unwrap().miqp;
+    let names: Vec<&str> = p.rows.iter().map(|r| r.name.as_str()).collect();
+    assert_eq!(names, ["001", "2", "c"]);
+    assert_eq!(p.n(), 2);
+    assert_eq!(p.q, vec![1.0, 2.0]);
+    assert_eq!(p.rows[2].coeffs, vec![(1, 2.0)]);
+    let r = miqp::solve(&p, &settings()).unwrap();
+    assert_eq!(r.status, MiqpStatus::Optimal);
+    // x = 0.75, y = 0.25
+    assert!((r.objective - 1.25).abs() < 1e-9, "{}", r.objective);
+}
+
 /// Bounds and right-hand sides from 1e20 on are infinite, as CPLEX, Gurobi, SCIP and HiGHS read
 /// them (each stores `y <= 1e20` as its infinity). The reader took 1e30 as the threshold and
 /// `min -x - y, y <= 1e20` ended "optimal" at -1e20 where every peer says unbounded.

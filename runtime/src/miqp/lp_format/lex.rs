@@ -139,33 +139,51 @@ impl LineScanner {
             let tok = if c.is_ascii_digit()
                 || (c == '.' && self.chars.get(st + 1).is_some_and(|d| d.is_ascii_digit()))
             {
-                self.number()?
+                // `2y` is 2 times y, as CPLEX, SCIP and HiGHS read it (Gurobi reads a name)
+                Tok::Num(self.number()?)
             } else if is_name_start(c) || c == '.' {
-                // brackets inside a name, as Gurobi writes `x[0]` and `p[0,1]`: a `[` never
-                // starts one (it opens a quadratic part) and a `]` closes only a `[` of the
-                // name (`[ x * y]` keeps its `]`)
-                let mut depth = 0usize;
-                while let Some(&d) = self.chars.get(self.i) {
-                    if d == '[' {
-                        depth += 1;
-                    } else if d == ']' && depth > 0 {
-                        depth -= 1;
-                    } else if !is_name_char(d) {
-                        break;
-                    }
-                    self.i += 1;
-                }
-                Tok::Name(self.chars[st..self.i].iter().collect())
+                self.name()
             } else {
                 Tok::Op(self.op(c)?)
             };
             out.push((tok, self.at(st, self.i)));
         }
+        // a number right before `:` is a row's name (`2: x + y <= 1`, `001:`): SCIP writes the
+        // row names of MPS files as they are; SCIP, HiGHS and Gurobi read them (CPLEX refuses)
+        for k in 1..out.len() {
+            if out[k].0 == Tok::Op(":") {
+                if let Tok::Num(_) = out[k - 1].0 {
+                    let sp = out[k - 1].1;
+                    let a = self.offs.partition_point(|&o| o < sp.start);
+                    let b = self.offs.partition_point(|&o| o < sp.end);
+                    out[k - 1].0 = Tok::Name(self.chars[a..b].iter().collect());
+                }
+            }
+        }
         Ok(out)
     }
 
+    /// A name from the current position. Brackets inside a name, as Gurobi writes `x[0]` and
+    /// `p[0,1]`: a `[` never starts one (it opens a quadratic part) and a `]` closes only a
+    /// `[` of the name (`[ x * y]` keeps its `]`).
+    fn name(&mut self) -> Tok {
+        let st = self.i;
+        let mut depth = 0usize;
+        while let Some(&d) = self.chars.get(self.i) {
+            if d == '[' {
+                depth += 1;
+            } else if d == ']' && depth > 0 {
+                depth -= 1;
+            } else if !is_name_char(d) {
+                break;
+            }
+            self.i += 1;
+        }
+        Tok::Name(self.chars[st..self.i].iter().collect())
+    }
+
     /// A number: digits and dots, then an optional exponent (which must have digits).
-    fn number(&mut self) -> Result<Tok, LpError> {
+    fn number(&mut self) -> Result<f64, LpError> {
         let (chars, st) = (&self.chars, self.i);
         let mut i = st;
         while i < chars.len() && (chars[i].is_ascii_digit() || chars[i] == '.') {
@@ -196,7 +214,7 @@ impl LineScanner {
         let v: f64 = s
             .parse()
             .map_err(|_| err(self.ln, self.at(st, i), format!("malformed number '{s}'")))?;
-        Ok(Tok::Num(v))
+        Ok(v)
     }
 
     /// An operator starting with `c` (`=<` and `=>` are `<=` and `>=`, a lone `<` is `<=`).
