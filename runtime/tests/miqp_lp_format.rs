@@ -202,6 +202,33 @@ fn lp_reads_numeric_row_names() {
     assert!((r.objective - 1.25).abs() < 1e-9, "{}", r.objective);
 }
 
+/// A row without variables (MIPLIB's p0033 has `ZBESTROW: <= +0` as SCIP writes it; CPLEX,
+/// Gurobi, SCIP and HiGHS read it, the reader refused it): kept, satisfied or infeasible by its
+/// bounds with presolve and without, and written back.
+#[test]
+fn lp_rows_without_variables_are_read() {
+    let ok = "Minimize\n obj: x + y\nSubject To\n c: x + y >= 1\n e: <= 0\n f: >= -2\nEnd\n";
+    let bad = "Minimize\n obj: x + y\nSubject To\n c: x + y >= 1\n e: >= 1\nEnd\n";
+    for presolve in [true, false] {
+        let s = MiqpSettings {
+            presolve,
+            ..settings()
+        };
+        let p = read_lp(ok).unwrap().miqp;
+        assert_eq!(p.m(), 3);
+        assert!(p.rows[1].coeffs.is_empty());
+        let r = miqp::solve(&p, &s).unwrap();
+        assert_eq!(r.status, MiqpStatus::Optimal, "presolve {presolve}");
+        assert!((r.objective - 1.0).abs() < 1e-9);
+        let back = read_lp(&write_lp(&p)).unwrap().miqp;
+        assert_eq!(back.m(), 3);
+        assert_eq!(miqp::solve(&back, &s).unwrap().status, MiqpStatus::Optimal);
+        let p = read_lp(bad).unwrap().miqp;
+        let r = miqp::solve(&p, &s).unwrap();
+        assert_eq!(r.status, MiqpStatus::Infeasible, "presolve {presolve}");
+    }
+}
+
 /// Bounds and right-hand sides from 1e20 on are infinite, as CPLEX, Gurobi, SCIP and HiGHS read
 /// them (each stores `y <= 1e20` as its infinity). The reader took 1e30 as the threshold and
 /// `min -x - y, y <= 1e20` ended "optimal" at -1e20 where every peer says unbounded.
@@ -397,10 +424,6 @@ fn lp_errors_carry_the_token_span() {
         ),
         ("Minimize\n obj: x\nSubject To\n c: x >= 1e\nEnd\n", "1e"),
         ("Minimize\n obj: x\nSubject To\n c: x ?= 1\nEnd\n", "?"),
-        (
-            "Minimize\n obj: x\nSubject To\n c: 0 >= 1\nEnd\n",
-            "c: 0 >= 1",
-        ),
         (
             "Minimize\r\n obj: x\r\nSubject To\r\n c: x y >= 1\r\nEnd\r\n",
             "y",

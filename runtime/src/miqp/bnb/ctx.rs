@@ -283,6 +283,15 @@ impl Ctx {
     }
 
     /// The variables of row `r`.
+    /// A row without coefficients whose bounds exclude 0 (beyond the feasibility tolerance).
+    pub(super) fn empty_row_violated(&self) -> bool {
+        (0..self.m()).any(|r| {
+            self.rows.ptr[r] == self.rows.ptr[r + 1]
+                && (self.rlo[r] > self.tol * (1.0 + self.rlo[r].abs())
+                    || self.rhi[r] < -self.tol * (1.0 + self.rhi[r].abs()))
+        })
+    }
+
     pub(super) fn row_vars(&self, r: usize) -> &[usize] {
         &self.rows.idx[self.rows.ptr[r]..self.rows.ptr[r + 1]]
     }

@@ -340,6 +340,12 @@ impl MiqpSolver {
         let mut sc = std::mem::take(&mut self.prop);
         ctx.build(p);
         ctx.tol = self.settings.feasibility_tol;
+        if ctx.empty_row_violated() {
+            // no QP certifies this (its rows are normalized); presolve removes such rows
+            self.ctx = ctx;
+            self.prop = sc;
+            return Ok(self.finish(MiqpResult::empty(), t0));
+        }
         ctx.prop = self.settings.propagation;
         sc.reset(ctx.m());
         let mut root_state = None;

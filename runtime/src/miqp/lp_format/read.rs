@@ -446,7 +446,6 @@ pub fn read_lp(text: &str) -> Result<LpProblem, LpError> {
 impl Parser {
     /// One row of `Subject To` (`rows_before` rows read so far, for the default name `R<n>`).
     fn row(&mut self, rows_before: usize) -> Result<RowIn, LpError> {
-        let start = self.pos;
         let name = self
             .label()
             .unwrap_or_else(|| format!("R{}", rows_before + 1));
@@ -467,12 +466,8 @@ impl Parser {
         } else {
             rhs
         };
-        if e.lin.is_empty() && e.constant == 0.0 {
-            return Err(Parser::err_at(
-                self.loc_since(start),
-                format!("row '{name}' has no variables"),
-            ));
-        }
+        // a row without variables (`ZBESTROW: <= 0` in MIPLIB's p0033 as SCIP writes it) is
+        // kept: CPLEX, Gurobi, SCIP and HiGHS read it, and presolve checks its bounds
         let impossible = match rel {
             "<=" => rhs == f64::NEG_INFINITY,
             ">=" => rhs == f64::INFINITY,
