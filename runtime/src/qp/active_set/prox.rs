@@ -129,14 +129,10 @@ impl ActiveSetSolver {
         }
         let d = &self.sc.u;
         let dn = d.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        let hmax = self.prob.h.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         let tol = 1e-9 * dn;
-        for i in 0..n {
-            let hd: f64 = (0..n).map(|j| self.prob.h[j * n + i] * d[j]).sum();
-            if hd.abs() > 1e-9 * hmax * dn * n as f64 {
-                return false;
-            }
-        }
+        // the O(n + nnz) tests first: a proximal step toward a bounded optimum is blocked by
+        // some row, and the O(n^2) product with the dense H ran at every outer iteration
+        // (89 % of a 1,886-variable LP's 70 s)
         if dot(&self.prob.f, d) >= 0.0 {
             return false;
         }
@@ -151,6 +147,13 @@ impl ActiveSetSolver {
             if (self.prob.hi[r] < f64::INFINITY && ad > tol)
                 || (self.prob.lo[r] > f64::NEG_INFINITY && ad < -tol)
             {
+                return false;
+            }
+        }
+        let hmax = self.prob.h.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        for i in 0..n {
+            let hd: f64 = (0..n).map(|j| self.prob.h[j * n + i] * d[j]).sum();
+            if hd.abs() > 1e-9 * hmax * dn * n as f64 {
                 return false;
             }
         }
