@@ -281,7 +281,8 @@ impl MiqpSolver {
 
     /// `q` with root cuts (`MiqpSettings::cuts`; `q` is the presolved problem of `origin`'s, and
     /// cuts are also separated on that one, or the problem as given without presolve). With `cuts.after_nodes = k > 0`, the search starts without
-    /// them; when it reaches `k` nodes the cut rounds run beside it, and if they close at least
+    /// them; when it reaches `k` nodes (or `cuts.after_root_times` times its root's time) the
+    /// cut rounds run beside it, and if they close at least
     /// `cuts.min_closed` of the gap to its incumbent, the search restarts on the problem with
     /// the cuts from that incumbent; otherwise it goes on as it was.
     fn solve_with_cuts(
@@ -312,7 +313,8 @@ impl MiqpSolver {
             });
             cut.is_some()
         };
-        let first = self.solve_tightened(q, hint, t0, Some((cs.after_nodes, &mut at_k)))?;
+        let probe = Some((cs.after_nodes, cs.after_root_times, &mut at_k as _));
+        let first = self.solve_tightened(q, hint, t0, probe)?;
         let Some((qc, stats)) = cut else {
             return Ok(first);
         };
@@ -411,6 +413,8 @@ impl MiqpSolver {
         self.qp.clear_working_set();
         let mut rs = std::mem::take(&mut self.round);
         let mut limit: Option<MiqpStatus> = None;
+        let t_search = Instant::now();
+        let mut root_time = f64::INFINITY;
         loop {
             if srch.queue.is_empty() {
                 break;
@@ -419,8 +423,12 @@ impl MiqpSolver {
                 limit = Some(MiqpStatus::NodeLimit);
                 break;
             }
-            if let Some((at, f)) = probe.as_mut() {
-                if srch.res.nodes >= *at {
+            if root_time.is_infinite() && srch.res.nodes > 0 {
+                root_time = t_search.elapsed().as_secs_f64();
+            }
+            if let Some((at, times, f)) = probe.as_mut() {
+                let slow = t_search.elapsed().as_secs_f64() >= *times * root_time;
+                if srch.res.nodes >= *at || (srch.res.nodes > 1 && slow) {
                     let stop = f(srch.incumbent.as_ref().map(|i| i.0));
                     probe = None;
                     if stop {
@@ -535,9 +543,10 @@ impl MiqpSolver {
     }
 }
 
-/// A hook of the search: at `.0` nodes it calls `.1` with the incumbent's objective; `true`
-/// stops the search there (status `NodeLimit`).
-type Probe<'a> = Option<(usize, &'a mut dyn FnMut(Option<f64>) -> bool)>;
+/// A hook of the search: at `.0` nodes, or once the search has taken `.1` times its root's
+/// time, it calls `.2` with the incumbent's objective; `true` stops the search there (status
+/// `NodeLimit`).
+type Probe<'a> = Option<(usize, f64, &'a mut dyn FnMut(Option<f64>) -> bool)>;
 
 /// A second search's result `res` after a first search that stopped at its node limit: the
 /// counts summed, the better incumbent, the better of the two (valid) bounds.

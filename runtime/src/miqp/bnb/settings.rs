@@ -234,6 +234,7 @@ impl MiqpSettings {
             ("cuts.min_efficacy", self.cuts.min_efficacy),
             ("cuts.min_gain", self.cuts.min_gain),
             ("cuts.min_closed", self.cuts.min_closed),
+            ("cuts.after_root_times", self.cuts.after_root_times),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(MiqpSettingsError::Negative { name, value: v });
@@ -264,7 +265,7 @@ pub enum MiqpSettingsError {
     Negative {
         /// The field (`abs_gap`, `rel_gap`, `int_tol`, `feasibility_tol`,
         /// `binary_regularization`, `incumbent_tol`, `propagation.bound_tol`,
-        /// `propagation.requeue_fraction`, `cuts.min_efficacy`, `cuts.min_gain`, `cuts.min_closed`).
+        /// `propagation.requeue_fraction`, `cuts.min_efficacy`, `cuts.min_gain`, `cuts.min_closed`, `cuts.after_root_times`).
         name: &'static str,
         /// Its value.
         value: f64,

@@ -44,6 +44,10 @@ pub struct CutSettings {
     /// search proves in a few nodes would only pay for the rounds and the longer node QPs
     /// (measured in docs/solvers.md).
     pub after_nodes: usize,
+    /// Also when the search without cuts has taken this many times its root's time, before
+    /// `after_nodes` nodes (node LPs of a few hundred variables can take 0.1 s each; the rounds
+    /// cost a few root solves). Default 20.
+    pub after_root_times: f64,
     /// With `after_nodes`, the search restarts with the cuts only when they raise the root
     /// bound by at least this fraction of its gap to the search's incumbent. Default 0.1.
     pub min_closed: f64,
@@ -59,6 +63,7 @@ impl Default for CutSettings {
             max_per_round: 100,
             min_gain: 0.05,
             after_nodes: 100,
+            after_root_times: 20.0,
             min_closed: 0.1,
         }
     }
