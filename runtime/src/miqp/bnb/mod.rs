@@ -307,7 +307,11 @@ impl MiqpSolver {
         let settings = self.settings.clone();
         let mut cut = None;
         let mut at_k = |incumbent: Option<f64>| {
-            cut = with_root_cuts(q, origin, incumbent, &settings, t0).filter(|(_, st)| {
+            // the rounds take at most as long as the search so far (their relaxations are
+            // the root's size; on MIPLIB's l152lav they took all of a 20 s limit)
+            let mut s = settings.clone();
+            s.time_limit_s = s.time_limit_s.min(2.0 * t0.elapsed().as_secs_f64());
+            cut = with_root_cuts(q, origin, incumbent, &s, t0).filter(|(_, st)| {
                 let closed = st.root_bound_after - st.root_bound_before;
                 incumbent.is_none_or(|z| closed >= cs.min_closed * (z - st.root_bound_before))
             });

@@ -275,13 +275,8 @@ struct Relaxation {
 impl Relaxation {
     fn new(p: &Miqp, settings: &MiqpSettings) -> Self {
         let n = p.n();
-        let mut h = vec![0.0; n * n];
-        for (&(i, j), &v) in &p.quad {
-            h[j * n + i] += v;
-            if i != j {
-                h[i * n + j] += v;
-            }
-        }
+        // column-major, as the QP takes it
+        let h = p.dense_P().as_slice().to_vec();
         let (lb, ub) = p.var_bounds();
         let mut rows = Vec::with_capacity(p.m());
         for r in &p.rows {
