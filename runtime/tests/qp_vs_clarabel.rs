@@ -448,6 +448,39 @@ fn qp_lp_with_large_costs_vs_clarabel() {
     }
 }
 
+/// A deadline that has passed ends a solve with `IterationLimit`, the proximal iterations of an
+/// LP and the plain LDP of a strictly convex QP alike (the branch-and-bound's time limit inside
+/// one long node solve: MIPLIB's l152lav overran a 20 s limit by 6.5 s); without one the same
+/// solver solves both.
+#[test]
+fn qp_deadline_ends_a_solve() {
+    let mut rng = SmallRng::seed_from_u64(5);
+    let strictly_convex = random_qp(&mut rng, 40, 60);
+    let mut lp = random_qp(&mut rng, 40, 60);
+    lp.H = DMatrix::zeros(40, 40);
+    lp.lb = DVector::from_element(40, -3.0);
+    lp.ub = DVector::from_element(40, 3.0);
+    for qp in [&strictly_convex, &lp] {
+        let mut ours = ActiveSetSolver::default();
+        let past = std::time::Instant::now() - std::time::Duration::from_millis(1);
+        ours.set_deadline(Some(past));
+        assert!(ours.past_deadline());
+        let s = ours.solve(qp);
+        // a solve shorter than 64 iterations may finish before the first check
+        if s.status != QpStatus::Optimal {
+            assert_eq!(s.status, QpStatus::IterationLimit);
+        }
+        ours.set_deadline(None);
+        assert_eq!(ours.solve(qp).status, QpStatus::Optimal);
+        let c = ClarabelQp::new().solve(qp);
+        assert_eq!(c.status, QpStatus::Optimal);
+    }
+    // the LP runs proximal iterations: the deadline stops them before the first
+    let mut ours = ActiveSetSolver::default();
+    ours.set_deadline(Some(std::time::Instant::now()));
+    assert_eq!(ours.solve(&lp).status, QpStatus::IterationLimit);
+}
+
 #[test]
 fn qp_degenerate_vertex() {
     // many rows through one vertex (x = (1, 1)), minimizer pulled beyond it

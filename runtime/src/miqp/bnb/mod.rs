@@ -402,6 +402,8 @@ impl MiqpSolver {
         mut probe: Probe<'_>,
     ) -> Result<MiqpResult, MiqpError> {
         self.c_reg = self.settings.binary_regularization;
+        self.qp
+            .set_deadline(deadline(t0, self.settings.time_limit_s));
         self.reg
             .prepare(p, ctx, self.settings.regularization_budget > 0.0);
         self.load_relaxation(p, ctx)?;
@@ -545,6 +547,13 @@ impl MiqpSolver {
         }
         self.finish(res, t0)
     }
+}
+
+/// `seconds` after `t0` (`None` for an infinite or overflowing limit).
+pub(super) fn deadline(t0: Instant, seconds: f64) -> Option<Instant> {
+    std::time::Duration::try_from_secs_f64(seconds)
+        .ok()
+        .and_then(|d| t0.checked_add(d))
 }
 
 /// A hook of the search: at `.0` nodes, or once the search has taken `.1` times its root's

@@ -22,6 +22,8 @@ pub(super) enum Relaxed {
     Unbounded,
     /// Neither QP solver could solve it.
     Failed,
+    /// The time limit passed during its solve (the node stays open).
+    TimedOut,
 }
 
 /// What the scaling of the binaries' regularization needs (see
@@ -271,6 +273,11 @@ impl MiqpSolver {
         res.nodes += 1;
         res.qp_solves += 1;
         res.qp_iterations += self.qp.iterations();
+        if st == LdpStatus::IterationLimit && self.qp.past_deadline() {
+            // the time limit passed inside the solve: no retry, no fallback
+            res.nodes -= 1;
+            return Relaxed::TimedOut;
+        }
         if matches!(st, LdpStatus::IterationLimit | LdpStatus::NumericalError) {
             self.qp.clear_working_set();
             st = self.qp.solve_rows(cutoff);

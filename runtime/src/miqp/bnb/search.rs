@@ -164,6 +164,11 @@ impl MiqpSolver {
                     srch.failures += 1;
                     return Flow::Continue;
                 }
+                Relaxed::TimedOut => {
+                    // open again: the search stops at its time check with this node's bound
+                    srch.queue.next = Some(node);
+                    return Flow::Continue;
+                }
             };
         if node.depth == 0 && !node.hint && self.rescale_regularization(p, ctx, root, &srch.x) {
             // the root again, with the smaller regularization

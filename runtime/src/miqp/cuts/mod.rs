@@ -111,6 +111,9 @@ pub fn with_root_cuts(
         return None;
     }
     let mut relax = Relaxation::new(p, settings);
+    relax
+        .qp
+        .set_deadline(super::bnb::deadline(t0, settings.time_limit_s));
     let time_left = |s: &MiqpSettings| s.time_limit_s - t0.elapsed().as_secs_f64();
     let (mut bound, mut x) = relax.solve(&[], time_left(settings))?;
     let mut stats = CutStats {

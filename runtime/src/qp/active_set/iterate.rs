@@ -87,6 +87,9 @@ impl ActiveSetSolver {
             }
             *budget -= 1;
             self.sc.iterations += 1;
+            if self.sc.iterations.is_multiple_of(64) && self.past_deadline() {
+                return LdpStatus::IterationLimit;
+            }
             let k = self.work.ws.len();
             self.csp();
             if let Some((jmin, amin)) = self.blocking_multiplier(k) {

@@ -73,6 +73,8 @@ pub struct ActiveSetSolver {
     work: WorkingSet,
     mask: Mask,
     sc: Scratch,
+    /// Solves end with `IterationLimit` once this instant has passed ([`Self::set_deadline`]).
+    deadline: Option<std::time::Instant>,
 }
 
 /// The loaded problem: sizes, `H`, the rows of `A`, `f` and the row bounds in x units.
@@ -264,7 +266,21 @@ impl ActiveSetSolver {
             work: WorkingSet::default(),
             mask: Mask::default(),
             sc: Scratch::default(),
+            deadline: None,
         }
+    }
+
+    /// Solves after `deadline` end with `IterationLimit` (checked every 64 iterations and at
+    /// every proximal outer iteration), so that a caller's time limit holds inside one long
+    /// solve; `None`: no deadline.
+    pub fn set_deadline(&mut self, deadline: Option<std::time::Instant>) {
+        self.deadline = deadline;
+    }
+
+    /// The deadline of [`Self::set_deadline`] has passed.
+    pub fn past_deadline(&self) -> bool {
+        self.deadline
+            .is_some_and(|d| std::time::Instant::now() >= d)
     }
 
     /// Number of shared row directions in use (`RowGrouping`), `None` when rows are not grouped

@@ -69,6 +69,9 @@ impl ActiveSetSolver {
         let mut first = true;
         let mut status = LdpStatus::IterationLimit;
         for _ in 0..self.settings.prox_max_outer {
+            if self.past_deadline() {
+                break;
+            }
             for i in 0..n {
                 self.sc.fk[i] = self.prob.f[i] - eps * xk[i];
             }
