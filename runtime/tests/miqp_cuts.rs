@@ -7,7 +7,7 @@
 
 mod common;
 
-use common::brute::{brute_force, Qp};
+use common::brute::{brute_force, fix_assignment, Qp};
 use common::random::{random_miqp, Options};
 use nalgebra::DMatrix;
 use rand::rngs::SmallRng;
@@ -51,15 +51,8 @@ fn assert_valid(p: &Miqp, cuts: &[Row], label: &str) -> usize {
     qp.H = DMatrix::zeros(n, n);
     let (lb0, ub0) = (qp.lb.clone(), qp.ub.clone());
     let mut checks = 0;
-    for mask in 0u32..(1 << bins.len()) {
-        let mut possible = true;
-        for (k, &j) in bins.iter().enumerate() {
-            let v = ((mask >> k) & 1) as f64;
-            possible &= lb0[j] <= v && v <= ub0[j];
-            qp.lb[j] = v;
-            qp.ub[j] = v;
-        }
-        if !possible {
+    for mask in 0u64..(1 << bins.len()) {
+        if !fix_assignment(&mut qp, &bins, (&lb0, &ub0), mask) {
             continue;
         }
         for (c, cut) in cuts.iter().enumerate() {

@@ -2,6 +2,7 @@
 //! compares the branch-and-bound (or presolve) with.
 
 use super::rel_violation;
+use nalgebra::DVector;
 use runtime::miqp::Miqp;
 use runtime::qp::{ActiveSetSolver, ClarabelQp, DenseQp, QpSolver, QpStatus};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -24,6 +25,24 @@ static QP_DISAGREEMENTS: AtomicUsize = AtomicUsize::new(0);
 /// How many assignments so far our QP called optimal at a point clarabel calls infeasible.
 pub fn qp_disagreements() -> usize {
     QP_DISAGREEMENTS.load(Ordering::Relaxed)
+}
+
+/// Fix binary `bins[k]` of `qp` to bit `k` of `mask`; false when that value is outside the
+/// binary's original bounds `(lb0, ub0)` (the assignment is then not possible).
+pub fn fix_assignment(
+    qp: &mut DenseQp,
+    bins: &[usize],
+    (lb0, ub0): (&DVector<f64>, &DVector<f64>),
+    mask: u64,
+) -> bool {
+    let mut possible = true;
+    for (k, &j) in bins.iter().enumerate() {
+        let v = ((mask >> k) & 1) as f64;
+        possible &= lb0[j] <= v && v <= ub0[j];
+        qp.lb[j] = v;
+        qp.ub[j] = v;
+    }
+    possible
 }
 
 /// The best objective of `p` over every 0/1 assignment of its binaries within their bounds,
@@ -67,14 +86,7 @@ pub fn brute_force_each(
     let mut best: Option<(f64, Vec<f64>)> = None;
     let (lb0, ub0) = (qp.lb.clone(), qp.ub.clone());
     for mask in 0u64..(1u64 << bins.len()) {
-        let mut possible = true;
-        for (k, &j) in bins.iter().enumerate() {
-            let v = ((mask >> k) & 1) as f64;
-            possible &= lb0[j] <= v && v <= ub0[j];
-            qp.lb[j] = v;
-            qp.ub[j] = v;
-        }
-        if !possible {
+        if !fix_assignment(&mut qp, &bins, (&lb0, &ub0), mask) {
             continue;
         }
         let sol = match qp_choice {
