@@ -622,3 +622,52 @@ impl Transformed {
         (norm2 > 0.0).then(|| (lhs - bt.floor()) / norm2.sqrt())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// One period of lot sizing, `s0 + x - s1 = 3`, `x <= 10 y`, at the relaxation's point
+    /// `x = 3, y = 0.3`: the rounding of the balance row with the variable bound gives the
+    /// (l, S) inequality `x <= 3 y + s1` (here `x - 3 y - s1 <= 0`, violated by 2.1).
+    #[test]
+    fn lot_sizing_period_gives_the_l_s_inequality() {
+        let mut p = Miqp::new("lot");
+        let s0 = p.add_var("s0", 0.0, f64::INFINITY);
+        let x = p.add_var("x", 0.0, f64::INFINITY);
+        let s1 = p.add_var("s1", 0.0, f64::INFINITY);
+        let y = p.add_binary("y");
+        p.add_row("bal", vec![(s0, 1.0), (x, 1.0), (s1, -1.0)], 3.0, 3.0);
+        p.add_row("vub", vec![(x, 1.0), (y, -10.0)], f64::NEG_INFINITY, 0.0);
+        let pt = [0.0, 3.0, 0.0, 0.3];
+        let lim = SepLimits {
+            max_aggregations: 5,
+            max_fails: 100,
+            min_efficacy: 1e-4,
+        };
+        let cuts = Separator::new(&p).separate(&pt, lim);
+        // scaled so that x has coefficient 1
+        let found = cuts.iter().any(|c| {
+            let get = |j: usize| c.coeffs.iter().find(|e| e.0 == j).map_or(0.0, |e| e.1);
+            let a = get(x);
+            a > 0.0
+                && (get(y) / a + 3.0).abs() < 1e-9
+                && (get(s1) / a + 1.0).abs() < 1e-9
+                && get(s0).abs() < 1e-12
+                && (c.rhs / a).abs() < 1e-8
+        });
+        assert!(found, "{cuts:?}");
+        for c in &cuts {
+            let act = |v: &[f64]| c.coeffs.iter().map(|&(j, a)| a * v[j]).sum::<f64>();
+            assert!(act(&pt) > c.rhs, "not violated: {c:?}");
+            // feasible points of the mixed-binary set: produce all now, or carry it in
+            for v in [
+                [0.0, 3.0, 0.0, 1.0],
+                [3.0, 0.0, 0.0, 0.0],
+                [0.0, 10.0, 7.0, 1.0],
+            ] {
+                assert!(act(&v) <= c.rhs + 1e-9, "{c:?} cuts off {v:?}");
+            }
+        }
+    }
+}
