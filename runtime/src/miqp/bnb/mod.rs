@@ -279,12 +279,13 @@ impl MiqpSolver {
         Ok(self.finish(after_first(first, res), t0))
     }
 
-    /// `q` with root cuts (`MiqpSettings::cuts`; `q` is the presolved problem of `origin`'s, and
-    /// cuts are also separated on that one, or the problem as given without presolve). With `cuts.after_nodes = k > 0`, the search starts without
-    /// them; when it reaches `k` nodes (or `cuts.after_root_times` times its root's time) the
-    /// cut rounds run beside it, and if they close at least
-    /// `cuts.min_closed` of the gap to its incumbent, the search restarts on the problem with
-    /// the cuts from that incumbent; otherwise it goes on as it was.
+    /// `q` with root cuts (`MiqpSettings::cuts`). `q` is the presolved problem of `origin`,
+    /// whose problem as posed is separated too, or (`None`) the problem as given. With
+    /// `cuts.after_nodes = k > 0` the search starts without cuts; at `k` nodes (or
+    /// `cuts.after_root_times` times its root's time) the rounds run beside it, for at most as
+    /// long as the search has taken, and if they close at least `cuts.min_closed` of the gap to
+    /// its incumbent the search restarts on the problem with the cuts from that incumbent;
+    /// otherwise it goes on as it was.
     fn solve_with_cuts(
         &mut self,
         q: &Miqp,
@@ -304,14 +305,14 @@ impl MiqpSolver {
             res.cuts = cut.map(|c| c.1);
             return Ok(res);
         }
-        let settings = self.settings.clone();
+        // the closure runs once, while the search borrows `self`
+        let mut settings = self.settings.clone();
         let mut cut = None;
         let mut at_k = |incumbent: Option<f64>| {
             // the rounds take at most as long as the search so far (their relaxations are
             // the root's size; on MIPLIB's l152lav they took all of a 20 s limit)
-            let mut s = settings.clone();
-            s.time_limit_s = s.time_limit_s.min(2.0 * t0.elapsed().as_secs_f64());
-            cut = with_root_cuts(q, origin, incumbent, &s, t0).filter(|(_, st)| {
+            settings.time_limit_s = settings.time_limit_s.min(2.0 * t0.elapsed().as_secs_f64());
+            cut = with_root_cuts(q, origin, incumbent, &settings, t0).filter(|(_, st)| {
                 let closed = st.root_bound_after - st.root_bound_before;
                 incumbent.is_none_or(|z| closed >= cs.min_closed * (z - st.root_bound_before))
             });
